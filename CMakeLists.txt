@@ -1,0 +1,26 @@
+cmake_minimum_required(VERSION 3.25)
+project(qfusion VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Fusion of classical and atom-interferometer accelerometers")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(QFUSION_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(QFUSION_BUILD_BENCH "Build the Google Benchmark targets" OFF)
+option(QFUSION_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+include(cmake/warnings.cmake)
+include(cmake/sanitizers.cmake)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+add_subdirectory(hal)
+add_subdirectory(core)
+add_subdirectory(sim)
+
+if(QFUSION_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,57 @@
+// Error-state Kalman filter for the classical accelerometer's errors.
+//
+// State x = [b_c, b_gm, s]: random-constant bias, first-order Gauss-Markov
+// bias (tau, sigma) and an optional scale-factor error. The classical model is
+//   a_c = (1 + s) a + b_c + b_gm + w,
+// so the measurement z = a_c - a_q has H = [1, 1, a_q]. Prediction uses the
+// exact discretisation of the continuous model; the update is Joseph form with
+// an innovation gate; after every step P is symmetrised and its diagonal kept
+// non-negative. Fixed-size Eigen types only: nothing allocates.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "qfusion/core/config.hpp"
+
+namespace qfusion::core {
+
+class BiasFilter {
+ public:
+  using Vec = Eigen::Matrix<double, 3, 1>;
+  using Mat = Eigen::Matrix<double, 3, 3>;
+  using RowVec = Eigen::Matrix<double, 1, 3>;
+
+  struct Update {
+    bool applied = false;     // false: rejected by the innovation gate
+    double innovation = 0.0;  // z - H x
+    double innovation_var = 0.0;
+  };
+
+  BiasFilter() = default;
+  explicit BiasFilter(const FilterConfig& cfg);
+
+  void reset();
+  void predict(double dt_s);
+  // gate_sigma <= 0 disables the innovation gate.
+  Update update(double z, double a_ref, double r, double gate_sigma);
+
+  double bias() const { return x_(0) + x_(1); }
+  double scale_factor() const { return x_(2); }
+  double bias_variance() const;                      // var(b_c + b_gm)
+  double measurement_prediction_variance(double a) const;  // H P H^T
+  // Rate at which the bias variance grows between updates [(m/s^2)^2 / s].
+  double bias_variance_rate() const;
+
+  const Vec& state() const { return x_; }
+  const Mat& covariance() const { return P_; }
+  void set_state(const Vec& x, const Mat& P) { x_ = x; P_ = P; }
+
+ private:
+  void condition();
+
+  FilterConfig cfg_{};
+  Vec x_ = Vec::Zero();
+  Mat P_ = Mat::Zero();
+};
+
+}  // namespace qfusion::core

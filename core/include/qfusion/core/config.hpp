@@ -1,0 +1,110 @@
+// Engine configuration: a plain struct whose defaults are the paper's values
+// (Wang et al. 2023, sections 3-4), plus a validator that names the offending
+// field and its allowed range. Nothing here allocates.
+#pragma once
+
+#include <cstdint>
+
+namespace qfusion::core {
+
+// Which fusion method runs.
+enum class Mode : std::uint8_t {
+  Paper,    // eqs 3.3-3.4 as written: raw nearest a_c, nearest candidate wins
+  QFusion,  // window prediction, bias-corrected prior, validation gate, honest R
+};
+
+// How the quantum measurement noise is modelled (the simulator offers the same).
+enum class QuantumNoise : std::uint8_t {
+  Acceleration,  // paper eq 3.2: white noise of sigma_q added to a
+  Projection,    // binomial atom projection noise: phase noise ~ 1/sqrt(N)
+  Detection,     // additive noise on the normalised signal S/N
+};
+
+// Which shot-noise sigma the paper-style model uses.
+enum class SigmaChoice : std::uint8_t {
+  Formula,  // 1 / (k_eff T^2 sqrt(N)) = 6.2e-4 m/s^2 for the paper's values
+  Paper,    // the paper's stated 3.1e-4 m/s^2 (does not follow from its formula)
+};
+
+// How two quadrature interferometers are combined (paper Fig. 9).
+enum class DualCombine : std::uint8_t {
+  Switch,    // the paper's rule: use the one with |S| < N sqrt(2)/2
+  Weighted,  // resolve both, fuse by inverse variance
+};
+
+inline constexpr int kMaxChannels = 2;
+
+struct AtomConfig {
+  double wavelength_m = 780e-9;     // lambda
+  double half_interrogation_s = 1e-3;  // T
+  int channels = 1;                 // 1, or 2 for a quadrature pair
+  double phi0_rad[kMaxChannels] = {0.0, 1.5707963267948966};  // initial phase per channel
+  double contrast = 1.0;            // C in S/N = offset + C sin(phi)
+  double offset = 0.0;              // fringe offset
+  double atoms_nominal = 10000.0;   // N used when a readout carries none
+};
+
+struct QuantumNoiseConfig {
+  QuantumNoise model = QuantumNoise::Acceleration;
+  SigmaChoice sigma_choice = SigmaChoice::Formula;
+  double paper_sigma = 3.1e-4;      // m/s^2, used with SigmaChoice::Paper
+  double detection_sigma = 0.0;     // sigma of additive noise on S/N (Detection model)
+};
+
+struct ClassicalConfig {
+  double rate_hz = 200.0;           // nominal sample rate
+  double white_sigma = 1.4e-3;      // m/s^2 per sample (eq 3.7)
+  double range = 2000.0;            // |a_c| above this is rejected [m/s^2]
+  double max_gap_s = 0.1;           // a larger gap between samples restarts the integrator step
+  double prediction_sigma = 2e-5;   // m/s^2, interpolation error of the window prediction
+};
+
+struct FilterConfig {
+  double const_bias_sigma0 = 1e-2;  // initial sigma of the random-constant bias
+  double gm_sigma = 1e-3;           // Gauss-Markov bias sigma (eq 3.6)
+  double gm_tau_s = 2000.0;         // Gauss-Markov time constant
+  bool estimate_scale_factor = false;
+  double scale_factor_sigma0 = 1e-3;  // initial sigma of the scale-factor error
+  double innovation_gate_sigma = 5.0; // reject |innovation| > gate * sqrt(S); 0 disables
+  double converged_sigma = 1e-4;    // bias sigma below which kBiasConverged is set
+};
+
+struct ResolverConfig {
+  double max_p_wrong = 1e-6;        // validation gate on P((s, n) wrong)
+  double residual_sigma = 5.0;      // post-fit residual check, in sigma of the prior
+  double min_slope = 0.05;          // |cos(phi)| below this: shot near a fringe peak
+  int paper_search_halfwidth = 1;   // paper mode: n_hat-1 .. n_hat+1 for each branch
+};
+
+struct TimingConfig {
+  double readout_timeout_s = 0.5;   // trigger without readout after this: MissingReadout
+  double min_trigger_period_s = 0.2;  // closer edges are glitches
+  double max_readout_latency_s = 0.5; // readout later than this after its trigger: rejected
+  double aiding_timeout_s = 10.0;   // no accepted shot for this long: kNoQuantumAiding
+};
+
+struct EngineConfig {
+  Mode mode = Mode::QFusion;
+  DualCombine dual = DualCombine::Weighted;
+  AtomConfig atom{};
+  QuantumNoiseConfig quantum{};
+  ClassicalConfig classical{};
+  FilterConfig filter{};
+  ResolverConfig resolver{};
+  TimingConfig timing{};
+};
+
+// The paper's configuration: paper method, paper noise model, one sensor.
+EngineConfig paper_config();
+
+// Result of validation: ok, or the field that is wrong and its allowed range.
+struct ConfigError {
+  bool ok = true;
+  const char* field = "";   // dotted path, e.g. "atom.half_interrogation_s"
+  const char* rule = "";    // the allowed range in words
+  double value = 0.0;       // the offending value
+};
+
+ConfigError validate(const EngineConfig& cfg);
+
+}  // namespace qfusion::core

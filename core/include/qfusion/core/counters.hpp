@@ -1,0 +1,51 @@
+// Every input the engine refuses or drops is counted by reason.
+#pragma once
+
+#include <cstdint>
+
+#include "qfusion/hal/events.hpp"
+
+namespace qfusion::core {
+
+struct EngineCounters {
+  // Classical samples. received = accepted + held + dropped_*.
+  std::uint64_t classical_received = 0;
+  std::uint64_t classical_accepted = 0;
+  std::uint64_t classical_held_nonfinite = 0;   // NaN/inf: previous value held
+  std::uint64_t classical_held_range = 0;       // |a| > range: previous value held
+  std::uint64_t classical_dropped_time = 0;     // time not after the previous sample
+  std::uint64_t classical_saturated = 0;        // sensor flag (also counted as accepted)
+  std::uint64_t classical_seq_gaps = 0;         // missing sample counters
+  std::uint64_t classical_time_gaps = 0;        // gap above classical.max_gap_s
+
+  // Triggers. received = accepted + glitches + dropped_time + overflow.
+  std::uint64_t triggers_received = 0;
+  std::uint64_t triggers_accepted = 0;
+  std::uint64_t trigger_glitches = 0;           // closer than min_trigger_period_s
+  std::uint64_t triggers_dropped_time = 0;      // time not after the previous trigger
+  std::uint64_t triggers_overflow = 0;          // more pending shots than slots
+
+  // Readouts. received = matched + no_trigger + duplicate + bad_channel + late.
+  std::uint64_t readouts_received = 0;
+  std::uint64_t readouts_matched = 0;
+  std::uint64_t readouts_no_trigger = 0;
+  std::uint64_t readouts_duplicate = 0;
+  std::uint64_t readouts_bad_channel = 0;
+  std::uint64_t readouts_late = 0;              // after max_readout_latency_s
+
+  // Shots, by decision (each accepted trigger ends in exactly one).
+  std::uint64_t shots[static_cast<int>(hal::ShotDecision::kCount)] = {};
+
+  std::uint64_t events_unconfigured = 0;        // inputs ignored: invalid config
+
+  std::uint64_t shots_total() const {
+    std::uint64_t s = 0;
+    for (auto v : shots) s += v;
+    return s;
+  }
+  std::uint64_t shot_count(hal::ShotDecision d) const { return shots[static_cast<int>(d)]; }
+};
+
+const char* to_string(hal::ShotDecision d);
+
+}  // namespace qfusion::core

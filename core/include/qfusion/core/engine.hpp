@@ -1,0 +1,125 @@
+// The fusion engine: steps the classical prediction, the fringe resolver, the
+// bias filter and the 1D navigation on HAL events, and publishes a FusedOutput
+// per classical sample and a ShotStatus per shot to a sink.
+//
+// Inputs must arrive in timestamp order per stream (the backend's job); the
+// engine counts and reacts to anything else. After construction it does not
+// allocate, throw, or touch the OS: the same event sequence gives the same
+// outputs, bit for bit.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "qfusion/core/atom_model.hpp"
+#include "qfusion/core/bias_filter.hpp"
+#include "qfusion/core/classical_window.hpp"
+#include "qfusion/core/config.hpp"
+#include "qfusion/core/counters.hpp"
+#include "qfusion/core/fringe_resolver.hpp"
+#include "qfusion/core/nav1d.hpp"
+#include "qfusion/hal/events.hpp"
+#include "qfusion/hal/interfaces.hpp"
+
+namespace qfusion::core {
+
+class Engine {
+ public:
+  static constexpr int kMaxPendingShots = 4;
+
+  // An invalid configuration leaves the engine refusing every input (counted
+  // in events_unconfigured); check validate(cfg) or configured() first.
+  Engine(const EngineConfig& cfg, hal::OutputSink& sink);
+
+  void on_classical(const hal::ClassicalSample& s);
+  void on_trigger(const hal::ShotTrigger& trig);
+  void on_readout(const hal::ShotReadout& r);
+  void on_event(const hal::InputEvent& ev);
+
+  // Closes every pending shot (end of a run or log): complete ones are
+  // processed, incomplete ones end as MissingReadout.
+  void flush();
+
+  bool configured() const { return configured_; }
+  const EngineConfig& config() const { return cfg_; }
+  const EngineCounters& counters() const { return counters_; }
+  const BiasFilter& filter() const { return filter_; }
+  const Nav1D& nav() const { return nav_; }
+  const AtomModel& atom_model(int channel) const { return models_[channel]; }
+  const FringeResolver& resolver(int channel) const { return resolvers_[channel]; }
+
+  // Restores a checkpointed filter state (bias, scale factor, covariance).
+  void restore_filter(const BiasFilter::Vec& x, const BiasFilter::Mat& P);
+
+ private:
+  struct PendingShot {
+    bool used = false;
+    hal::ShotTrigger trigger{};
+    std::uint8_t readout_mask = 0;
+    hal::ShotReadout readouts[kMaxChannels]{};
+  };
+
+  struct Prior {
+    bool ok = false;
+    double a_c_raw = 0.0;   // classical prediction before correction
+    double var_c = 0.0;     // its noise variance
+    double a_prior = 0.0;   // prior for the resolver
+    double var_prior = 0.0;
+  };
+
+  void service_pending(hal::TimeNs now);
+  bool shot_ready(const PendingShot& p) const;
+  void process_shot(PendingShot& p);
+  void close_missing(PendingShot& p);
+  Prior make_prior(hal::TimeNs t0);
+  Resolution resolve_channels(const PendingShot& p, const Prior& prior, std::uint8_t& used_mask) const;
+  void publish_shot(const PendingShot& p, const Prior& prior, const Resolution& res,
+                    std::uint8_t used_mask, double innovation);
+  PendingShot* oldest_pending();
+  void refresh_output_sigma();
+
+  EngineConfig cfg_;
+  hal::OutputSink& sink_;
+  bool configured_ = false;
+
+  AtomModel models_[kMaxChannels]{};
+  FringeResolver resolvers_[kMaxChannels]{};
+  BiasFilter filter_{};
+  Nav1D nav_{};
+  ClassicalRing ring_{};
+  EngineCounters counters_{};
+  std::array<PendingShot, kMaxPendingShots> pending_{};
+  int pending_count_ = 0;
+
+  // Timing in integer nanoseconds, derived once from the configuration.
+  hal::TimeNs two_T_ns_ = 0;
+  hal::TimeNs max_gap_ns_ = 0;
+  hal::TimeNs readout_timeout_ns_ = 0;
+  hal::TimeNs min_trigger_period_ns_ = 0;
+  hal::TimeNs max_latency_ns_ = 0;
+  hal::TimeNs aiding_timeout_ns_ = 0;
+
+  // Classical stream state.
+  bool have_classical_ = false;
+  hal::TimeNs last_classical_t_ = 0;
+  std::uint32_t last_classical_seq_ = 0;
+  double last_classical_accel_ = 0.0;
+
+  // Trigger stream state.
+  bool have_trigger_ = false;
+  hal::TimeNs last_trigger_t_ = 0;
+
+  // Filter timeline and output summary, refreshed after every shot.
+  bool filter_started_ = false;
+  hal::TimeNs filter_t_ = 0;
+  bool have_accepted_shot_ = false;
+  hal::TimeNs last_accepted_t_ = 0;
+  std::int32_t last_fringe_ = 0;
+  double out_bias_ = 0.0;
+  double out_scale_ = 0.0;
+  double out_bias_var_ = 0.0;
+  double out_bias_var_rate_ = 0.0;
+  double classical_var_ = 0.0;
+};
+
+}  // namespace qfusion::core

@@ -1,0 +1,59 @@
+// Fringe ambiguity resolution: choose (s, n) for one shot against a prior.
+//
+// Paper mode is eqs 3.3-3.4 as written: candidates around n_hat_1 and n_hat_2
+// computed from the raw classical reading, the nearest one wins, nothing is
+// rejected. QFusion mode takes a bias-corrected prior with its variance,
+// forms the candidates' likelihoods, computes P(chosen (s, n) wrong) from the
+// prior variance and the candidate spacing, gates on it, and checks the
+// post-fit residual. Both report the same diagnostics.
+#pragma once
+
+#include <cstdint>
+
+#include "qfusion/core/atom_model.hpp"
+#include "qfusion/core/config.hpp"
+#include "qfusion/hal/events.hpp"
+
+namespace qfusion::core {
+
+struct Resolution {
+  hal::ShotDecision decision = hal::ShotDecision::Accepted;
+  std::int8_t branch = 0;
+  std::int32_t n = 0;
+  double a_q = 0.0;       // unwrapped atom acceleration
+  double var_q = 0.0;     // its variance (fringe slope and noise sources)
+  double p_wrong = 0.0;   // probability that (s, n) is wrong
+  double margin = 0.0;    // log-likelihood ratio best vs runner-up
+  double residual = 0.0;  // a_q - a_prior
+};
+
+class FringeResolver {
+ public:
+  // Candidate half-width cap per branch: a prior wider than this many fringes
+  // cannot be resolved and is rejected rather than searched partially.
+  static constexpr int kMaxHalfWidth = 4;
+
+  FringeResolver() = default;
+  FringeResolver(const AtomModel& model, Mode mode, const QuantumNoiseConfig& noise,
+                 const ResolverConfig& cfg, double atoms_nominal);
+
+  // signal: normalised S/N; atoms: N of the shot (<= 0 uses the nominal).
+  Resolution resolve(double signal, double atoms, double a_prior, double prior_var) const;
+
+  // Variance of the unwrapped a_q for a shot at this signal (m/s^2)^2.
+  double measurement_variance(double signal, double atoms) const;
+
+  const AtomModel& model() const { return model_; }
+
+ private:
+  AtomModel model_{};
+  Mode mode_ = Mode::QFusion;
+  QuantumNoiseConfig noise_{};
+  ResolverConfig cfg_{};
+  double atoms_nominal_ = 1.0;
+};
+
+// The paper's shot-noise sigma 1/(k_eff T^2 sqrt(N)), or its stated 3.1e-4.
+double paper_sigma_q(const AtomModel& model, const QuantumNoiseConfig& noise, double atoms);
+
+}  // namespace qfusion::core

@@ -1,0 +1,58 @@
+// The small interfaces a backend implements (after ArduPilot's AP_HAL split):
+// the engine and the tools see only these, never a device.
+#pragma once
+
+#include "qfusion/hal/events.hpp"
+
+namespace qfusion::hal {
+
+// Monotonic time source. The Linux backend reads CLOCK_MONOTONIC; the
+// simulated backend advances a virtual clock.
+class Clock {
+ public:
+  virtual ~Clock() = default;
+  virtual TimeNs now() const = 0;
+};
+
+// One input event of any kind, in the order the backend delivers them.
+struct InputEvent {
+  enum class Kind : std::uint8_t { Classical, Trigger, Readout };
+  Kind kind = Kind::Classical;
+  ClassicalSample classical{};
+  ShotTrigger trigger{};
+  ShotReadout readout{};
+};
+
+// Anything that yields input events in timestamp order: the simulated
+// backend, a log replay, or the Linux drivers.
+class EventSource {
+ public:
+  virtual ~EventSource() = default;
+  // Writes the next event and returns true, or returns false at the end.
+  virtual bool next(InputEvent& out) = 0;
+};
+
+// Classical accelerometer source (a CAN driver, or the simulator).
+class ClassicalSource {
+ public:
+  virtual ~ClassicalSource() = default;
+  virtual bool poll(ClassicalSample& out) = 0;
+};
+
+// Interferometer source: triggers and readouts.
+class ShotSource {
+ public:
+  virtual ~ShotSource() = default;
+  virtual bool poll_trigger(ShotTrigger& out) = 0;
+  virtual bool poll_readout(ShotReadout& out) = 0;
+};
+
+// Where the engine's outputs go (CAN frames, a CSV file, a test recorder).
+class OutputSink {
+ public:
+  virtual ~OutputSink() = default;
+  virtual void on_fused(const FusedOutput& out) = 0;
+  virtual void on_shot(const ShotStatus& status) = 0;
+};
+
+}  // namespace qfusion::hal
