@@ -1,0 +1,26 @@
+# Catch2 2.13 (Debian's single header) with our own main, so the same test
+# binaries build for ARM and run under qemu-user.
+find_package(Catch2 2.13 REQUIRED)
+include(Catch)
+
+add_library(qfusion_catch_main STATIC catch_main.cpp)
+target_link_libraries(qfusion_catch_main PUBLIC Catch2::Catch2)
+target_compile_definitions(qfusion_catch_main PUBLIC CATCH_CONFIG_ENABLE_BENCHMARKING)
+
+# qfusion_add_test(NAME SOURCES... LIBS ...): one Catch2 binary, each TEST_CASE
+# registered with CTest.
+function(qfusion_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE qfusion_catch_main qfusion::warnings ${ARG_LIBS})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES LABELS "${ARG_LABELS}"
+                       DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(sim)
+
+if(QFUSION_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
