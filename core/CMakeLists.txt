@@ -1,7 +1,7 @@
 # The fusion core: Eigen only, no I/O, no exceptions, no allocation after
 # construction. -ffp-contract=off and scalar Eigen keep x86-64 and ARM builds
 # bit-identical (no fused multiply-add, no ISA-specific vector reductions).
-add_library(qfusion_core STATIC
+set(QFUSION_CORE_SOURCES
   src/dmath.cpp
   src/atom_model.cpp
   src/fringe_resolver.cpp
@@ -12,10 +12,24 @@ add_library(qfusion_core STATIC
   src/counters.cpp
   src/engine.cpp
 )
+
+function(qfusion_core_library target)
+  add_library(${target} STATIC ${QFUSION_CORE_SOURCES})
+  target_include_directories(${target} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(${target} PUBLIC qfusion::hal Eigen3::Eigen PRIVATE qfusion::warnings)
+  target_compile_definitions(${target} PUBLIC EIGEN_DONT_VECTORIZE EIGEN_MPL2_ONLY)
+  target_compile_options(${target} PRIVATE -ffp-contract=off -fno-exceptions -fno-rtti
+                         -fno-math-errno)
+  set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endfunction()
+
+qfusion_core_library(qfusion_core)
 add_library(qfusion::core ALIAS qfusion_core)
-target_include_directories(qfusion_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(qfusion_core PUBLIC qfusion::hal Eigen3::Eigen PRIVATE qfusion::warnings)
-target_compile_definitions(qfusion_core PUBLIC EIGEN_DONT_VECTORIZE EIGEN_MPL2_ONLY)
-target_compile_options(qfusion_core PRIVATE -ffp-contract=off -fno-exceptions -fno-rtti
-                       -fno-math-errno)
-set_target_properties(qfusion_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The same core with Eigen's run-time malloc check compiled in, for the
+# steady-state allocation test (the define changes Eigen's inline code, so it
+# must be a separate build of the sources, not a flag on the test alone).
+if(QFUSION_BUILD_TESTS)
+  qfusion_core_library(qfusion_core_nomalloc)
+  target_compile_definitions(qfusion_core_nomalloc PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+endif()
