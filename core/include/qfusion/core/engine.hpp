@@ -67,12 +67,24 @@ class Engine {
     double var_prior = 0.0;
   };
 
+  // The last few closed shots, so a readout that comes after its shot closed
+  // is counted as late (shot timed out) or duplicate (shot already used).
+  struct ClosedShot {
+    bool used = false;
+    std::uint32_t seq = 0;
+    bool timed_out = false;
+  };
+  static constexpr int kClosedMemory = 4;
+
+  void remember_closed(std::uint32_t seq, bool timed_out);
+  const ClosedShot* find_closed(std::uint32_t seq) const;
   void service_pending(hal::TimeNs now);
   bool shot_ready(const PendingShot& p) const;
   void process_shot(PendingShot& p);
   void close_missing(PendingShot& p);
   Prior make_prior(hal::TimeNs t0);
   Resolution resolve_channels(const PendingShot& p, const Prior& prior, std::uint8_t& used_mask) const;
+  Resolution resolve_channel(const PendingShot& p, int ch, const Prior& prior) const;
   void publish_shot(const PendingShot& p, const Prior& prior, const Resolution& res,
                     std::uint8_t used_mask, double innovation);
   PendingShot* oldest_pending();
@@ -90,6 +102,8 @@ class Engine {
   EngineCounters counters_{};
   std::array<PendingShot, kMaxPendingShots> pending_{};
   int pending_count_ = 0;
+  std::array<ClosedShot, kClosedMemory> closed_{};
+  int closed_next_ = 0;
 
   // Timing in integer nanoseconds, derived once from the configuration.
   hal::TimeNs two_T_ns_ = 0;
@@ -119,6 +133,7 @@ class Engine {
   double out_scale_ = 0.0;
   double out_bias_var_ = 0.0;
   double out_bias_var_rate_ = 0.0;
+  double out_inv_gain_ = 1.0;  // 1 / (1 + s)
   double classical_var_ = 0.0;
 };
 

@@ -1,0 +1,76 @@
+#include "qfusion/core/bias_filter.hpp"
+
+#include "qfusion/core/dmath.hpp"
+
+namespace qfusion::core {
+
+BiasFilter::BiasFilter(const FilterConfig& cfg) : cfg_(cfg) { reset(); }
+
+void BiasFilter::reset() {
+  x_.setZero();
+  P_.setZero();
+  P_(0, 0) = cfg_.const_bias_sigma0 * cfg_.const_bias_sigma0;
+  P_(1, 1) = cfg_.gm_sigma * cfg_.gm_sigma;  // stationary Gauss-Markov start
+  P_(2, 2) = cfg_.estimate_scale_factor ? cfg_.scale_factor_sigma0 * cfg_.scale_factor_sigma0 : 0.0;
+}
+
+void BiasFilter::predict(double dt_s) {
+  if (!(dt_s > 0.0)) return;
+  // Exact discretisation: Phi = diag(1, e^{-dt/tau}, 1), and the Gauss-Markov
+  // process noise keeps its stationary variance: Qd = sigma^2 (1 - e^{-2dt/tau}).
+  const double e = dm::exp(-dt_s / cfg_.gm_tau_s);
+  x_(1) *= e;
+  P_(1, 0) *= e;
+  P_(0, 1) *= e;
+  P_(1, 2) *= e;
+  P_(2, 1) *= e;
+  P_(1, 1) = P_(1, 1) * e * e + cfg_.gm_sigma * cfg_.gm_sigma * (1.0 - e * e);
+  condition();
+}
+
+BiasFilter::Update BiasFilter::update(double z, double a_ref, double r, double gate_sigma) {
+  Update u;
+  RowVec H;
+  H << 1.0, 1.0, cfg_.estimate_scale_factor ? a_ref : 0.0;
+  u.innovation = z - (H * x_)(0);
+  const Vec PHt = P_ * H.transpose();
+  const double s = (H * PHt)(0) + r;
+  u.innovation_var = s;
+  if (!(s > 0.0) || !dm::is_finite(u.innovation)) return u;
+  if (gate_sigma > 0.0 && u.innovation * u.innovation > gate_sigma * gate_sigma * s) return u;
+
+  // Error-state update, injected into the nominal state, Joseph form.
+  const Vec K = PHt / s;
+  x_ += K * u.innovation;
+  const Mat A = Mat::Identity() - K * H;
+  P_ = A * P_ * A.transpose() + (K * r) * K.transpose();
+  condition();
+  u.applied = true;
+  return u;
+}
+
+double BiasFilter::bias_variance() const { return P_(0, 0) + 2.0 * P_(0, 1) + P_(1, 1); }
+
+double BiasFilter::measurement_prediction_variance(double a) const {
+  RowVec H;
+  H << 1.0, 1.0, cfg_.estimate_scale_factor ? a : 0.0;
+  return (H * P_ * H.transpose())(0);
+}
+
+double BiasFilter::bias_variance_rate() const {
+  // d/dt of var(b_c + b_gm) under the prediction at dt = 0.
+  const double q = cfg_.gm_sigma * cfg_.gm_sigma;
+  const double rate = 2.0 * (q - P_(0, 1) - P_(1, 1)) / cfg_.gm_tau_s;
+  return rate > 0.0 ? rate : 0.0;
+}
+
+void BiasFilter::condition() {
+  // Symmetric, and no negative variances from round-off.
+  const Mat sym = 0.5 * (P_ + P_.transpose());
+  P_ = sym;
+  for (int i = 0; i < 3; ++i) {
+    if (!(P_(i, i) >= 0.0)) P_(i, i) = 0.0;
+  }
+}
+
+}  // namespace qfusion::core

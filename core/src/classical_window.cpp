@@ -1,0 +1,104 @@
+#include "qfusion/core/classical_window.hpp"
+
+namespace qfusion::core {
+namespace {
+
+constexpr double kNsToS = 1e-9;
+
+// Triangular sensitivity g on [0, 2T] (unnormalised: peak T).
+inline double sensitivity(double tau, double T) { return tau <= T ? tau : 2.0 * T - tau; }
+
+// Adds the contribution of [l, r] (window-relative seconds, inside one half of
+// g and one interpolation segment [ta, tb]) to the weights of the segment's
+// two end samples. Simpson is exact: the integrands are quadratics.
+inline void add_piece(double l, double r, double ta, double tb, double T, double& w_a,
+                      double& w_b) {
+  if (r <= l) return;
+  const double m = 0.5 * (l + r);
+  const double inv_len = 1.0 / (tb - ta);
+  const double ul = (l - ta) * inv_len, um = (m - ta) * inv_len, ur = (r - ta) * inv_len;
+  const double gl = sensitivity(l, T), gm = sensitivity(m, T), gr = sensitivity(r, T);
+  const double h6 = (r - l) / 6.0;
+  w_b += h6 * (gl * ul + 4.0 * gm * um + gr * ur);
+  w_a += h6 * (gl * (1.0 - ul) + 4.0 * gm * (1.0 - um) + gr * (1.0 - ur));
+}
+
+}  // namespace
+
+void ClassicalRing::push(const BufferedSample& s) {
+  buf_[head_] = s;
+  head_ = (head_ + 1) % kCapacity;
+  if (size_ < kCapacity) ++size_;
+}
+
+std::ptrdiff_t ClassicalRing::last_at_or_before(hal::TimeNs time) const {
+  // Shots are resolved a few samples behind the newest one: scan backwards.
+  for (std::size_t k = size_; k > 0; --k) {
+    if (at(k - 1).t <= time) return static_cast<std::ptrdiff_t>(k - 1);
+  }
+  return -1;
+}
+
+WindowPrediction ClassicalRing::predict_window(hal::TimeNs t0, hal::TimeNs two_T_ns,
+                                               hal::TimeNs max_gap_ns) const {
+  WindowPrediction out;
+  const std::ptrdiff_t first = last_at_or_before(t0);
+  if (first < 0 || size_ == 0 || newest().t < t0 + two_T_ns) return out;
+  const auto i0 = static_cast<std::size_t>(first);
+  const double T = 0.5 * static_cast<double>(two_T_ns) * kNsToS;
+  const double two_T = 2.0 * T;
+
+  double w_cur = 0.0;  // weight of sample i, collected from both adjacent segments
+  double accel = 0.0, wsq = 0.0;
+  std::size_t i = i0;
+  for (;; ++i) {
+    const BufferedSample& a = at(i);
+    if (!a.valid) return out;
+    if (a.t >= t0 + two_T_ns && i > i0) break;  // a closes the window
+    const BufferedSample& b = at(i + 1);
+    if (b.t - a.t > max_gap_ns) return out;
+    const double ta = static_cast<double>(a.t - t0) * kNsToS;
+    const double tb = static_cast<double>(b.t - t0) * kNsToS;
+    double w_a = 0.0, w_b = 0.0;
+    const double l = ta > 0.0 ? ta : 0.0;
+    const double r = tb < two_T ? tb : two_T;
+    // Split at the apex of g so each piece is linear in both factors.
+    add_piece(l, r < T ? r : T, ta, tb, T, w_a, w_b);
+    add_piece(l > T ? l : T, r, ta, tb, T, w_a, w_b);
+    w_cur += w_a;
+    accel += w_cur * a.accel;
+    wsq += w_cur * w_cur;
+    w_cur = w_b;
+  }
+  const BufferedSample& last = at(i);
+  accel += w_cur * last.accel;
+  wsq += w_cur * w_cur;
+
+  const double inv_norm = 1.0 / (T * T);  // integral of g is T^2
+  out.ok = true;
+  out.accel = accel * inv_norm;
+  out.weight_sq_sum = wsq * inv_norm * inv_norm;
+  return out;
+}
+
+WindowPrediction ClassicalRing::nearest(hal::TimeNs time, hal::TimeNs max_gap_ns) const {
+  WindowPrediction out;
+  if (size_ == 0) return out;
+  const std::ptrdiff_t before = last_at_or_before(time);
+  std::size_t pick;
+  if (before < 0) {
+    pick = 0;
+  } else {
+    pick = static_cast<std::size_t>(before);
+    if (pick + 1 < size_ && at(pick + 1).t - time < time - at(pick).t) pick += 1;
+  }
+  const BufferedSample& s = at(pick);
+  const hal::TimeNs dist = s.t > time ? s.t - time : time - s.t;
+  if (!s.valid || dist > max_gap_ns) return out;
+  out.ok = true;
+  out.accel = s.accel;
+  out.weight_sq_sum = 1.0;
+  return out;
+}
+
+}  // namespace qfusion::core
