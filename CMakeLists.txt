@@ -11,6 +11,10 @@ option(QFUSION_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(QFUSION_BUILD_BENCH "Build the Google Benchmark targets" OFF)
 option(QFUSION_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
+# No fused multiply-add anywhere: headers of core/ are inlined into sim/ and
+# tests/, and their results must match the core's own bits on every target.
+add_compile_options(-ffp-contract=off)
+
 include(cmake/warnings.cmake)
 include(cmake/sanitizers.cmake)
 
