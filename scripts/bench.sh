@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Builds the benchmarks (preset 'bench', target qfusion-bench), runs them with
+# 9 repetitions pinned to one CPU when taskset is available, and prints the
+# table of medians against the targets (scripts/bench_table.py).
+#
+#   scripts/bench.sh [extra qfusion-bench options, e.g. --benchmark_filter=engine]
+#
+# Results: build/bench/bench.json (Google Benchmark JSON). The machine may be
+# shared and noisy: read the medians and the ratios, not single runs.
+set -euo pipefail
+
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+bash scripts/bootstrap.sh
+cmake --preset bench
+cmake --build --preset bench
+
+BIN=build/bench/tests/bench/qfusion-bench
+OUT=build/bench/bench.json
+
+PIN=()
+if command -v taskset >/dev/null 2>&1; then
+  # The last CPU this process may run on (CPU 0 takes most interrupts).
+  cpu=$(taskset -pc $$ 2>/dev/null | sed -E 's/.*: *//' | tr ',' '\n' | tail -n 1 | sed -E 's/.*-//')
+  if [[ "$cpu" =~ ^[0-9]+$ ]] && taskset -c "$cpu" true 2>/dev/null; then
+    PIN=(taskset -c "$cpu")
+    echo "bench.sh: pinned to CPU $cpu" >&2
+  fi
+fi
+[[ ${#PIN[@]} -gt 0 ]] || echo "bench.sh: taskset unavailable, not pinned" >&2
+
+"${PIN[@]}" "$BIN" \
+  --benchmark_repetitions=9 \
+  --benchmark_report_aggregates_only=true \
+  --benchmark_out="$OUT" \
+  --benchmark_out_format=json \
+  "$@"
+
+echo
+python3 scripts/bench_table.py "$OUT"

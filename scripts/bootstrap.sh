@@ -1,0 +1,87 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages qfusion needs to build, test, run and
+# benchmark -- only the ones that are missing. Idempotent: on a machine that
+# has everything it only checks, and never touches the network.
+#
+#   scripts/bootstrap.sh            install what is missing
+#   scripts/bootstrap.sh --check    only report; exit 1 if something is missing
+set -euo pipefail
+
+PACKAGES=(
+  build-essential      # g++ 12, make, libc headers
+  cmake                # 3.25
+  ninja-build
+  clang                # clang 14, for the 'clang' preset
+  libeigen3-dev        # core/
+  catch2               # tests/ (Catch2 2.13)
+  libcli11-dev         # sim/ command line
+  libtomlplusplus-dev  # configuration files
+  libbenchmark-dev     # tests/bench (Google Benchmark)
+  python3              # scripts/bench_table.py, sim plots
+  python3-numpy
+  python3-matplotlib
+)
+
+check_only=0
+case "${1:-}" in
+  --check) check_only=1 ;;
+  "") ;;
+  *) echo "usage: $0 [--check]" >&2; exit 2 ;;
+esac
+
+log() { echo "bootstrap: $*" >&2; }
+
+if ! command -v dpkg-query >/dev/null 2>&1 || ! command -v apt-get >/dev/null 2>&1; then
+  log "this script needs a Debian-based system (dpkg-query and apt-get); install by hand:"
+  log "  ${PACKAGES[*]}"
+  exit 1
+fi
+
+missing=()
+for pkg in "${PACKAGES[@]}"; do
+  status=$(dpkg-query -W -f='${db:Status-Status}' "$pkg" 2>/dev/null || true)
+  if [[ "$status" != "installed" ]]; then
+    missing+=("$pkg")
+  fi
+done
+
+if [[ ${#missing[@]} -eq 0 ]]; then
+  log "all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+
+log "missing: ${missing[*]}"
+if [[ $check_only -eq 1 ]]; then
+  exit 1
+fi
+
+# Root runs apt-get directly (a bare Debian image has no sudo); anyone else
+# needs sudo.
+SUDO=()
+if [[ $(id -u) -ne 0 ]]; then
+  if command -v sudo >/dev/null 2>&1; then
+    SUDO=(sudo)
+  else
+    log "not root and sudo is not installed; run as root: apt-get install ${missing[*]}"
+    exit 1
+  fi
+fi
+
+export DEBIAN_FRONTEND=noninteractive
+log "apt-get update"
+"${SUDO[@]}" env DEBIAN_FRONTEND=noninteractive apt-get update -q
+log "installing: ${missing[*]}"
+"${SUDO[@]}" env DEBIAN_FRONTEND=noninteractive \
+  apt-get install -y -q --no-install-recommends "${missing[@]}"
+
+# Verify: a package that apt could not install must not pass silently.
+still=()
+for pkg in "${missing[@]}"; do
+  status=$(dpkg-query -W -f='${db:Status-Status}' "$pkg" 2>/dev/null || true)
+  [[ "$status" == "installed" ]] || still+=("$pkg")
+done
+if [[ ${#still[@]} -ne 0 ]]; then
+  log "still missing after apt-get install: ${still[*]}"
+  exit 1
+fi
+log "installed: ${missing[*]}"

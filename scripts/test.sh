@@ -1,0 +1,99 @@
+#!/usr/bin/env bash
+# The qfusion test command: installs what is missing, then configures, builds
+# and runs the test suite for each preset (host = GCC Release, asan = GCC with
+# ASan/LSan/UBSan, clang = Clang Release). Stops at the first preset that fails.
+#
+#   scripts/test.sh                 all three presets
+#   scripts/test.sh host clang      only these presets
+#
+# The last line is "N passed, N failed", summed over the presets that ran (a
+# preset that does not configure or build counts as one failure).
+set -euo pipefail
+
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+ROOT=$(pwd)
+
+PRESETS=("$@")
+if [[ ${#PRESETS[@]} -eq 0 ]]; then
+  PRESETS=(host asan clang)
+fi
+
+total_passed=0
+total_failed=0
+summary=()
+start_all=$SECONDS
+
+now() { date +%H:%M:%S; }
+
+finish() {
+  local rc=$1
+  echo
+  echo "==== qfusion test summary ($((SECONDS - start_all)) s) ===="
+  local line
+  for line in "${summary[@]}"; do
+    echo "  $line"
+  done
+  echo "${total_passed} passed, ${total_failed} failed"
+  exit "$rc"
+}
+
+fail_step() {
+  # $1 preset, $2 step, $3 rc
+  echo >&2
+  echo "test.sh: FAILED: preset '$1': $2 exited with status $3" >&2
+  summary+=("$1: FAILED at $2 (exit $3)")
+  total_failed=$((total_failed + 1))
+  finish 1
+}
+
+echo "==== [$(now)] bootstrap ===="
+if ! bash "$ROOT/scripts/bootstrap.sh"; then
+  echo "test.sh: FAILED: scripts/bootstrap.sh could not install the build dependencies" >&2
+  summary+=("bootstrap: FAILED")
+  total_failed=$((total_failed + 1))
+  finish 1
+fi
+
+for preset in "${PRESETS[@]}"; do
+  t0=$SECONDS
+  echo
+  echo "==== [$(now)] preset $preset: configure ===="
+  cmake --preset "$preset" || fail_step "$preset" configure $?
+
+  echo "==== [$(now)] preset $preset: build ===="
+  cmake --build --preset "$preset" || fail_step "$preset" build $?
+
+  echo "==== [$(now)] preset $preset: test ===="
+  log="$ROOT/build/$preset/ctest-summary.log"
+  set +e
+  ctest --preset "$preset" 2>&1 | tee "$log"
+  rc=${PIPESTATUS[0]}
+  set -e
+
+  # ctest's closing line: "100% tests passed, 0 tests failed out of 57".
+  line=$(grep -E '[0-9]+% tests passed, [0-9]+ tests? failed out of [0-9]+' "$log" | tail -n 1 || true)
+  if [[ -n "$line" ]]; then
+    failed=$(sed -E 's/.* ([0-9]+) tests? failed out of ([0-9]+).*/\1/' <<<"$line")
+    total=$(sed -E 's/.* ([0-9]+) tests? failed out of ([0-9]+).*/\2/' <<<"$line")
+    passed=$((total - failed))
+  else
+    passed=0
+    failed=0
+  fi
+  # A failing ctest without a countable failure (no tests found, a crash of
+  # ctest itself) still counts as one.
+  if [[ $rc -ne 0 && $failed -eq 0 ]]; then
+    failed=1
+  fi
+  total_passed=$((total_passed + passed))
+  total_failed=$((total_failed + failed))
+  dt=$((SECONDS - t0))
+  if [[ $rc -ne 0 ]]; then
+    summary+=("$preset: FAILED: $passed passed, $failed failed (${dt} s)")
+    echo "test.sh: FAILED: preset '$preset': ctest exited with status $rc ($failed failed)" >&2
+    finish 1
+  fi
+  summary+=("$preset: ok: $passed passed, $failed failed (${dt} s)")
+done
+
+finish 0

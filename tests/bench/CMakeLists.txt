@@ -1,0 +1,11 @@
+# Google Benchmark targets (Debian's libbenchmark-dev). Not part of the test
+# run: build and run them with scripts/bench.sh (preset 'bench').
+find_package(benchmark REQUIRED)
+
+add_executable(qfusion-bench
+  bench_support.cpp
+  bench_engine.cpp
+  bench_components.cpp
+)
+target_link_libraries(qfusion-bench PRIVATE
+  qfusion::core benchmark::benchmark benchmark::benchmark_main qfusion::warnings)
