@@ -1,0 +1,230 @@
+// qfusion-sim: the simulated backend's command-line tool.
+//
+//   qfusion-sim run [options]   one scenario through core::Engine, side by side
+//                               with a classical-only navigation, scored
+//                               against the truth (docs/simulation.md).
+//
+// Exit codes: 0 ok, 1 run-time failure (e.g. a write error), 2 bad arguments
+// or configuration.
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "csv_writer.hpp"
+#include "qfusion/core/config.hpp"
+#include "qfusion/sim/run.hpp"
+#include "qfusion/sim/scenario.hpp"
+#include "report.hpp"
+
+namespace {
+
+using namespace qfusion;
+
+constexpr int kExitRuntime = 1;
+constexpr int kExitUsage = 2;
+
+struct RunArgs {
+  std::string mode = "qfusion";
+  std::string noise = "accel";
+  std::string sigma = "formula";
+  std::string dual;  // empty: the mode's default
+  std::uint64_t seed = 1;
+  std::uint64_t run_index = 0;
+  double duration = 1000.0;
+  int channels = 1;
+  double scale_factor_ppm = 0.0;
+  bool estimate_scale_factor = false;
+  double sigma_a = 1.0;
+  double corner_hz = 0.1;
+  double detection_sigma = 0.01;
+  std::string csv;
+  std::uint64_t csv_every = 1;
+  bool quiet = false;
+  bool progress = false;
+};
+
+// A single updating progress line on stderr, shown only once the run has
+// taken more than a second of wall time.
+class Progress {
+ public:
+  explicit Progress(bool enabled) : enabled_(enabled), start_(Clock::now()), last_(start_) {}
+
+  void update(double fraction) {
+    if (!enabled_) return;
+    const auto now = Clock::now();
+    const double elapsed = seconds(now - start_);
+    if (elapsed < 1.0 || (shown_ && seconds(now - last_) < 0.25 && fraction < 1.0)) return;
+    last_ = now;
+    shown_ = true;
+    const double eta = fraction > 0.0 ? elapsed * (1.0 - fraction) / fraction : 0.0;
+    std::fprintf(stderr, "\rqfusion-sim run: %5.1f%%  elapsed %.0f s  ETA %.0f s   ", 100.0 * fraction, elapsed, eta);
+    std::fflush(stderr);
+  }
+
+  void finish() {
+    if (shown_) {
+      std::fprintf(stderr, "\r%60s\r", "");
+      std::fflush(stderr);
+    }
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  static double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+  bool enabled_ = false;
+  bool shown_ = false;
+  Clock::time_point start_;
+  Clock::time_point last_;
+};
+
+class AppObserver final : public sim::RunObserver {
+ public:
+  AppObserver(sim::app::CsvObserver* csv, Progress& progress) : csv_(csv), progress_(progress) {}
+  void on_sample(const sim::SampleRecord& r) override {
+    if (csv_ != nullptr) csv_->on_sample(r);
+  }
+  void on_shot(const sim::ShotRecord& r) override {
+    if (csv_ != nullptr) csv_->on_shot(r);
+  }
+  void on_progress(double f) override { progress_.update(f); }
+
+ private:
+  sim::app::CsvObserver* csv_;
+  Progress& progress_;
+};
+
+int usage_error(const std::string& what) {
+  std::fprintf(stderr, "qfusion-sim run: %s\n", what.c_str());
+  return kExitUsage;
+}
+
+int cmd_run(const RunArgs& a) {
+  sim::ScenarioConfig sc{};
+  sc.seed = a.seed;
+  sc.run_index = a.run_index;
+  sc.duration_s = a.duration;
+  sc.truth.sigma_a = a.sigma_a;
+  sc.truth.corner_hz = a.corner_hz;
+  sc.classical.scale_factor = a.scale_factor_ppm * 1e-6;
+  sc.atom.atom.channels = a.channels;
+  static const std::map<std::string, core::QuantumNoise> kNoise = {
+      {"accel", core::QuantumNoise::Acceleration},
+      {"projection", core::QuantumNoise::Projection},
+      {"detection", core::QuantumNoise::Detection}};
+  sc.atom.noise.model = kNoise.at(a.noise);
+  sc.atom.noise.sigma_choice = a.sigma == "paper" ? core::SigmaChoice::Paper : core::SigmaChoice::Formula;
+  sc.atom.noise.detection_sigma = a.detection_sigma;
+
+  const sim::ScenarioError se = sim::validate(sc);
+  if (!se.ok) {
+    return usage_error(std::string("invalid scenario: ") + se.field + " must be " + se.rule + " (got " +
+                       std::to_string(se.value) + ")");
+  }
+
+  core::EngineConfig base = a.mode == "paper" ? core::paper_config() : core::EngineConfig{};
+  if (!a.dual.empty()) base.dual = a.dual == "switch" ? core::DualCombine::Switch : core::DualCombine::Weighted;
+  base.filter.estimate_scale_factor = a.estimate_scale_factor;
+  const core::EngineConfig ec = sim::engine_config(sc, base);
+  const core::ConfigError ce = core::validate(ec);
+  if (!ce.ok) {
+    return usage_error(std::string("invalid engine configuration: ") + ce.field + " must be " + ce.rule +
+                       " (got " + std::to_string(ce.value) + ")");
+  }
+
+  std::unique_ptr<sim::app::CsvObserver> csv;
+  if (!a.csv.empty()) {
+    try {
+      csv = std::make_unique<sim::app::CsvObserver>(a.csv, a.csv_every, sc.atom.atom.channels, sc.t_start_ns);
+    } catch (const std::exception& e) {
+      return usage_error(std::string("--csv: ") + e.what());
+    }
+  }
+
+  if (!a.quiet) sim::app::print_header(stdout, sc, ec);
+  std::fflush(stdout);
+  Progress progress(!a.quiet && (a.progress || isatty(STDERR_FILENO) != 0));
+  AppObserver obs(csv.get(), progress);
+  sim::RunOptions opt{};
+  opt.observer = &obs;
+  const sim::RunResult r = sim::run_scenario(sc, ec, opt);
+  progress.finish();
+  if (csv) csv->flush();
+  if (!r.engine_configured) {
+    std::fprintf(stderr, "qfusion-sim run: the engine refused its configuration\n");
+    return kExitUsage;
+  }
+  if (!a.quiet) {
+    sim::app::print_errors(stdout, r, sc.classical.rate_hz);
+    sim::app::print_fringes(stdout, r);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"qfusion-sim: simulated backend of qfusion (classical + atom accelerometer fusion)"};
+  app.require_subcommand(1);
+  RunArgs a;
+  CLI::App* run = app.add_subcommand("run", "Run one simulated scenario through the engine and a classical-only navigation");
+  run->add_option("--mode", a.mode, "Fusion method: the paper's as written, or qfusion's")
+      ->check(CLI::IsMember({"paper", "qfusion"}))
+      ->capture_default_str();
+  run->add_option("--noise", a.noise, "Quantum noise model: accel (paper eq 3.2), projection (binomial), detection")
+      ->check(CLI::IsMember({"accel", "projection", "detection"}))
+      ->capture_default_str();
+  run->add_option("--sigma", a.sigma, "sigma_q of the accel model: formula 1/(k_eff T^2 sqrt N) or the paper's 3.1e-4")
+      ->check(CLI::IsMember({"formula", "paper"}))
+      ->capture_default_str();
+  run->add_option("--seed", a.seed, "Campaign seed")->capture_default_str();
+  run->add_option("--run-index", a.run_index, "Run index within the campaign (Monte Carlo)")->capture_default_str();
+  run->add_option("--duration", a.duration, "Simulated duration [s]")
+      ->check(CLI::Range(1e-3, 1e8))
+      ->capture_default_str();
+  run->add_option("--channels", a.channels, "Interferometers: 1, or 2 in quadrature (phi0 = 0, pi/2)")
+      ->check(CLI::IsMember({1, 2}))
+      ->capture_default_str();
+  run->add_option("--dual", a.dual, "Combining two channels: switch (paper) or weighted [default: the mode's]")
+      ->check(CLI::IsMember({"switch", "weighted"}));
+  run->add_option("--scale-factor-ppm", a.scale_factor_ppm, "Classical scale-factor error [ppm]")
+      ->check(CLI::Range(-1e5, 1e5))
+      ->capture_default_str();
+  run->add_flag("--estimate-scale-factor", a.estimate_scale_factor, "Estimate the scale factor in the filter");
+  run->add_option("--sigma-a", a.sigma_a, "Truth: stationary sigma of the specific force [m/s^2]")
+      ->check(CLI::Range(0.0, 1e4))
+      ->capture_default_str();
+  run->add_option("--corner-hz", a.corner_hz, "Truth: corner frequency f_c of the specific force [Hz]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  run->add_option("--detection-sigma", a.detection_sigma, "Detection model: sigma of the noise on S/N")
+      ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
+  CLI::Option* csv = run->add_option("--csv", a.csv, "Write the time series to FILE and the shots to FILE.shots.csv");
+  run->add_option("--csv-every", a.csv_every, "Write every N-th 200 Hz sample to the time series")
+      ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1} << 40))
+      ->needs(csv)
+      ->capture_default_str();
+  run->add_flag("--quiet", a.quiet, "Print nothing on success (errors still go to stderr)");
+  run->add_flag("--progress", a.progress, "Show progress on stderr even when it is not a terminal");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : kExitUsage;
+  }
+  try {
+    if (run->parsed()) return cmd_run(a);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "qfusion-sim: %s\n", e.what());
+    return kExitRuntime;
+  }
+  return 0;
+}

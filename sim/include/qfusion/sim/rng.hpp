@@ -1,0 +1,131 @@
+// Seeded, portable random numbers for the simulator.
+//
+// Every bit is specified here, so a seed gives the same numbers with GCC or
+// Clang, on x86-64, aarch64 or armhf:
+//   - xoshiro256++ (Blackman & Vigna 2019), its state filled by splitmix64;
+//   - uniform doubles from the top 53 bits;
+//   - Gaussians by Marsaglia's polar method, with the logarithm and square root
+//     from qfusion::core::dm (libm's log is not bit-reproducible, and the
+//     std:: distributions are implementation-defined, so neither is used).
+//
+// Independent streams: each consumer (truth, classical noise, classical bias,
+// atom noise) gets its own generator seeded with derive_seed(campaign, run,
+// stream). A Monte Carlo run's numbers then depend only on (campaign seed,
+// run index), never on which thread ran it or in what order.
+#pragma once
+
+#include <cstdint>
+
+#include "qfusion/core/dmath.hpp"
+
+namespace qfusion::sim {
+
+// splitmix64 finaliser (Stafford's Mix13): a bijection on 64-bit words.
+constexpr std::uint64_t mix64(std::uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+// splitmix64 (Vigna): advances state by the golden gamma, returns the mixed value.
+constexpr std::uint64_t splitmix64(std::uint64_t& state) {
+  state += 0x9E3779B97F4A7C15ull;
+  return mix64(state);
+}
+
+// The random streams of one simulated run.
+enum class Stream : std::uint64_t {
+  Truth = 1,           // truth specific-force profile
+  ClassicalNoise = 2,  // white noise of the classical sensor
+  ClassicalBias = 3,   // constant (if drawn) and Gauss-Markov bias
+  AtomNoise = 4,       // quantum noise of the atom interferometer(s)
+};
+
+// Seed of one stream of one run of one campaign. Each step is a bijection of
+// the previous word xor the next input, so distinct (run, stream) pairs of a
+// campaign give distinct seeds except with probability ~2^-64.
+constexpr std::uint64_t derive_seed(std::uint64_t campaign, std::uint64_t run, std::uint64_t stream) {
+  std::uint64_t h = mix64(campaign + 0x9E3779B97F4A7C15ull);
+  h = mix64(h ^ (run + 0xD1B54A32D192ED03ull));
+  h = mix64(h ^ (stream + 0x8CB92BA72F3D8DD7ull));
+  return h;
+}
+constexpr std::uint64_t derive_seed(std::uint64_t campaign, std::uint64_t run, Stream stream) {
+  return derive_seed(campaign, run, static_cast<std::uint64_t>(stream));
+}
+
+class Xoshiro256pp {
+ public:
+  using result_type = std::uint64_t;
+
+  explicit Xoshiro256pp(std::uint64_t seed = 0) { reseed(seed); }
+
+  void reseed(std::uint64_t seed) {
+    std::uint64_t sm = seed;
+    for (auto& w : s_) w = splitmix64(sm);
+    has_spare_ = false;
+    spare_ = 0.0;
+  }
+
+  static constexpr result_type min() { return 0; }
+  static constexpr result_type max() { return ~result_type{0}; }
+
+  result_type operator()() { return next(); }
+
+  result_type next() {
+    const std::uint64_t result = rotl(s_[0] + s_[3], 23) + s_[0];
+    const std::uint64_t t = s_[1] << 17;
+    s_[2] ^= s_[0];
+    s_[3] ^= s_[1];
+    s_[1] ^= s_[2];
+    s_[0] ^= s_[3];
+    s_[2] ^= t;
+    s_[3] = rotl(s_[3], 45);
+    return result;
+  }
+
+  // Uniform on [0, 1): the top 53 bits times 2^-53 (every value exact).
+  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
+
+  // Uniform on (0, 1]: never zero, for logarithms.
+  double uniform_pos() { return static_cast<double>((next() >> 11) + 1) * 0x1.0p-53; }
+
+  // Standard normal deviate, Marsaglia polar method. Each accepted pair gives
+  // two deviates; the second is kept for the next call.
+  double gaussian() {
+    if (has_spare_) {
+      has_spare_ = false;
+      return spare_;
+    }
+    double u = 0.0;
+    double v = 0.0;
+    double s = 0.0;
+    do {
+      u = 2.0 * uniform() - 1.0;
+      v = 2.0 * uniform() - 1.0;
+      s = u * u + v * v;
+    } while (s >= 1.0 || s == 0.0);
+    const double f = core::dm::sqrt(-2.0 * core::dm::log(s) / s);
+    spare_ = v * f;
+    has_spare_ = true;
+    return u * f;
+  }
+
+  double gaussian(double sigma) { return sigma * gaussian(); }
+
+  const std::uint64_t* state() const { return s_; }
+
+ private:
+  static constexpr std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+
+  std::uint64_t s_[4] = {};
+  bool has_spare_ = false;
+  double spare_ = 0.0;
+};
+
+// A generator for one stream of one run.
+inline Xoshiro256pp make_stream(std::uint64_t campaign, std::uint64_t run, Stream stream) {
+  return Xoshiro256pp(derive_seed(campaign, run, stream));
+}
+
+}  // namespace qfusion::sim

@@ -1,0 +1,113 @@
+// One scenario run through core::Engine, side by side with a classical-only
+// navigation (core::Nav1D on the raw a_c), scored against the truth.
+//
+// Error metric, per quantity (specific force a, velocity v, position p) and
+// per checkpoint time t (relative to the run start):
+//   rms(t)  = sqrt( mean of e_k^2 over the classical samples with 0 < t_k <= t )
+//   at(t)   = e at the first classical sample at or after t
+// with e = estimate - truth, for the classical-only solution and the fused
+// engine output alike.
+//
+// Fringe scoring: the scenario knows, for every shot, the true (s, n) of the
+// measured signal (the inverse candidate nearest the true a_eff, see
+// ShotTruth). An accepted shot whose (branch, fringe) differs from it is a
+// wrong fringe; a wrong fringe on the right branch is a full-cycle slip (its
+// a_q is off by a whole number of fringe periods).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "qfusion/core/config.hpp"
+#include "qfusion/core/counters.hpp"
+#include "qfusion/hal/events.hpp"
+#include "qfusion/sim/scenario.hpp"
+
+namespace qfusion::sim {
+
+enum Quantity : int { kAccel = 0, kVelocity = 1, kPosition = 2, kQuantities = 3 };
+
+struct ErrorAtTime {
+  double rms = 0.0;
+  double at = 0.0;
+  std::uint64_t samples = 0;
+};
+
+struct CheckpointErrors {
+  double t_s = 0.0;
+  bool reached = false;
+  ErrorAtTime classical[kQuantities]{};
+  ErrorAtTime fused[kQuantities]{};
+};
+
+// How one shot's decision compares with the truth.
+struct ShotVerdict {
+  bool has_truth = false;
+  bool wrong = false;         // accepted with (s, n) != the truth's
+  bool wrong_branch = false;  // ... and s differs
+  bool slip = false;          // ... with the right s: a full-cycle slip
+  std::int32_t dn = 0;        // chosen n - true n (on the reference channel)
+  int ref_channel = 0;        // the channel the engine's (s, n) is compared on
+  double a_error = 0.0;       // a_quantum - a_eff (accepted shots)
+};
+
+// The reference channel is the lowest one in the status's channel_mask.
+ShotVerdict judge_shot(const hal::ShotStatus& st, const ShotTruth& truth);
+
+struct FringeSummary {
+  std::uint64_t shots = 0;
+  std::uint64_t decisions[static_cast<int>(hal::ShotDecision::kCount)] = {};
+  std::uint64_t accepted = 0;
+  std::uint64_t wrong = 0;
+  std::uint64_t wrong_branch = 0;
+  std::uint64_t slips = 0;
+  std::uint64_t no_truth = 0;            // statuses whose shot truth was not found
+  double max_abs_a_error = 0.0;          // over accepted shots, |a_q - a_eff|
+  double rms_a_error_right = 0.0;        // over accepted right-fringe shots
+};
+
+// Per-sample and per-shot records for observers (CSV writers, tests).
+struct SampleRecord {
+  const ClassicalTruth* truth = nullptr;
+  double classical_v = 0.0;
+  double classical_p = 0.0;
+  const hal::FusedOutput* fused = nullptr;
+};
+
+struct ShotRecord {
+  const hal::ShotStatus* status = nullptr;
+  const ShotTruth* truth = nullptr;  // nullptr if not found
+  ShotVerdict verdict{};
+};
+
+class RunObserver {
+ public:
+  virtual ~RunObserver() = default;
+  virtual void on_sample(const SampleRecord&) {}
+  virtual void on_shot(const ShotRecord&) {}
+  // Called every few thousand events with the fraction of the run done.
+  virtual void on_progress(double /*fraction*/) {}
+};
+
+struct RunOptions {
+  std::vector<double> checkpoints_s = {10.0, 100.0, 500.0, 1000.0};  // those beyond the run are skipped
+  RunObserver* observer = nullptr;
+};
+
+struct RunResult {
+  bool engine_configured = false;
+  std::vector<CheckpointErrors> checkpoints;
+  FringeSummary fringe{};
+  core::EngineCounters counters{};
+  std::uint64_t classical_samples = 0;
+  std::uint64_t fused_outputs = 0;
+  std::uint64_t fused_unmatched = 0;  // fused outputs whose classical truth was not found
+  double final_bias_estimate = 0.0;
+  double final_bias_truth = 0.0;
+};
+
+// Runs the whole scenario through an engine built from engine_cfg.
+RunResult run_scenario(const ScenarioConfig& scenario, const core::EngineConfig& engine_cfg,
+                       const RunOptions& options = {});
+
+}  // namespace qfusion::sim

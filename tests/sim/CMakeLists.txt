@@ -1,0 +1,9 @@
+qfusion_add_test(sim_unit_tests
+  SOURCES test_rng.cpp test_binomial.cpp test_truth.cpp test_sensors.cpp test_scenario.cpp
+  LIBS qfusion::sim
+  LABELS sim unit)
+
+qfusion_add_test(sim_end_to_end_tests
+  SOURCES test_end_to_end.cpp
+  LIBS qfusion::sim
+  LABELS sim integration)
