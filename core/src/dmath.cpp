@@ -28,11 +28,12 @@ constexpr double inv_factorial(int k) {
 }
 
 // asin series coefficients c_k = (2k)! / (4^k (k!)^2 (2k + 1)).
+constexpr int kAsinTerms = 40;
 struct AsinCoeffs {
-  double c[27];
+  double c[kAsinTerms];
   constexpr AsinCoeffs() : c{} {
     double binom = 1.0;  // (2k)! / (4^k (k!)^2)
-    for (int k = 0; k < 27; ++k) {
+    for (int k = 0; k < kAsinTerms; ++k) {
       if (k > 0) binom *= static_cast<double>(2 * k - 1) / static_cast<double>(2 * k);
       c[k] = binom / static_cast<double>(2 * k + 1);
     }
@@ -40,43 +41,60 @@ struct AsinCoeffs {
 };
 constexpr AsinCoeffs kAsin{};
 
-// asin on |z| <= 0.5 by its series: z + z^3 P(z^2). 26 terms reach 2e-19.
+// asin on |z| <= 0.6 by its series z + z^3 P(z^2); 40 terms reach 1e-18 there.
+// The direct range reaches past 0.5 so that pi/2 - 2 asin(sqrt((1 - x)/2))
+// is only used where it does not cancel.
+constexpr double kAsinDirect = 0.6;
 double asin_small(double z) {
   const double z2 = z * z;
-  double p = kAsin.c[26];
-  for (int k = 25; k >= 1; --k) p = p * z2 + kAsin.c[k];
+  double p = kAsin.c[kAsinTerms - 1];
+  for (int k = kAsinTerms - 2; k >= 1; --k) p = p * z2 + kAsin.c[k];
   return z + z * z2 * p;
 }
 
-// sin and cos on |r| <= pi/4 (Taylor to r^19 / r^20: truncation < 1e-19).
-double sin_poly(double r) {
-  const double r2 = r * r;
+// sin and cos of y0 + y1 (|y0| <= ~pi/4, |y1| <= ulp(y0)): Taylor to r^19 /
+// r^20 (truncation < 1e-19), y1 entering to first order.
+double sin_poly(double y0, double y1) {
+  const double r2 = y0 * y0;
   double p = -inv_factorial(19);
   for (int k = 17; k >= 3; k -= 2) p = p * r2 + ((k / 2) % 2 ? -inv_factorial(k) : inv_factorial(k));
-  return r + r * r2 * p;
+  return y0 + (y0 * r2 * p + y1 * (1.0 - 0.5 * r2));
 }
 
-double cos_poly(double r) {
-  const double r2 = r * r;
+double cos_poly(double y0, double y1) {
+  const double r2 = y0 * y0;
   double p = inv_factorial(20);
   for (int k = 18; k >= 4; k -= 2) p = p * r2 + ((k / 2) % 2 ? -inv_factorial(k) : inv_factorial(k));
   // 1 - r^2/2 + r^4 p(r^2), with the large terms added last.
   const double hr2 = 0.5 * r2;
   const double w = 1.0 - hr2;
-  return w + (((1.0 - w) - hr2) + r2 * r2 * p);
+  return w + ((((1.0 - w) - hr2) + r2 * r2 * p) - y0 * y1);
 }
 
-// pi/2 split in three 33-bit parts (fdlibm): n * part is exact for |n| < 2^20.
+// pi/2 in three 33-bit parts and their tails (fdlibm's __ieee754_rem_pio2):
+// n * part is exact for |n| < 2^20, and each step carries its rounding error.
 constexpr double kPio2_1 = 1.57079632673412561417e+00;
 constexpr double kPio2_2 = 6.07710050630396597660e-11;
+constexpr double kPio2_2t = 2.02226624879595063154e-21;
 constexpr double kPio2_3 = 2.02226624871116645580e-21;
+constexpr double kPio2_3t = 8.47842766036889956997e-32;
 constexpr double kTwoOverPi = 6.36619772367581382433e-01;
 
-// x = n pi/2 + r with |r| <= ~pi/4; returns n mod 4.
-int reduce_half_pi(double x, double& r) {
-  const double n = round_half_away(x * kTwoOverPi);
-  r = ((x - n * kPio2_1) - n * kPio2_2) - n * kPio2_3;
-  const auto ni = static_cast<std::int64_t>(n);
+// x = n pi/2 + (y0 + y1) with |y0| <= ~pi/4 as a double-double; returns n mod 4.
+int reduce_half_pi(double x, double& y0, double& y1) {
+  const double fn = round_half_away(x * kTwoOverPi);
+  double r = x - fn * kPio2_1;  // exact
+  double t = r;
+  double w = fn * kPio2_2;
+  r = t - w;
+  w = fn * kPio2_2t - ((t - r) - w);
+  t = r;
+  w = fn * kPio2_3;
+  r = t - w;
+  w = fn * kPio2_3t - ((t - r) - w);
+  y0 = r - w;
+  y1 = (r - y0) - w;
+  const auto ni = static_cast<std::int64_t>(fn);
   return static_cast<int>(((ni % 4) + 4) % 4);
 }
 
@@ -128,31 +146,32 @@ double log(double x) {
 
 double sin(double x) {
   if (!is_finite(x)) return kNaN;
-  double r = 0.0;
-  switch (reduce_half_pi(x, r)) {
-    case 0: return sin_poly(r);
-    case 1: return cos_poly(r);
-    case 2: return -sin_poly(r);
-    default: return -cos_poly(r);
+  double y0 = 0.0, y1 = 0.0;
+  switch (reduce_half_pi(x, y0, y1)) {
+    case 0: return sin_poly(y0, y1);
+    case 1: return cos_poly(y0, y1);
+    case 2: return -sin_poly(y0, y1);
+    default: return -cos_poly(y0, y1);
   }
 }
 
 double cos(double x) {
   if (!is_finite(x)) return kNaN;
-  double r = 0.0;
-  switch (reduce_half_pi(x, r)) {
-    case 0: return cos_poly(r);
-    case 1: return -sin_poly(r);
-    case 2: return -cos_poly(r);
-    default: return sin_poly(r);
+  double y0 = 0.0, y1 = 0.0;
+  switch (reduce_half_pi(x, y0, y1)) {
+    case 0: return cos_poly(y0, y1);
+    case 1: return -sin_poly(y0, y1);
+    case 2: return -cos_poly(y0, y1);
+    default: return sin_poly(y0, y1);
   }
 }
 
 double asin(double x) {
   if (x != x || x > 1.0 || x < -1.0) return kNaN;
   const double ax = x < 0.0 ? -x : x;
-  if (ax <= 0.5) return asin_small(x);
+  if (ax <= kAsinDirect) return asin_small(x);
   // asin(x) = pi/2 - 2 asin(sqrt((1 - x)/2)); 1 - ax is exact for ax >= 0.5.
+  // Here 2 asin(z) <= 0.93 and the result >= 0.64: no cancellation.
   constexpr double kPio2Hi = 1.57079632679489655800e+00;
   constexpr double kPio2Lo = 6.12323399573676603587e-17;
   const double z = sqrt(0.5 * (1.0 - ax));

@@ -284,9 +284,11 @@ Engine::Prior Engine::make_prior(TimeNs t0) {
 
 Resolution Engine::resolve_channel(const PendingShot& p, int ch, const Prior& prior) const {
   const hal::ShotReadout& rd = p.readouts[ch];
-  // An atom number below one is atom loss; a signal far outside [-1, 1] is
-  // not a fringe reading. Neither may reach the resolver.
-  if (!dm::is_finite(rd.signal) || !dm::is_finite(rd.atoms) || rd.atoms < 1.0 ||
+  // atoms == 0 means "not reported" (the nominal N is used); a negative or
+  // fractional atom number, or a signal far outside [-1, 1], is not a fringe
+  // reading and may not reach the resolver.
+  const bool atoms_ok = rd.atoms == 0.0 || rd.atoms >= 1.0;
+  if (!dm::is_finite(rd.signal) || !dm::is_finite(rd.atoms) || !atoms_ok ||
       abs_d(rd.signal) > 1.5) {
     Resolution bad;
     bad.decision = ShotDecision::RejectedBadReadout;

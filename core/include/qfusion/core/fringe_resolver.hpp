@@ -37,7 +37,7 @@ class FringeResolver {
   FringeResolver(const AtomModel& model, Mode mode, const QuantumNoiseConfig& noise,
                  const ResolverConfig& cfg, double atoms_nominal);
 
-  // signal: normalised S/N; atoms: N of the shot (<= 0 uses the nominal).
+  // signal: normalised S/N; atoms: N of the shot (0 = not reported: the nominal).
   Resolution resolve(double signal, double atoms, double a_prior, double prior_var) const;
 
   // Variance of the unwrapped a_q for a shot at this signal (m/s^2)^2.
