@@ -11,10 +11,8 @@ add_library(qfusion_sim STATIC
 add_library(qfusion::sim ALIAS qfusion_sim)
 target_include_directories(qfusion_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(qfusion_sim PUBLIC qfusion::core PRIVATE qfusion::warnings)
-# Same bits on every architecture (no fused multiply-add), like the core.
-target_compile_options(qfusion_sim PRIVATE -ffp-contract=off)
+# -ffp-contract=off comes from the top level: same bits on every architecture.
 
 find_package(CLI11 CONFIG REQUIRED)
 add_executable(qfusion-sim app/main.cpp app/report.cpp app/csv_writer.cpp)
 target_link_libraries(qfusion-sim PRIVATE qfusion::sim CLI11::CLI11 qfusion::warnings)
-target_compile_options(qfusion-sim PRIVATE -ffp-contract=off)

@@ -12,14 +12,17 @@ namespace qfusion::sim {
 
 namespace dm = core::dm;
 
-ShotVerdict judge_shot(const hal::ShotStatus& st, const ShotTruth& truth) {
+ShotVerdict judge_shot(const hal::ShotStatus& st, const ShotTruth& truth, int ref_channel) {
   ShotVerdict v{};
   v.has_truth = true;
-  int ref = 0;
-  for (int c = 0; c < core::kMaxChannels; ++c) {
-    if ((st.channel_mask >> c) & 1u) {
-      ref = c;
-      break;
+  int ref = ref_channel;
+  if (ref < 0) {
+    ref = 0;
+    for (int c = 0; c < core::kMaxChannels; ++c) {
+      if ((st.channel_mask >> c) & 1u) {
+        ref = c;
+        break;
+      }
     }
   }
   if (ref >= truth.channels) ref = 0;
@@ -130,7 +133,7 @@ class Runner final : public hal::OutputSink {
     if (rec.truth == nullptr) {
       ++f.no_truth;
     } else {
-      rec.verdict = judge_shot(st, *rec.truth);
+      rec.verdict = judge_shot(st, *rec.truth, reference_channel(st, *rec.truth));
       if (st.decision == hal::ShotDecision::Accepted) {
         const ShotVerdict& v = rec.verdict;
         if (v.wrong) ++f.wrong;
@@ -155,6 +158,16 @@ class Runner final : public hal::OutputSink {
     bool valid = false;
   };
   static constexpr std::size_t kRing = 512;  // power of two: seq % kRing survives seq wrap-around
+
+  // The channel whose (s, n) the engine reports (see judge_shot).
+  int reference_channel(const hal::ShotStatus& st, const ShotTruth& truth) const {
+    const unsigned both = (1u << core::kMaxChannels) - 1u;
+    if (truth.channels < 2 || (st.channel_mask & both) != both) return -1;
+    const double atoms = sc_.config().atom.atom.atoms_nominal;
+    const double v0 = engine_.resolver(0).measurement_variance(truth.ch[0].signal, atoms);
+    const double v1 = engine_.resolver(1).measurement_variance(truth.ch[1].signal, atoms);
+    return v0 <= v1 ? 0 : 1;
+  }
 
   void record_checkpoint() {
     CheckpointErrors& ce = res_.checkpoints[next_cp_++];

@@ -51,8 +51,12 @@ struct ShotVerdict {
   double a_error = 0.0;       // a_quantum - a_eff (accepted shots)
 };
 
-// The reference channel is the lowest one in the status's channel_mask.
-ShotVerdict judge_shot(const hal::ShotStatus& st, const ShotTruth& truth);
+// ref_channel: the channel whose (s, n) the status reports. With one bit in
+// channel_mask it is that channel; with both (weighted fusion) the engine
+// reports the (s, n) of the channel with the smaller measurement variance
+// (ties: channel 0), which the runner finds with the engine's own
+// FringeResolver::measurement_variance. -1: the lowest channel in the mask.
+ShotVerdict judge_shot(const hal::ShotStatus& st, const ShotTruth& truth, int ref_channel = -1);
 
 struct FringeSummary {
   std::uint64_t shots = 0;
