@@ -100,6 +100,12 @@ class AppObserver final : public sim::RunObserver {
   Progress& progress_;
 };
 
+std::string fmt_value(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
 int usage_error(const std::string& what) {
   std::fprintf(stderr, "qfusion-sim run: %s\n", what.c_str());
   return kExitUsage;
@@ -125,7 +131,7 @@ int cmd_run(const RunArgs& a) {
   const sim::ScenarioError se = sim::validate(sc);
   if (!se.ok) {
     return usage_error(std::string("invalid scenario: ") + se.field + " must be " + se.rule + " (got " +
-                       std::to_string(se.value) + ")");
+                       fmt_value(se.value) + ")");
   }
 
   core::EngineConfig base = a.mode == "paper" ? core::paper_config() : core::EngineConfig{};
@@ -135,7 +141,7 @@ int cmd_run(const RunArgs& a) {
   const core::ConfigError ce = core::validate(ec);
   if (!ce.ok) {
     return usage_error(std::string("invalid engine configuration: ") + ce.field + " must be " + ce.rule +
-                       " (got " + std::to_string(ce.value) + ")");
+                       " (got " + fmt_value(ce.value) + ")");
   }
 
   std::unique_ptr<sim::app::CsvObserver> csv;
@@ -149,7 +155,7 @@ int cmd_run(const RunArgs& a) {
 
   if (!a.quiet) sim::app::print_header(stdout, sc, ec);
   std::fflush(stdout);
-  Progress progress(!a.quiet && (a.progress || isatty(STDERR_FILENO) != 0));
+  Progress progress(a.progress || (!a.quiet && isatty(STDERR_FILENO) != 0));
   AppObserver obs(csv.get(), progress);
   sim::RunOptions opt{};
   opt.observer = &obs;
@@ -211,7 +217,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1} << 40))
       ->needs(csv)
       ->capture_default_str();
-  run->add_flag("--quiet", a.quiet, "Print nothing on success (errors still go to stderr)");
+  run->add_flag("--quiet", a.quiet, "Print nothing on success (errors still go to stderr; --progress still shows)");
   run->add_flag("--progress", a.progress, "Show progress on stderr even when it is not a terminal");
 
   try {
