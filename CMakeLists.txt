@@ -23,6 +23,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 add_subdirectory(hal)
 add_subdirectory(core)
 add_subdirectory(sim)
+add_subdirectory(platform)
 
 if(QFUSION_BUILD_TESTS)
   enable_testing()

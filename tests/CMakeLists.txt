@@ -20,6 +20,11 @@ endfunction()
 
 add_subdirectory(core)
 add_subdirectory(sim)
+foreach(part platform hil)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
+    add_subdirectory(${part})
+  endif()
+endforeach()
 
 if(QFUSION_BUILD_BENCH)
   add_subdirectory(bench)
