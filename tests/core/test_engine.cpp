@@ -197,8 +197,9 @@ TEST_CASE("engine counts readouts without trigger, duplicates, late and bad-chan
 
 TEST_CASE("engine refuses bad readouts and uses the nominal N when a readout carries none", "[engine]") {
   // config.hpp: atoms_nominal is the "N used when a readout carries none";
-  // fringe_resolver.hpp: atoms <= 0 uses the nominal. docs/method.md: a shot
-  // with a non-finite signal or |S/N| > 1.5 is bad-readout.
+  // fringe_resolver.hpp: atoms 0 = not reported, the nominal. docs/method.md:
+  // a non-finite signal, |S/N| > 1.5, or a negative, fractional or non-finite
+  // atom number is bad-readout.
   const GenConfig g = clean_gen(10.0, 118);
   const Generated gen = generate(g);
   std::vector<hal::InputEvent> ev = gen.events;
@@ -207,10 +208,12 @@ TEST_CASE("engine refuses bad readouts and uses the nominal N when a readout car
   ev[find_readout(ev, gen.shots[4].seq)].readout.signal = -kInf;
   ev[find_readout(ev, gen.shots[5].seq)].readout.atoms = kNaN;
   ev[find_readout(ev, gen.shots[6].seq)].readout.atoms = 0.0;  // carries no atom number
+  ev[find_readout(ev, gen.shots[7].seq)].readout.atoms = -5.0;
+  ev[find_readout(ev, gen.shots[8].seq)].readout.atoms = 0.5;  // fractional
   Run run{EngineConfig{}};
   run.feed(ev);
   run.eng.flush();
-  for (int k : {2, 3, 4, 5}) {
+  for (int k : {2, 3, 4, 5, 7, 8}) {
     const hal::ShotStatus* s = run.shot(gen.shots[static_cast<std::size_t>(k)].seq);
     REQUIRE(s != nullptr);
     INFO("shot " << k);
@@ -223,6 +226,25 @@ TEST_CASE("engine refuses bad readouts and uses the nominal N when a readout car
   CHECK(s6->a_quantum_sigma == Approx(g.quantum_accel_sigma).epsilon(1e-9));  // nominal N = 1e4
   CHECK(run.eng.counters().readouts_matched == gen.shots.size());
   for (const hal::FusedOutput& o : run.sink.fused) REQUIRE(all_finite(o));
+}
+
+TEST_CASE("engine drops a readout that arrives before its shot window ended", "[engine]") {
+  // docs/method.md: counted as readouts_no_trigger; the shot then times out.
+  const GenConfig g = clean_gen(6.0, 119);
+  const Generated gen = generate(g);
+  std::vector<hal::InputEvent> ev = gen.events;
+  const ShotTruth& st = gen.shots[2];
+  const std::size_t i = find_readout(ev, st.seq);
+  hal::InputEvent early = ev[i];
+  ev.erase(ev.begin() + static_cast<std::ptrdiff_t>(i));
+  early.readout.t_rx = st.t + 1'000'000;  // inside [t, t + 2T]
+  Run run{EngineConfig{}};
+  run.feed(merged(ev, {early}));
+  run.eng.flush();
+  CHECK(run.eng.counters().readouts_no_trigger == 1);
+  REQUIRE(run.shot(st.seq) != nullptr);
+  CHECK(run.shot(st.seq)->decision == ShotDecision::MissingReadout);
+  check_sums(run.eng.counters());
 }
 
 TEST_CASE("engine counts a readout later than max latency while its shot is still open", "[engine]") {
