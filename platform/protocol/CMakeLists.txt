@@ -1,0 +1,11 @@
+# The wire protocol: CAN frame codec, candump and GPIO edge logs, the event
+# assembler shared by qfusiond and qfusion-replay, scenario recording.
+add_library(qfusion_protocol STATIC
+  src/can_codec.cpp
+  src/candump.cpp
+  src/gpio_log.cpp
+  src/event_assembler.cpp
+)
+add_library(qfusion::protocol ALIAS qfusion_protocol)
+target_include_directories(qfusion_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(qfusion_protocol PUBLIC qfusion::core PRIVATE qfusion::warnings)
