@@ -1,15 +1,128 @@
+// Ordering and processing of received frames and GPIO edges (see the header).
 #include "qfusion/protocol/event_assembler.hpp"
 
+#include <limits>
+
 namespace qfusion::protocol {
-// skeleton: implementation follows
-hal::TimeNs quantise_can_time(hal::TimeNs t) { return t; }
+
+hal::TimeNs quantise_can_time(hal::TimeNs t) {
+  hal::TimeNs r = t % kCanTimeQuantumNs;
+  if (r < 0) r += kCanTimeQuantumNs;
+  return t - r;
+}
+
+int order_rank(const FrameIds& ids, bool is_edge, const CanFrame& f) {
+  if (is_edge) return 1;
+  return f.id == ids.classical ? 0 : 2;
+}
+
 EventAssembler::EventAssembler(const FrameIds& ids) : ids_(ids), decoder_(ids) {}
-bool EventAssembler::push_frame(const CanFrame&, hal::TimeNs, hal::TimeSource) { return false; }
-bool EventAssembler::push_edge(const GpioEdge&) { return false; }
-bool EventAssembler::pop(hal::TimeNs, AssembledItem&) { return false; }
-bool EventAssembler::pop_all(AssembledItem&) { return false; }
-AssembledItem EventAssembler::process_frame(const CanFrame&, hal::TimeNs, hal::TimeSource) { return {}; }
-AssembledItem EventAssembler::process_edge(const GpioEdge&) { return {}; }
-bool EventAssembler::insert(const Slot&) { return false; }
-bool EventAssembler::before(const Slot&, const Slot&) { return false; }
+
+bool EventAssembler::before(const Slot& a, const Slot& b) {
+  if (a.t != b.t) return a.t < b.t;
+  if (a.rank != b.rank) return a.rank < b.rank;
+  return a.arrival < b.arrival;
+}
+
+bool EventAssembler::insert(const Slot& s) {
+  if (count_ >= kCapacity) {
+    ++overflows_;
+    return false;
+  }
+  std::size_t i = count_++;
+  heap_[i] = s;
+  while (i > 0) {
+    const std::size_t p = (i - 1) / 2;
+    if (!before(heap_[i], heap_[p])) break;
+    const Slot tmp = heap_[i];
+    heap_[i] = heap_[p];
+    heap_[p] = tmp;
+    i = p;
+  }
+  return true;
+}
+
+bool EventAssembler::push_frame(const CanFrame& f, hal::TimeNs t, hal::TimeSource src) {
+  Slot s{};
+  s.is_edge = false;
+  s.t = quantise_can_time(t);
+  s.src = src;
+  s.frame = f;
+  s.rank = static_cast<std::uint8_t>(order_rank(ids_, false, f));
+  s.arrival = arrival_;
+  if (!insert(s)) return false;
+  ++arrival_;
+  return true;
+}
+
+bool EventAssembler::push_edge(const GpioEdge& e) {
+  Slot s{};
+  s.is_edge = true;
+  s.t = e.t;
+  s.src = e.src;
+  s.edge = e;
+  s.rank = 1;
+  s.arrival = arrival_;
+  if (!insert(s)) return false;
+  ++arrival_;
+  return true;
+}
+
+bool EventAssembler::pop(hal::TimeNs watermark, AssembledItem& out) {
+  if (count_ == 0 || heap_[0].t > watermark) return false;
+  const Slot top = heap_[0];
+  heap_[0] = heap_[--count_];
+  std::size_t i = 0;
+  for (;;) {
+    const std::size_t l = 2 * i + 1;
+    const std::size_t r = l + 1;
+    std::size_t m = i;
+    if (l < count_ && before(heap_[l], heap_[m])) m = l;
+    if (r < count_ && before(heap_[r], heap_[m])) m = r;
+    if (m == i) break;
+    const Slot tmp = heap_[i];
+    heap_[i] = heap_[m];
+    heap_[m] = tmp;
+    i = m;
+  }
+  out = top.is_edge ? process_edge(top.edge) : process_frame(top.frame, top.t, top.src);
+  return true;
+}
+
+bool EventAssembler::pop_all(AssembledItem& out) { return pop(std::numeric_limits<hal::TimeNs>::max(), out); }
+
+AssembledItem EventAssembler::process_frame(const CanFrame& f, hal::TimeNs t, hal::TimeSource src) {
+  AssembledItem item{};
+  item.kind = AssembledItem::Kind::Frame;
+  item.t = quantise_can_time(t);
+  item.src = src;
+  item.frame = f;
+  const std::uint32_t latest = next_trigger_seq_ > 0 ? next_trigger_seq_ - 1u : 0u;
+  item.reject = decoder_.decode(f, item.t, src, latest, item.event);
+  item.has_event = item.reject == Reject::None;
+  ++frames_processed_;
+  return item;
+}
+
+AssembledItem EventAssembler::process_edge(const GpioEdge& e) {
+  AssembledItem item{};
+  item.kind = AssembledItem::Kind::Edge;
+  item.t = e.t;
+  item.src = e.src;
+  item.edge = e;
+  item.edge.has_frames_before = true;
+  item.edge.frames_before = frames_processed_;
+  if (e.type == EdgeType::Rising) {
+    item.edge.seq = next_trigger_seq_++;
+    item.has_event = true;
+    item.event.kind = hal::InputEvent::Kind::Trigger;
+    item.event.trigger.t = e.t;
+    item.event.trigger.seq = item.edge.seq;
+    item.event.trigger.time_source = e.src;
+  } else {
+    item.edge.seq = next_trigger_seq_ > 0 ? next_trigger_seq_ - 1u : 0u;
+  }
+  return item;
+}
+
 }  // namespace qfusion::protocol

@@ -1,12 +1,166 @@
+// GPIO edge log reader / writer (format in gpio_log.hpp).
 #include "qfusion/protocol/gpio_log.hpp"
 
+#include <cstdio>
+#include <cstring>
+#include <fstream>
 #include <istream>
 
 namespace qfusion::protocol {
-// skeleton: implementation follows
-void set_chip(GpioEdge&, const char*) {}
-int format_edge_line(char*, std::size_t, const GpioEdge&) { return -1; }
-EdgeParseResult parse_edge_line(std::string_view, GpioEdge&) { return {}; }
-EdgeLog read_edge_log(std::istream&) { return {}; }
-bool read_edge_log_file(const std::string&, EdgeLog&, std::string&) { return false; }
+namespace {
+
+bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
+
+std::string_view next_token(std::string_view& s) {
+  while (!s.empty() && is_space(s.front())) s.remove_prefix(1);
+  std::size_t i = 0;
+  while (i < s.size() && !is_space(s[i])) ++i;
+  std::string_view tok = s.substr(0, i);
+  s.remove_prefix(i);
+  return tok;
+}
+
+std::string printable(std::string_view s) {
+  std::string out;
+  for (char c : s.substr(0, 40)) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u >= 0x20 && u < 0x7F) {
+      out.push_back(c);
+    } else {
+      char b[8];
+      std::snprintf(b, sizeof b, "\\x%02X", u);
+      out += b;
+    }
+  }
+  if (s.size() > 40) out += "...";
+  return out;
+}
+
+// Unsigned decimal up to `max`.
+bool parse_u64(std::string_view tok, std::uint64_t max, std::uint64_t& v) {
+  if (tok.empty() || tok.size() > 20) return false;
+  std::uint64_t x = 0;
+  for (char c : tok) {
+    if (c < '0' || c > '9') return false;
+    const auto d = static_cast<std::uint64_t>(c - '0');
+    if (x > (max - d) / 10) return false;
+    x = x * 10 + d;
+  }
+  v = x;
+  return true;
+}
+
+EdgeParseResult fail(std::string msg) {
+  EdgeParseResult r;
+  r.error = std::move(msg);
+  return r;
+}
+
+}  // namespace
+
+void set_chip(GpioEdge& e, const char* chip) {
+  std::size_t n = chip != nullptr ? std::strlen(chip) : 0;
+  if (n >= sizeof e.chip) n = sizeof e.chip - 1;
+  if (n > 0) std::memcpy(e.chip, chip, n);
+  e.chip[n] = '\0';
+}
+
+int format_edge_line(char* buf, std::size_t n, const GpioEdge& e) {
+  if (buf == nullptr || n == 0 || e.t < 0) return -1;
+  const char* chip = e.chip[0] != '\0' ? e.chip : "-";
+  const char* type = e.type == EdgeType::Rising ? "rising" : "falling";
+  int len = 0;
+  if (e.has_frames_before) {
+    len = std::snprintf(buf, n, "%lld %s %u %s %u %llu\n", static_cast<long long>(e.t), chip, e.line, type, e.seq,
+                        static_cast<unsigned long long>(e.frames_before));
+  } else {
+    len = std::snprintf(buf, n, "%lld %s %u %s %u\n", static_cast<long long>(e.t), chip, e.line, type, e.seq);
+  }
+  if (len < 0 || static_cast<std::size_t>(len) >= n) return -1;
+  return len;
+}
+
+EdgeParseResult parse_edge_line(std::string_view line, GpioEdge& out) {
+  std::string_view rest = line;
+  const std::string_view t_tok = next_token(rest);
+  if (t_tok.empty() || t_tok.front() == '#') {
+    EdgeParseResult r;
+    r.skip = true;
+    return r;
+  }
+  GpioEdge e{};
+  std::uint64_t v = 0;
+  if (!parse_u64(t_tok, static_cast<std::uint64_t>(INT64_MAX), v)) {
+    return fail("t_mono_ns must be a non-negative decimal integer (ns), got '" + printable(t_tok) + "'");
+  }
+  e.t = static_cast<hal::TimeNs>(v);
+  const std::string_view chip = next_token(rest);
+  if (chip.empty()) return fail("missing chip");
+  if (chip.size() >= sizeof e.chip) return fail("chip name longer than 31 characters");
+  for (char c : chip) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x21 || u > 0x7E) return fail("chip name has a non-printable character");
+  }
+  std::memcpy(e.chip, chip.data(), chip.size());
+  const std::string_view line_tok = next_token(rest);
+  if (!parse_u64(line_tok, 0xFFFFFFFFu, v)) {
+    return fail("line must be a decimal line offset, got '" + printable(line_tok) + "'");
+  }
+  e.line = static_cast<std::uint32_t>(v);
+  const std::string_view type = next_token(rest);
+  if (type == "rising") {
+    e.type = EdgeType::Rising;
+  } else if (type == "falling") {
+    e.type = EdgeType::Falling;
+  } else {
+    return fail("edge must be 'rising' or 'falling', got '" + printable(type) + "'");
+  }
+  const std::string_view seq_tok = next_token(rest);
+  if (!parse_u64(seq_tok, 0xFFFFFFFFu, v)) {
+    return fail("seq must be a decimal integer below 2^32, got '" + printable(seq_tok) + "'");
+  }
+  e.seq = static_cast<std::uint32_t>(v);
+  const std::string_view fb = next_token(rest);
+  if (!fb.empty()) {
+    if (!parse_u64(fb, UINT64_MAX, v)) {
+      return fail("frames_before must be a decimal integer, got '" + printable(fb) + "'");
+    }
+    e.has_frames_before = true;
+    e.frames_before = v;
+  }
+  const std::string_view extra = next_token(rest);
+  if (!extra.empty()) return fail("unexpected text after the last field: '" + printable(extra) + "'");
+  out = e;
+  EdgeParseResult r;
+  r.ok = true;
+  return r;
+}
+
+EdgeLog read_edge_log(std::istream& in) {
+  EdgeLog log;
+  std::string line;
+  std::size_t n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    GpioEdge e;
+    const EdgeParseResult r = parse_edge_line(line, e);
+    if (r.ok) {
+      log.edges.push_back(e);
+    } else if (!r.skip) {
+      log.errors.push_back("line " + std::to_string(n) + ": " + r.error);
+    }
+  }
+  return log;
+}
+
+bool read_edge_log_file(const std::string& path, EdgeLog& out, std::string& error) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    error = "cannot open GPIO edge log '" + path + "'";
+    return false;
+  }
+  out = read_edge_log(in);
+  return true;
+}
+
 }  // namespace qfusion::protocol

@@ -29,7 +29,7 @@
 //                             (hal::classical_status), bits 3-7 reserved
 //     byte  7    CRC
 //   Atom readout, id FrameIds::readout[ch] (defaults 0x110 channel 0, 0x111 channel 1):
-//     bytes 0-2  Signal       int24  LSB 2^-22 (normalised S/N), range [-2, 2 - 2^-22];
+//     bytes 0-2  Signal       int24  LSB 2^-22 (normalised S/N), range +-(2 - 2^-22);
 //                                    0x800000 = not available
 //     bytes 3-4  Atoms        uint16 LSB 1 atom, saturating at 65535 (= ">= 65535");
 //                                    0 = not reported (the engine uses atoms_nominal)

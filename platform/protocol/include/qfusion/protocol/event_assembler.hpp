@@ -40,6 +40,9 @@ inline constexpr hal::TimeNs kCanTimeQuantumNs = 1000;  // candump: microseconds
 // Floors t to the candump resolution.
 hal::TimeNs quantise_can_time(hal::TimeNs t);
 
+// Tie rank at equal times: classical frames 0, edges 1, other frames 2.
+int order_rank(const FrameIds& ids, bool is_edge, const CanFrame& f);
+
 struct AssembledItem {
   enum class Kind : std::uint8_t { Frame, Edge };
   Kind kind = Kind::Frame;
