@@ -83,7 +83,7 @@ void CsvObserver::on_sample(const SampleRecord& rec) {
   const ClassicalTruth& t = *rec.truth;
   const hal::FusedOutput& f = *rec.fused;
   auto& w = series_;
-  w.put(static_cast<double>(t.t - t_start_) * 1e-9);
+  w.put(static_cast<double>(t.t - t_start_) / 1e9);
   w.put(',');
   w.put(t.a);
   w.put(',');
@@ -116,7 +116,7 @@ void CsvObserver::on_sample(const SampleRecord& rec) {
 void CsvObserver::on_shot(const ShotRecord& rec) {
   const hal::ShotStatus& s = *rec.status;
   auto& w = shots_;
-  w.put(static_cast<double>(s.t_trigger - t_start_) * 1e-9);
+  w.put(static_cast<double>(s.t_trigger - t_start_) / 1e9);
   w.put(',');
   w.put(static_cast<unsigned>(s.seq));
   w.put(',');

@@ -55,7 +55,7 @@ TEST_CASE("same seed gives the same uniforms and Gaussians, reseed restarts", "[
   CHECK(same == 0);
 }
 
-TEST_CASE("uniform doubles: 53-bit grid in [0, 1), mean and variance", "[sim][rng]") {
+TEST_CASE("uniform doubles: 53-bit grid on the unit interval, mean and variance", "[sim][rng]") {
   Xoshiro256pp g(7);
   constexpr int n = 1'000'000;
   double sum = 0.0, sum2 = 0.0, mn = 1.0, mx = 0.0;

@@ -132,7 +132,7 @@ TEST_CASE("ties are broken classical, then trigger, then readout", "[sim][scenar
   CHECK(triples == 4);
 }
 
-TEST_CASE("same config gives the same events bit for bit; streams are independent", "[sim][scenario]") {
+TEST_CASE("same config gives the same events bit for bit, streams are independent", "[sim][scenario]") {
   ScenarioConfig cfg{};
   cfg.duration_s = 30.0;
   Scenario a(cfg), b(cfg);
@@ -284,7 +284,7 @@ TEST_CASE("invalid scenario configurations name the field", "[sim][scenario]") {
   CHECK_THROWS_AS(Scenario(c), std::invalid_argument);
 }
 
-TEST_CASE("a custom truth profile drives the scenario; odd durations", "[sim][scenario]") {
+TEST_CASE("a custom truth profile drives the scenario, odd durations", "[sim][scenario]") {
   ScenarioConfig cfg{};
   cfg.duration_s = 10.0025;  // not a multiple of 5 ms
   cfg.t_start_ns = 3;
