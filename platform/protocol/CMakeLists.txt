@@ -5,6 +5,8 @@ add_library(qfusion_protocol STATIC
   src/candump.cpp
   src/gpio_log.cpp
   src/event_assembler.cpp
+  src/output_stage.cpp
+  src/recording.cpp
 )
 add_library(qfusion::protocol ALIAS qfusion_protocol)
 target_include_directories(qfusion_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

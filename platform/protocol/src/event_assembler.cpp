@@ -3,6 +3,8 @@
 
 #include <limits>
 
+#include "qfusion/core/dmath.hpp"
+
 namespace qfusion::protocol {
 
 hal::TimeNs quantise_can_time(hal::TimeNs t) {
@@ -16,7 +18,8 @@ int order_rank(const FrameIds& ids, bool is_edge, const CanFrame& f) {
   return f.id == ids.classical ? 0 : 2;
 }
 
-EventAssembler::EventAssembler(const FrameIds& ids) : ids_(ids), decoder_(ids) {}
+EventAssembler::EventAssembler(const FrameIds& ids, const TriggerConfig& trigger)
+    : ids_(ids), decoder_(ids), trig_(trigger), next_seq_(trigger.first_seq) {}
 
 bool EventAssembler::before(const Slot& a, const Slot& b) {
   if (a.t != b.t) return a.t < b.t;
@@ -97,7 +100,7 @@ AssembledItem EventAssembler::process_frame(const CanFrame& f, hal::TimeNs t, ha
   item.t = quantise_can_time(t);
   item.src = src;
   item.frame = f;
-  const std::uint32_t latest = next_trigger_seq_ > 0 ? next_trigger_seq_ - 1u : 0u;
+  const std::uint32_t latest = have_trigger_ ? last_seq_ : trig_.first_seq;
   item.reject = decoder_.decode(f, item.t, src, latest, item.event);
   item.has_event = item.reject == Reject::None;
   ++frames_processed_;
@@ -112,16 +115,50 @@ AssembledItem EventAssembler::process_edge(const GpioEdge& e) {
   item.edge = e;
   item.edge.has_frames_before = true;
   item.edge.frames_before = frames_processed_;
-  if (e.type == EdgeType::Rising) {
-    item.edge.seq = next_trigger_seq_++;
-    item.has_event = true;
-    item.event.kind = hal::InputEvent::Kind::Trigger;
-    item.event.trigger.t = e.t;
-    item.event.trigger.seq = item.edge.seq;
-    item.event.trigger.time_source = e.src;
-  } else {
-    item.edge.seq = next_trigger_seq_ > 0 ? next_trigger_seq_ - 1u : 0u;
+  if (e.type == EdgeType::Health) return item;  // not an edge: nothing to do
+  item.edge.seq = last_seq_;
+  if (e.type != EdgeType::Rising) {
+    ++trig_c_.falling;
+    item.verdict = EdgeVerdict::Ignored;
+    return item;
   }
+  ++trig_c_.edges;
+  if (have_trigger_) {
+    const hal::TimeNs gap = e.t - last_trigger_t_;
+    if (gap <= 0) {
+      ++trig_c_.backwards;
+      item.verdict = EdgeVerdict::Backwards;
+      return item;
+    }
+    if (gap < trig_.min_cycle_ns) {
+      ++trig_c_.glitches;
+      item.verdict = EdgeVerdict::Glitch;
+      return item;
+    }
+    if (trig_.cycle_ns > 0) {
+      const double cycles = static_cast<double>(gap) / static_cast<double>(trig_.cycle_ns);
+      if (cycles > trig_.missing_factor) {
+        const double r = core::dm::round_half_away(cycles);
+        const auto missed = r >= 4294967295.0 ? 0xFFFFFFFEu : static_cast<std::uint32_t>(r) - 1u;
+        if (missed > 0) {
+          trig_c_.missing += missed;
+          ++trig_c_.gap_events;
+          next_seq_ += missed;
+        }
+      }
+    }
+  }
+  have_trigger_ = true;
+  last_trigger_t_ = e.t;
+  last_seq_ = next_seq_++;
+  ++trig_c_.accepted;
+  item.edge.seq = last_seq_;
+  item.verdict = EdgeVerdict::Trigger;
+  item.has_event = true;
+  item.event.kind = hal::InputEvent::Kind::Trigger;
+  item.event.trigger.t = e.t;
+  item.event.trigger.seq = last_seq_;
+  item.event.trigger.time_source = e.src;
   return item;
 }
 

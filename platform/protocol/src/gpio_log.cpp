@@ -65,10 +65,20 @@ void set_chip(GpioEdge& e, const char* chip) {
   e.chip[n] = '\0';
 }
 
+GpioEdge health_record(hal::TimeNs t, std::uint16_t env_flags, std::uint64_t frames_before) {
+  GpioEdge e{};
+  e.t = t;
+  e.type = EdgeType::Health;
+  e.seq = env_flags;
+  e.has_frames_before = true;
+  e.frames_before = frames_before;
+  return e;
+}
+
 int format_edge_line(char* buf, std::size_t n, const GpioEdge& e) {
   if (buf == nullptr || n == 0 || e.t < 0) return -1;
   const char* chip = e.chip[0] != '\0' ? e.chip : "-";
-  const char* type = e.type == EdgeType::Rising ? "rising" : "falling";
+  const char* type = e.type == EdgeType::Rising ? "rising" : (e.type == EdgeType::Falling ? "falling" : "health");
   int len = 0;
   if (e.has_frames_before) {
     len = std::snprintf(buf, n, "%lld %s %u %s %u %llu\n", static_cast<long long>(e.t), chip, e.line, type, e.seq,
@@ -112,14 +122,17 @@ EdgeParseResult parse_edge_line(std::string_view line, GpioEdge& out) {
     e.type = EdgeType::Rising;
   } else if (type == "falling") {
     e.type = EdgeType::Falling;
+  } else if (type == "health") {
+    e.type = EdgeType::Health;
   } else {
-    return fail("edge must be 'rising' or 'falling', got '" + printable(type) + "'");
+    return fail("edge must be 'rising', 'falling' or 'health', got '" + printable(type) + "'");
   }
   const std::string_view seq_tok = next_token(rest);
   if (!parse_u64(seq_tok, 0xFFFFFFFFu, v)) {
     return fail("seq must be a decimal integer below 2^32, got '" + printable(seq_tok) + "'");
   }
   e.seq = static_cast<std::uint32_t>(v);
+  if (e.type == EdgeType::Health && v > 0xFFFFu) return fail("health flags must be below 65536");
   const std::string_view fb = next_token(rest);
   if (!fb.empty()) {
     if (!parse_u64(fb, UINT64_MAX, v)) {

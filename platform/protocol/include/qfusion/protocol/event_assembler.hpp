@@ -15,9 +15,23 @@
 //   2. Processing (process_frame / process_edge, called by pop, or directly by
 //      a replay that knows the recorded order): CAN times are floored to 1 us
 //      (the candump resolution, so the recording holds exactly what the engine
-//      saw), rising edges get the next trigger seq (0, 1, 2...), frames are
-//      decoded with the latest trigger seq. The result says what to record and
-//      what (if anything) to give the engine.
+//      saw); frames are decoded with the latest trigger seq; rising edges go
+//      through the trigger rule below. The result says what to record and what
+//      (if anything) to give the engine.
+//
+// Trigger rule (owned here so live and replay agree; from the Linux side's
+// TriggerTracker): every rising edge is one interferometer cycle, except
+//   glitch     closer than min_cycle_ns to the previous accepted edge (double
+//              trigger, ringing): counted, no seq, no event;
+//   backwards  not after the previous accepted edge: counted, no event;
+//   missing    a gap above missing_factor * cycle_ns: round(gap / cycle) - 1
+//              cycles were missed; counted, and the seq jumps by as many so the
+//              next trigger keeps the sensor's cycle numbering (its readout
+//              carries that number mod 2^8).
+// The first accepted edge gets seq first_seq (0). cycle_ns 0 disables the
+// missing rule, min_cycle_ns 0 the glitch rule. The seq a caller puts in
+// GpioEdge::seq is ignored (the edge log's seq column is what this computed).
+// Falling edges are recorded and ignored.
 //
 // Recording = every processed item, in processing order: frames to the
 // candump log (their floored monotonic time as the stamp), edges to the edge
@@ -43,6 +57,25 @@ hal::TimeNs quantise_can_time(hal::TimeNs t);
 // Tie rank at equal times: classical frames 0, edges 1, other frames 2.
 int order_rank(const FrameIds& ids, bool is_edge, const CanFrame& f);
 
+struct TriggerConfig {
+  std::int64_t cycle_ns = 0;        // nominal interferometer cycle; 0: no missing-trigger rule
+  std::int64_t min_cycle_ns = 0;    // closer edges are glitches; 0: no glitch rule
+  double missing_factor = 1.5;      // gap > factor * cycle: cycles missed
+  std::uint32_t first_seq = 0;      // seq of the first accepted edge
+};
+
+struct TriggerCounters {
+  std::uint64_t edges = 0;          // rising edges processed
+  std::uint64_t accepted = 0;       // became triggers
+  std::uint64_t glitches = 0;
+  std::uint64_t backwards = 0;
+  std::uint64_t missing = 0;        // cycles without an edge (seq advanced over them)
+  std::uint64_t gap_events = 0;     // gaps with at least one missing cycle
+  std::uint64_t falling = 0;        // falling edges (ignored)
+};
+
+enum class EdgeVerdict : std::uint8_t { Trigger, Glitch, Backwards, Ignored };
+
 struct AssembledItem {
   enum class Kind : std::uint8_t { Frame, Edge };
   Kind kind = Kind::Frame;
@@ -50,6 +83,7 @@ struct AssembledItem {
   hal::TimeSource src = hal::TimeSource::Kernel;
   CanFrame frame{};                           // Kind::Frame
   GpioEdge edge{};                            // Kind::Edge (seq and frames_before filled in)
+  EdgeVerdict verdict = EdgeVerdict::Ignored; // Kind::Edge
   Reject reject = Reject::None;               // Kind::Frame: decode result
   bool has_event = false;                     // feed `event` to the engine
   hal::InputEvent event{};
@@ -59,7 +93,7 @@ class EventAssembler {
  public:
   static constexpr std::size_t kCapacity = 512;
 
-  explicit EventAssembler(const FrameIds& ids);
+  explicit EventAssembler(const FrameIds& ids, const TriggerConfig& trigger = {});
 
   // Stage 1. False when the buffer is full (the item is not taken: pop first).
   bool push_frame(const CanFrame& f, hal::TimeNs t, hal::TimeSource src);
@@ -76,7 +110,10 @@ class EventAssembler {
   const Decoder& decoder() const { return decoder_; }
   const DecodeCounters& decode_counters() const { return decoder_.counters(); }
   std::uint64_t frames_processed() const { return frames_processed_; }
-  std::uint32_t triggers() const { return next_trigger_seq_; }  // rising edges processed
+  const TriggerCounters& trigger_counters() const { return trig_c_; }
+  const TriggerConfig& trigger_config() const { return trig_; }
+  bool have_trigger() const { return have_trigger_; }
+  std::uint32_t last_trigger_seq() const { return last_seq_; }
   std::uint64_t overflows() const { return overflows_; }          // pushes refused (buffer full)
 
  private:
@@ -98,8 +135,13 @@ class EventAssembler {
   std::size_t count_ = 0;
   std::uint64_t arrival_ = 0;
   std::uint64_t frames_processed_ = 0;
-  std::uint32_t next_trigger_seq_ = 0;
   std::uint64_t overflows_ = 0;
+  TriggerConfig trig_;
+  TriggerCounters trig_c_{};
+  bool have_trigger_ = false;
+  hal::TimeNs last_trigger_t_ = 0;
+  std::uint32_t last_seq_ = 0;
+  std::uint32_t next_seq_ = 0;
 };
 
 }  // namespace qfusion::protocol

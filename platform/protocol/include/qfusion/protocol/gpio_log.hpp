@@ -9,13 +9,21 @@
 //                  kernel's line-event stamp), decimal, >= 0
 //   chip           gpiochip name or label as configured (no whitespace, <= 31 chars)
 //   line           line offset (decimal) on that chip
-//   edge           "rising" or "falling"
+//   edge           "rising", "falling", or "health" (a health record, below)
 //   seq            trigger seq the daemon gave the edge (rising edges counted
-//                  from 0); falling edges repeat the seq of the last rising one
+//                  from 0, advanced over missed edges); falling edges repeat the
+//                  seq of the last rising one. Replay uses it (EventAssembler).
 //   frames_before  optional: number of CAN frames of the companion candump log
 //                  that the daemon processed before this edge. With it, replay
 //                  interleaves frames and edges exactly as the live run did;
 //                  without it, they are merged by time (EventAssembler rules).
+//
+// Health records: "<t_mono_ns> <chip> <line> health <flags> <frames_before>"
+// carry, in the seq column, the environment health flags (health_flags bits
+// the recording cannot derive: bus state, socket drops, clock, real-time,
+// log overflow, watchdog...) that the daemon put into one status set. The
+// daemon writes one per status set, in order; replay takes the n-th record
+// for the n-th set (OutputStage), so its status frames are bit-identical.
 //
 // Lines starting with '#' and blank lines are ignored. Fields are separated by
 // spaces or tabs.
@@ -32,11 +40,11 @@
 
 namespace qfusion::protocol {
 
-enum class EdgeType : std::uint8_t { Rising = 0, Falling = 1 };
+enum class EdgeType : std::uint8_t { Rising = 0, Falling = 1, Health = 2 };
 
 struct GpioEdge {
   hal::TimeNs t = 0;                 // CLOCK_MONOTONIC ns
-  std::uint32_t seq = 0;             // trigger seq (assigned by the EventAssembler)
+  std::uint32_t seq = 0;             // trigger seq (see EventAssembler::process_edge); Health: the flags
   std::uint32_t line = 0;            // line offset
   EdgeType type = EdgeType::Rising;
   hal::TimeSource src = hal::TimeSource::Kernel;
@@ -46,6 +54,9 @@ struct GpioEdge {
 };
 
 void set_chip(GpioEdge& e, const char* chip);
+
+// A health record for the edge log (type Health, seq = flags).
+GpioEdge health_record(hal::TimeNs t, std::uint16_t env_flags, std::uint64_t frames_before);
 
 // Writes one line (with '\n') into buf, NUL-terminated; returns its length
 // without the NUL, or -1 if it does not fit. Allocation-free.
