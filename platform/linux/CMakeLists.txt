@@ -1,0 +1,23 @@
+# The Linux backend (library qfusion_linux): SocketCAN, libgpiod v1 trigger
+# line, clock mapping, real-time set-up, the lock-free log queue and the
+# epoll loop of qfusiond. Linux only.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBGPIOD REQUIRED IMPORTED_TARGET libgpiod>=1.6)
+find_package(Threads REQUIRED)
+
+add_library(qfusion_linux STATIC
+  src/bus_state.cpp
+  src/can_socket.cpp
+  src/clock_map.cpp
+  src/gpio_trigger.cpp
+  src/live_loop.cpp
+  src/recorder.cpp
+  src/rt_setup.cpp
+  src/rx_meta.cpp
+  src/trigger_tracker.cpp
+)
+add_library(qfusion::linux ALIAS qfusion_linux)
+target_include_directories(qfusion_linux PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(qfusion_linux
+  PUBLIC qfusion::protocol qfusion::core Threads::Threads
+  PRIVATE PkgConfig::LIBGPIOD qfusion::warnings)

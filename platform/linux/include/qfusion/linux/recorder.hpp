@@ -1,0 +1,77 @@
+// Logging and session recording off the real-time thread.
+//
+// The loop pushes fixed-size records into a lock-free SPSC queue (never
+// blocks, never allocates; a full queue drops the record and counts it); a
+// plain std::thread pops them and does the formatting and the file writes:
+//   DIR/can.log     candump log (-l format) of every input frame, stamped with
+//                   its mapped CLOCK_MONOTONIC receive time (floored to 1 us,
+//                   exactly what the engine was given)
+//   DIR/gpio.log    the GPIO edge log (protocol/gpio_log.hpp), with
+//                   frames_before so replay interleaves exactly
+//   DIR/out.log     candump log of the frames the daemon transmitted
+//   text            log lines to stderr (or a file)
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+#include <thread>
+
+#include "qfusion/linux/spsc_queue.hpp"
+#include "qfusion/protocol/can_codec.hpp"
+#include "qfusion/protocol/gpio_log.hpp"
+
+namespace qfusion::linux_backend {
+
+struct LogRecord {
+  enum class Kind : std::uint8_t { Text, InputFrame, Edge, OutputFrame };
+  Kind kind = Kind::Text;
+  std::int64_t t = 0;
+  protocol::CanFrame frame{};
+  protocol::GpioEdge edge{};
+  char text[160] = {};
+};
+
+class Recorder {
+ public:
+  static constexpr std::size_t kQueue = 8192;
+
+  Recorder() = default;
+  ~Recorder();
+  Recorder(const Recorder&) = delete;
+  Recorder& operator=(const Recorder&) = delete;
+
+  // dir empty: no recording (text logging only). iface: name written in can.log.
+  bool start(const std::string& dir, const std::string& iface, bool record_outputs, std::string& error);
+  // Drains the queue and joins the thread, closing the files.
+  void stop();
+
+  // Real-time side (single producer): never blocks.
+  void input_frame(std::int64_t t, const protocol::CanFrame& f);
+  void edge(const protocol::GpioEdge& e);
+  void output_frame(std::int64_t t, const protocol::CanFrame& f);
+  void text(const char* fmt, ...) __attribute__((format(printf, 2, 3)));
+
+  bool recording() const { return recording_; }
+  std::uint64_t dropped() const { return q_.dropped(); }
+  std::uint64_t written() const { return written_.load(std::memory_order_relaxed); }
+
+ private:
+  void run();
+  void write_one(const LogRecord& r);
+
+  SpscQueue<LogRecord, kQueue> q_;
+  std::thread th_;
+  std::atomic<bool> stop_{false};
+  std::atomic<std::uint64_t> written_{0};
+  bool started_ = false;
+  bool recording_ = false;
+  bool record_outputs_ = false;
+  char iface_[16] = {};
+  std::FILE* can_ = nullptr;
+  std::FILE* gpio_ = nullptr;
+  std::FILE* out_ = nullptr;
+};
+
+}  // namespace qfusion::linux_backend

@@ -1,0 +1,145 @@
+#include "qfusion/linux/recorder.hpp"
+
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstdarg>
+#include <cstring>
+
+#include "qfusion/protocol/candump.hpp"
+
+namespace qfusion::linux_backend {
+
+namespace {
+// Writes a formatted line, adding the newline if the formatter did not.
+void put_line(std::FILE* f, const char* line, int n) {
+  if (n <= 0) return;
+  std::fwrite(line, 1, static_cast<std::size_t>(n), f);
+  if (line[n - 1] != '\n') std::fputc('\n', f);
+}
+}  // namespace
+
+Recorder::~Recorder() { stop(); }
+
+bool Recorder::start(const std::string& dir, const std::string& iface, bool record_outputs, std::string& error) {
+  std::snprintf(iface_, sizeof iface_, "%s", iface.c_str());
+  record_outputs_ = record_outputs;
+  if (!dir.empty()) {
+    if (mkdir(dir.c_str(), 0755) < 0 && errno != EEXIST) {
+      error = "--record " + dir + ": " + std::strerror(errno);
+      return false;
+    }
+    const std::string c = dir + "/can.log", g = dir + "/gpio.log", o = dir + "/out.log";
+    can_ = std::fopen(c.c_str(), "w");
+    gpio_ = std::fopen(g.c_str(), "w");
+    out_ = record_outputs ? std::fopen(o.c_str(), "w") : nullptr;
+    if (!can_ || !gpio_ || (record_outputs && !out_)) {
+      error = "--record " + dir + ": cannot create can.log / gpio.log / out.log: " + std::strerror(errno);
+      stop();
+      return false;
+    }
+    std::fputs(protocol::kEdgeLogHeader, gpio_);
+    recording_ = true;
+  }
+  stop_.store(false);
+  th_ = std::thread([this] { run(); });
+  started_ = true;
+  return true;
+}
+
+void Recorder::stop() {
+  if (started_) {
+    stop_.store(true, std::memory_order_release);
+    th_.join();
+    started_ = false;
+  }
+  for (std::FILE** f : {&can_, &gpio_, &out_}) {
+    if (*f) std::fclose(*f);
+    *f = nullptr;
+  }
+  recording_ = false;
+}
+
+void Recorder::input_frame(std::int64_t t, const protocol::CanFrame& f) {
+  if (!recording_) return;
+  LogRecord r;
+  r.kind = LogRecord::Kind::InputFrame;
+  r.t = t;
+  r.frame = f;
+  q_.push(r);
+}
+
+void Recorder::edge(const protocol::GpioEdge& e) {
+  if (!recording_) return;
+  LogRecord r;
+  r.kind = LogRecord::Kind::Edge;
+  r.t = e.t;
+  r.edge = e;
+  q_.push(r);
+}
+
+void Recorder::output_frame(std::int64_t t, const protocol::CanFrame& f) {
+  if (!recording_ || !record_outputs_) return;
+  LogRecord r;
+  r.kind = LogRecord::Kind::OutputFrame;
+  r.t = t;
+  r.frame = f;
+  q_.push(r);
+}
+
+void Recorder::text(const char* fmt, ...) {
+  LogRecord r;
+  r.kind = LogRecord::Kind::Text;
+  va_list ap;
+  va_start(ap, fmt);
+  std::vsnprintf(r.text, sizeof r.text, fmt, ap);
+  va_end(ap);
+  if (!started_) {  // before start / after stop: write directly (not real-time)
+    std::fprintf(stderr, "qfusiond: %s\n", r.text);
+    return;
+  }
+  q_.push(r);
+}
+
+void Recorder::write_one(const LogRecord& r) {
+  char line[192];
+  switch (r.kind) {
+    case LogRecord::Kind::Text:
+      std::fprintf(stderr, "qfusiond: %s\n", r.text);
+      break;
+    case LogRecord::Kind::InputFrame:
+      if (can_) put_line(can_, line, protocol::format_candump_line(line, sizeof line, r.t, iface_, r.frame));
+      break;
+    case LogRecord::Kind::OutputFrame:
+      if (out_) put_line(out_, line, protocol::format_candump_line(line, sizeof line, r.t, iface_, r.frame));
+      break;
+    case LogRecord::Kind::Edge:
+      if (gpio_) put_line(gpio_, line, protocol::format_edge_line(line, sizeof line, r.edge));
+      break;
+  }
+  written_.fetch_add(1, std::memory_order_relaxed);
+}
+
+void Recorder::run() {
+  LogRecord r;
+  for (;;) {
+    bool any = false;
+    while (q_.pop(r)) {
+      write_one(r);
+      any = true;
+    }
+    if (stop_.load(std::memory_order_acquire)) {
+      while (q_.pop(r)) write_one(r);
+      break;
+    }
+    if (!any) {
+      for (std::FILE* f : {can_, gpio_, out_})
+        if (f) std::fflush(f);
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
+  std::fflush(stderr);
+}
+
+}  // namespace qfusion::linux_backend
