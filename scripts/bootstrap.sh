@@ -20,6 +20,19 @@ PACKAGES=(
   python3              # scripts/bench_table.py, sim plots
   python3-numpy
   python3-matplotlib
+  # platform/linux (the qfusiond Linux backend)
+  libgpiod-dev         # libgpiod 1.6 v1 C API (pkg-config libgpiod)
+  # HIL tests (tests/hil, scripts/hil): Debian 12's own kernel under QEMU/TCG
+  qemu-system-x86      # qemu-system-x86_64
+  busybox-static       # the initramfs userland
+  can-utils            # candump / cansend inside the VM
+  gpiod                # gpiodetect / gpioinfo inside the VM
+  cpio                 # packs the initramfs
+  kmod                 # depmod for the guest modules
+  xz-utils             # unpacks vmlinux and linux-source
+  libelf1              # out-of-tree gpio-sim / irq-sim build (with gcc-12, make)
+  gcc-12
+  make
 )
 
 check_only=0
