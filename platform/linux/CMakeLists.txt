@@ -14,7 +14,6 @@ add_library(qfusion_linux STATIC
   src/recorder.cpp
   src/rt_setup.cpp
   src/rx_meta.cpp
-  src/trigger_tracker.cpp
 )
 add_library(qfusion::linux ALIAS qfusion_linux)
 target_include_directories(qfusion_linux PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

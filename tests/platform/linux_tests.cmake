@@ -1,14 +1,13 @@
 # Unit tests of platform/linux that run on any Linux kernel (no CAN, no GPIO
 # needed): control-message parsing (also on a real UDP loopback socket with
-# SO_TIMESTAMPING / SO_RXQ_OVFL), clock mapping, the SPSC queue, trigger
-# bookkeeping, bus state. The kernel-stack tests are in tests/hil.
+# SO_TIMESTAMPING / SO_RXQ_OVFL), clock mapping, the SPSC queue, bus
+# state. The kernel-stack tests are in tests/hil.
 if(TARGET qfusion_linux)
   qfusion_add_test(linux_unit_tests
     SOURCES
       ${CMAKE_CURRENT_LIST_DIR}/linux_rx_meta_test.cpp
       ${CMAKE_CURRENT_LIST_DIR}/linux_clock_map_test.cpp
       ${CMAKE_CURRENT_LIST_DIR}/linux_spsc_queue_test.cpp
-      ${CMAKE_CURRENT_LIST_DIR}/linux_trigger_tracker_test.cpp
       ${CMAKE_CURRENT_LIST_DIR}/linux_bus_state_test.cpp
     LIBS qfusion::linux
     LABELS "platform;linux")

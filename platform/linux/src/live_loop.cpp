@@ -41,7 +41,7 @@ void block_shutdown_signals() {
 }
 
 LiveLoop::LiveLoop(const LiveConfig& cfg, const core::EngineConfig& engine_cfg)
-    : cfg_(cfg), engine_cfg_(engine_cfg), clock_(cfg.clock), tracker_(cfg.trigger) {}
+    : cfg_(cfg), engine_cfg_(engine_cfg), clock_(cfg.clock) {}
 
 LiveLoop::~LiveLoop() {
   rec_.stop();
@@ -50,8 +50,8 @@ LiveLoop::~LiveLoop() {
 }
 
 bool LiveLoop::setup(std::string& error) {
-  asm_ = std::make_unique<protocol::EventAssembler>(cfg_.ids);
-  enc_ = std::make_unique<protocol::Encoder>(cfg_.ids);
+  asm_ = std::make_unique<protocol::EventAssembler>(cfg_.ids, cfg_.trigger);
+  out_ = std::make_unique<protocol::OutputStage>(cfg_.ids);
   engine_ = std::make_unique<core::Engine>(engine_cfg_, *this);
   rx_ = std::make_unique<CanRx[]>(kCanBatch);
   lat_ = std::make_unique<std::int32_t[]>(kLatencySamples);
@@ -177,19 +177,13 @@ int LiveLoop::run() {
 void LiveLoop::on_gpio_ready() {
   const std::size_t n = gpio_.drain(edges_.data(), edges_.size());
   for (std::size_t i = 0; i < n; ++i) {
-    std::uint32_t seq = 0;
-    const EdgeVerdict v = tracker_.on_edge(edges_[i].t, seq);
-    if (v != EdgeVerdict::Trigger) {
-      glitches_dropped_++;  // never numbered: see PROTOCOL-NOTES.md
-      continue;
-    }
     protocol::GpioEdge e{};
     e.t = edges_[i].t;
-    e.seq = seq;
     e.line = gpio_.offset();
     e.type = protocol::EdgeType::Rising;
     e.src = hal::TimeSource::Kernel;
     protocol::set_chip(e, cfg_.gpio.chip.c_str());
+    // Seq, glitch and missing-trigger rules: the assembler's (shared with replay).
     while (!asm_->push_edge(e)) {
       assembler_full_++;
       release(INT64_MAX);
@@ -258,7 +252,7 @@ void LiveLoop::send(const protocol::CanFrame& f) {
 }
 
 void LiveLoop::on_fused(const hal::FusedOutput& out) {
-  send(enc_->fused(out));
+  send(out_->fused(out));
   fused_sent_++;
   if (current_rx_t_ >= 0 && lat_n_ < kLatencySamples) {
     const std::int64_t d = mono_now() - current_rx_t_;
@@ -266,7 +260,9 @@ void LiveLoop::on_fused(const hal::FusedOutput& out) {
   }
 }
 
-std::uint16_t LiveLoop::health_now() {
+// The environment health flags (what a recording cannot derive); the output
+// stage adds kDecodeRejects from the assembler.
+std::uint16_t LiveLoop::env_health() {
   namespace hf = protocol::health_flags;
   std::uint16_t h = 0;
   const std::uint8_t b = bus_.take_health();
@@ -278,9 +274,6 @@ std::uint16_t LiveLoop::health_now() {
   last_socket_drops_ = bus_.socket_drops();
   if (gpio_.counters().full_reads != last_gpio_full_) h |= hf::kGpioOverflow;
   last_gpio_full_ = gpio_.counters().full_reads;
-  const std::uint64_t rej = asm_->decode_counters().rejected_total();
-  if (rej != last_rejects_) h |= hf::kDecodeRejects;
-  last_rejects_ = rej;
   if (clock_.stats().refused != last_refused_) h |= hf::kClockDegraded;
   last_refused_ = clock_.stats().refused;
   if (!rt_.warnings.empty()) h |= hf::kRealtimeDegraded;
@@ -293,10 +286,11 @@ std::uint16_t LiveLoop::health_now() {
 }
 
 void LiveLoop::on_shot(const hal::ShotStatus& st) {
-  core::EngineCounters c = engine_->counters();
-  c.trigger_glitches += tracker_.counters().glitches;  // dropped before the engine
+  const std::uint16_t env = env_health();
+  // Health record first (replay pairs the n-th record with the n-th set).
+  rec_.edge(protocol::health_record(mono_now(), env, asm_->frames_processed()));
   protocol::CanFrame frames[protocol::Encoder::kStatusFrames];
-  const int n = enc_->status(st, c, health_now(), frames);
+  const int n = out_->status(st, engine_->counters(), *asm_, env, frames);
   for (int i = 0; i < n; ++i) send(frames[i]);
   status_sets_sent_++;
   if (cfg_.print_shots)
@@ -334,7 +328,7 @@ std::string LiveLoop::stats_text() const {
   const auto& dc = asm_->decode_counters();
   const auto& ec = engine_->counters();
   const auto& cc = can_.counters();
-  const auto& tc = tracker_.counters();
+  const auto& tc = asm_->trigger_counters();
   const auto& bc = bus_.counters();
   o << "backend linux\n";
   o << "wall_s " << static_cast<double>(mono_now() - t_start_) * 1e-9 << "\n";
@@ -361,7 +355,8 @@ std::string LiveLoop::stats_text() const {
   o << "decode_classical_gaps " << dc.classical_gaps << "\ndecode_readout_gaps " << dc.readout_gaps << "\n";
   o << "gpio_events " << gpio_.counters().events << "\ngpio_full_reads " << gpio_.counters().full_reads << "\n";
   o << "trigger_edges " << tc.edges << "\ntrigger_accepted " << tc.accepted << "\ntrigger_glitches " << tc.glitches
-    << "\ntrigger_missing " << tc.missing << "\ntrigger_backwards " << tc.backwards << "\n";
+    << "\ntrigger_missing " << tc.missing << "\ntrigger_backwards " << tc.backwards << "\ntrigger_falling "
+    << tc.falling << "\n";
   o << "assembler_full " << assembler_full_ << "\nassembler_overflows " << asm_->overflows() << "\n";
   o << "engine_classical_accepted " << ec.classical_accepted << "\nengine_classical_seq_gaps " << ec.classical_seq_gaps
     << "\nengine_triggers_accepted " << ec.triggers_accepted << "\nengine_trigger_glitches " << ec.trigger_glitches

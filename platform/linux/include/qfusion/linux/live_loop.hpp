@@ -4,12 +4,13 @@
 //   a timerfd watchdog (1 s: clock re-estimate, input watchdog, duration),
 //   a signalfd (SIGINT / SIGTERM: clean shutdown).
 // Each wakeup drains every ready fd to EAGAIN into fixed arrays, maps CAN
-// stamps onto CLOCK_MONOTONIC, drops trigger glitches (TriggerTracker),
-// pushes everything into the shared protocol::EventAssembler (the one place
+// stamps onto CLOCK_MONOTONIC, pushes everything into the shared protocol::EventAssembler (the one place
 // that orders frames and edges and decodes them, also used by qfusion-replay),
 // pops in time order, records each processed item (off-thread, Recorder) and
 // feeds the engine. The engine's outputs come back through hal::OutputSink
-// and go out as CAN frames (protocol::Encoder), one write() each.
+// and go out as CAN frames (protocol::OutputStage, shared with qfusion-replay),
+// one write() each. Trigger numbering, glitch and missing-trigger rules live
+// in the assembler (protocol::TriggerConfig), so live and replay agree.
 // Nothing in the loop allocates: every buffer is sized in setup().
 #pragma once
 
@@ -27,9 +28,9 @@
 #include "qfusion/linux/gpio_trigger.hpp"
 #include "qfusion/linux/recorder.hpp"
 #include "qfusion/linux/rt_setup.hpp"
-#include "qfusion/linux/trigger_tracker.hpp"
 #include "qfusion/protocol/can_codec.hpp"
 #include "qfusion/protocol/event_assembler.hpp"
+#include "qfusion/protocol/output_stage.hpp"
 
 namespace qfusion::linux_backend {
 
@@ -41,7 +42,7 @@ struct LiveConfig {
   bool use_hw_stamps = true;        // prefer the hardware stamp when the driver gives one
   bool gpio_enabled = true;
   GpioConfig gpio;
-  TriggerTrackerConfig trigger;
+  protocol::TriggerConfig trigger{1'000'000'000, 200'000'000, 1.5, 0};
   RtConfig rt;
   ClockMapConfig clock;
   std::int64_t hold_ns = 0;         // assembler release watermark: now - hold
@@ -90,7 +91,7 @@ class LiveLoop final : public hal::OutputSink {
   void release(std::int64_t watermark);
   void handle(const protocol::AssembledItem& item);
   void send(const protocol::CanFrame& f);
-  std::uint16_t health_now();
+  std::uint16_t env_health();
 
   LiveConfig cfg_;
   core::EngineConfig engine_cfg_;
@@ -98,11 +99,10 @@ class LiveLoop final : public hal::OutputSink {
   GpioTrigger gpio_;
   ClockMapper clock_;
   BusMonitor bus_;
-  TriggerTracker tracker_;
   Recorder rec_;
   RtReport rt_{};
   std::unique_ptr<protocol::EventAssembler> asm_;
-  std::unique_ptr<protocol::Encoder> enc_;
+  std::unique_ptr<protocol::OutputStage> out_;
   std::unique_ptr<core::Engine> engine_;
 
   int ep_ = -1, timer_ = -1, sig_ = -1;
@@ -120,7 +120,6 @@ class LiveLoop final : public hal::OutputSink {
   std::uint64_t ticks_ = 0;
   std::uint64_t user_stamps_ = 0, kernel_stamps_ = 0, hw_stamps_ = 0;
   std::uint64_t assembler_full_ = 0;
-  std::uint64_t glitches_dropped_ = 0;
   std::uint64_t fused_sent_ = 0, status_sets_sent_ = 0;
   std::uint64_t max_batch_ = 0;
 
@@ -130,7 +129,7 @@ class LiveLoop final : public hal::OutputSink {
   std::size_t lat_n_ = 0;
 
   // "Since the last status" health baselines.
-  std::uint64_t last_rejects_ = 0, last_refused_ = 0, last_log_dropped_ = 0, last_gpio_full_ = 0;
+  std::uint64_t last_refused_ = 0, last_log_dropped_ = 0, last_gpio_full_ = 0;
   std::uint64_t last_socket_drops_ = 0;
 };
 
