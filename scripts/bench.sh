@@ -29,6 +29,15 @@ if command -v taskset >/dev/null 2>&1; then
 fi
 [[ ${#PIN[@]} -gt 0 ]] || echo "bench.sh: taskset unavailable, not pinned" >&2
 
+# Other work on the machine inflates every figure: say how busy it is.
+if [[ -r /proc/loadavg ]]; then
+  read -r load1 load5 _ < /proc/loadavg
+  echo "bench.sh: load average $load1 (1 min), $load5 (5 min) on $(nproc) CPUs" >&2
+  if awk -v l="$load1" 'BEGIN { exit !(l >= 1.0) }'; then
+    echo "bench.sh: warning: the machine is busy; expect inflated times (compare std/exp run to run)" >&2
+  fi
+fi
+
 "${PIN[@]}" "$BIN" \
   --benchmark_repetitions=9 \
   --benchmark_report_aggregates_only=true \

@@ -124,7 +124,9 @@ def main(argv):
     host = ctx.get("host_name", "?")
     cpus = ctx.get("num_cpus", "?")
     mhz = ctx.get("mhz_per_cpu", "?")
-    print(f"# {host}: {cpus} CPUs @ {mhz} MHz; median of {reps or '?'} repetitions; "
+    loadavg = ctx.get("load_avg") or []
+    load_s = f"; load avg {', '.join(f'{x:.2f}' for x in loadavg)}" if loadavg else ""
+    print(f"# {host}: {cpus} CPUs @ {mhz} MHz{load_s}; median of {reps or '?'} repetitions; "
           "cv = spread across repetitions")
     print(line(header))
     print(line(tuple("-" * w for w in widths)))
