@@ -14,11 +14,6 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-std::uint64_t bits(double x) {
-  std::uint64_t u;
-  std::memcpy(&u, &x, sizeof u);
-  return u;
-}
 
 // Taylor coefficients 1/k! (exactly rounded by the compiler at build time).
 constexpr double inv_factorial(int k) {
@@ -104,13 +99,9 @@ constexpr double kInvLn2 = 1.44269504088896338700e+00;
 
 }  // namespace
 
-bool is_finite(double x) { return (bits(x) & 0x7ff0000000000000ULL) != 0x7ff0000000000000ULL; }
-
 double floor(double x) { return std::floor(x); }  // exact in IEEE arithmetic
 
 double round_half_away(double x) { return std::round(x); }  // exact in IEEE arithmetic
-
-double sqrt(double x) { return std::sqrt(x); }  // IEEE: correctly rounded
 
 double exp(double x) {
   if (x != x) return x;

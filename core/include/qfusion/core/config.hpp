@@ -48,7 +48,7 @@ struct QuantumNoiseConfig {
   QuantumNoise model = QuantumNoise::Acceleration;
   SigmaChoice sigma_choice = SigmaChoice::Formula;
   double paper_sigma = 3.1e-4;      // m/s^2, used with SigmaChoice::Paper
-  double detection_sigma = 0.0;     // sigma of additive noise on S/N (Detection model)
+  double detection_sigma = 0.01;    // sigma of additive noise on S/N (Detection model; 1/sqrt(N))
 };
 
 struct ClassicalConfig {

@@ -7,6 +7,10 @@
 // Accuracy: within a few ulp of the correctly rounded result (tested).
 #pragma once
 
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+
 namespace qfusion::core::dm {
 
 inline constexpr double kPi = 3.14159265358979323846;
@@ -18,9 +22,14 @@ double log(double x);    // x > 0; -inf at 0, NaN below
 double sin(double x);    // accurate for |x| < 1e6 (range reduction by pi/2)
 double cos(double x);    // as sin
 double asin(double x);   // x in [-1, 1]; NaN outside
-double sqrt(double x);   // IEEE sqrt (correctly rounded everywhere)
+// IEEE sqrt is correctly rounded on every target: inline it, it is hot.
+inline double sqrt(double x) { return std::sqrt(x); }
 
-bool is_finite(double x);
+inline bool is_finite(double x) {
+  std::uint64_t u;
+  std::memcpy(&u, &x, sizeof u);
+  return (u & 0x7ff0000000000000ULL) != 0x7ff0000000000000ULL;
+}
 double floor(double x);
 double round_half_away(double x);  // the C round()
 
