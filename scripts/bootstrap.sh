@@ -22,6 +22,7 @@ PACKAGES=(
   python3-matplotlib
   # platform/linux (the qfusiond Linux backend)
   libgpiod-dev         # libgpiod 1.6 v1 C API (pkg-config libgpiod)
+  pkg-config           # find_package(PkgConfig) in platform/linux
   # HIL tests (tests/hil, scripts/hil): Debian 12's own kernel under QEMU/TCG
   qemu-system-x86      # qemu-system-x86_64
   busybox-static       # the initramfs userland
