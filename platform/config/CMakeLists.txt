@@ -1,0 +1,8 @@
+# qfusiond's configuration: TOML (toml++) -> DaemonConfig, every key validated.
+find_package(tomlplusplus REQUIRED)
+add_library(qfusion_daemon_config STATIC src/daemon_config.cpp)
+add_library(qfusion::daemon_config ALIAS qfusion_daemon_config)
+target_include_directories(qfusion_daemon_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(qfusion_daemon_config
+  PUBLIC qfusion::protocol qfusion::core
+  PRIVATE tomlplusplus::tomlplusplus qfusion::warnings)

@@ -1,0 +1,111 @@
+// qfusiond's configuration: a TOML file (toml++) read into DaemonConfig.
+//
+// Every key is validated: unknown keys are refused, wrong types and values
+// out of range are reported with the dotted key and its allowed range, e.g.
+//   engine.atom.half_interrogation_s = 20: must be > 0 and <= 10 s
+// The engine part is checked by core::validate (its field names are the TOML
+// keys under [engine]). All problems are collected, not just the first.
+// platform/examples/qfusiond.toml documents every key.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "qfusion/core/config.hpp"
+#include "qfusion/protocol/can_codec.hpp"
+#include "qfusion/protocol/event_assembler.hpp"
+
+namespace qfusion::config {
+
+enum class Backend : std::uint8_t { Linux, Sim };
+
+const char* to_string(Backend b);
+
+struct CanSettings {
+  std::string interface = "vcan0";
+  protocol::FrameIds ids{};       // extended ids carry protocol::kCanEffFlag
+  bool extended_ids = false;      // can.ids.extended: all ids 29-bit
+  bool kernel_filter = true;      // CAN_RAW_FILTER on the input ids
+  bool hw_timestamps = true;      // prefer hardware receive stamps when the driver has them
+};
+
+struct GpioSettings {
+  bool enabled = true;
+  std::string chip = "gpiochip0"; // chip name (gpiochipN), path or label
+  int line_offset = 0;            // used when line_name is empty
+  std::string line_name;          // line name, looked up on the chip
+  double min_cycle_s = 0.2;       // closer edges are glitches (default: engine.timing.min_trigger_period_s)
+  double cycle_s = 1.0;           // nominal cycle for missing-trigger detection; 0: off
+  double missing_factor = 1.5;    // gap > factor * cycle: cycles missed
+};
+
+struct LoopSettings {
+  double hold_s = 0.0;            // assembler hold (reorder window)
+  double tick_s = 1.0;            // watchdog timer period
+  double input_timeout_s = 2.0;   // no input for this long: watchdog health flag
+  double duration_s = 0.0;        // stop after this long; 0: until SIGINT / SIGTERM
+};
+
+struct RealtimeSettings {
+  int sched_fifo_priority = 0;    // 0: stay SCHED_OTHER, 1..99: SCHED_FIFO
+  int cpu = -1;                   // -1: no affinity
+  bool mlockall = true;
+  int prefault_stack_kb = 256;
+};
+
+struct PathSettings {
+  std::string state_dir;          // estimator checkpoints; empty: none
+  std::string log_dir;            // text log; empty: stderr
+};
+
+struct RecordingSettings {
+  bool enabled = false;
+  std::string dir = "recording";  // can.log, gpio.log (+ out.log)
+  bool outputs = true;            // also record the transmitted frames (out.log)
+};
+
+struct SimSettings {
+  std::uint64_t seed = 1;
+  std::uint64_t run_index = 0;
+  double duration_s = 60.0;
+  double pacing = 1.0;            // 1: real time, 2: twice as fast, 0: as fast as possible
+  double shot_period_s = 1.0;
+  double trigger_offset_s = 1.3e-3;
+  double readout_latency_s = 20e-3;
+  double truth_sigma_a = 1.0;     // m/s^2
+  double truth_corner_hz = 0.1;   // Hz
+  double const_bias = 1e-3;       // classical constant bias [m/s^2]
+  double scale_factor = 0.0;      // classical scale-factor error
+};
+
+struct DaemonConfig {
+  core::EngineConfig engine{};
+  Backend backend = Backend::Sim;
+  CanSettings can{};
+  GpioSettings gpio{};
+  LoopSettings loop{};
+  RealtimeSettings realtime{};
+  PathSettings paths{};
+  RecordingSettings recording{};
+  SimSettings sim{};
+
+  // The assembler's trigger rule from [gpio].
+  protocol::TriggerConfig trigger() const;
+};
+
+struct ConfigResult {
+  bool ok = true;
+  std::vector<std::string> errors;  // each "key[ = value]: problem (allowed ...)"
+  std::string message() const;      // the errors, one per line
+};
+
+// Parses TOML text. `source` names the file in messages.
+ConfigResult parse_config(std::string_view toml_text, DaemonConfig& out, std::string_view source = "config");
+ConfigResult load_config_file(const std::string& path, DaemonConfig& out);
+
+// Maps a core::validate field ("atom.half_interrogation_s") to its key.
+std::string engine_key(const char* core_field);
+
+}  // namespace qfusion::config
