@@ -7,6 +7,8 @@ add_library(qfusion_protocol STATIC
   src/event_assembler.cpp
   src/output_stage.cpp
   src/recording.cpp
+  src/wire_feed.cpp
+  src/replay.cpp
 )
 add_library(qfusion::protocol ALIAS qfusion_protocol)
 target_include_directories(qfusion_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -3,6 +3,8 @@
 #include <cerrno>
 #include <cstring>
 
+#include "qfusion/protocol/wire_feed.hpp"
+
 namespace qfusion::protocol {
 
 void add_edge_log(Recording& rec, const EdgeLog& log) {
@@ -101,6 +103,25 @@ bool RecordingWriter::close(std::string& error) {
   }
   if (failed_) error = "write error while recording";
   return !failed_;
+}
+
+RecordStats record_events(hal::EventSource& src, const FrameIds& ids, const TriggerConfig& trigger,
+                          RecordingWriter& w, const char* chip, std::uint32_t line) {
+  RecordStats st;
+  EventAssembler a(ids, trigger);
+  WireFeed feed(src, ids, chip, line);
+  WireItem wi;
+  while (feed.next(wi)) {
+    receive(a, wi, [&](const AssembledItem& it) {
+      w.item(it);
+      if (it.kind == AssembledItem::Kind::Frame) {
+        ++st.frames;
+      } else {
+        ++st.edges;
+      }
+    });
+  }
+  return st;
 }
 
 }  // namespace qfusion::protocol

@@ -108,4 +108,16 @@ class RecordingWriter {
   bool failed_ = false;
 };
 
+// Records an event stream (a simulator scenario) as qfusiond would record it
+// receiving the same input over CAN and GPIO: every event goes through
+// WireFeed (Encoder) and an EventAssembler (hold 0), and each processed item
+// is written. No engine runs, so no health records are written (replay then
+// uses 0, as a live run with a healthy bus does).
+struct RecordStats {
+  std::uint64_t frames = 0;
+  std::uint64_t edges = 0;
+};
+RecordStats record_events(hal::EventSource& src, const FrameIds& ids, const TriggerConfig& trigger,
+                          RecordingWriter& w, const char* chip = "gpiochip0", std::uint32_t line = 0);
+
 }  // namespace qfusion::protocol

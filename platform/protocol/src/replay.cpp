@@ -1,0 +1,47 @@
+#include "qfusion/protocol/replay.hpp"
+
+namespace qfusion::protocol {
+
+Replayer::Replayer(const core::EngineConfig& engine, const FrameIds& ids, const TriggerConfig& trigger)
+    : asm_(ids, trigger), out_(ids), engine_(std::make_unique<core::Engine>(engine, *this)) {}
+
+void Replayer::run(const Recording& rec) {
+  rec_ = &rec;
+  replay_recording(rec, asm_, [this](const AssembledItem& it) { feed(it); });
+  finish();
+  rec_ = nullptr;
+}
+
+void Replayer::feed(const AssembledItem& item) {
+  if (item_fn_) item_fn_(item);
+  now_ = item.t;
+  if (item.has_event) engine_->on_event(item.event);
+}
+
+void Replayer::finish() { engine_->flush(); }
+
+void Replayer::on_fused(const hal::FusedOutput& o) {
+  const CanFrame f = out_.fused(o);
+  ++fused_;
+  if (frame_fn_) frame_fn_(now_, f);
+  if (user_ != nullptr) user_->on_fused(o);
+}
+
+void Replayer::on_shot(const hal::ShotStatus& st) {
+  std::uint16_t env = 0;
+  if (rec_ != nullptr && sets_ < rec_->health.size()) {
+    env = rec_->health[sets_];
+    ++health_used_;
+  } else {
+    ++health_missing_;
+  }
+  CanFrame frames[Encoder::kStatusFrames];
+  const int n = out_.status(st, engine_->counters(), asm_, env, frames);
+  ++sets_;
+  if (frame_fn_) {
+    for (int i = 0; i < n; ++i) frame_fn_(now_, frames[i]);
+  }
+  if (user_ != nullptr) user_->on_shot(st);
+}
+
+}  // namespace qfusion::protocol
