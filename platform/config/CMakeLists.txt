@@ -6,3 +6,8 @@ target_include_directories(qfusion_daemon_config PUBLIC ${CMAKE_CURRENT_SOURCE_D
 target_link_libraries(qfusion_daemon_config
   PUBLIC qfusion::protocol qfusion::core
   PRIVATE tomlplusplus::tomlplusplus qfusion::warnings)
+
+# The simulated backend's scenario from the same file.
+add_library(qfusion_daemon_sim STATIC src/sim_scenario.cpp)
+add_library(qfusion::daemon_sim ALIAS qfusion_daemon_sim)
+target_link_libraries(qfusion_daemon_sim PUBLIC qfusion::daemon_config qfusion::sim PRIVATE qfusion::warnings)

@@ -1,5 +1,5 @@
-# tests/platform: one fragment per part of platform/, each kept by that
-# part's author (linux_tests.cmake: the Linux backend; add yours beside it).
-foreach(fragment protocol_tests config_tests app_tests linux_tests)
-  include(${CMAKE_CURRENT_SOURCE_DIR}/${fragment}.cmake OPTIONAL)
-endforeach()
+# Platform tests: wire protocol, logs, assembler, configuration, replay, DBC.
+qfusion_add_test(platform_protocol_tests
+  SOURCES test_can_codec.cpp
+  LIBS qfusion::protocol
+  LABELS platform unit)
