@@ -1,5 +1,10 @@
 # Platform tests: wire protocol, logs, assembler, configuration, replay, DBC.
 qfusion_add_test(platform_protocol_tests
-  SOURCES test_can_codec.cpp
+  SOURCES test_can_codec.cpp test_logs.cpp test_assembler.cpp
   LIBS qfusion::protocol
   LABELS platform unit)
+
+qfusion_add_test(platform_replay_tests
+  SOURCES test_replay.cpp
+  LIBS qfusion::protocol qfusion::sim qfusion_test_support
+  LABELS platform integration)

@@ -1,0 +1,354 @@
+// A simulated session, run the way qfusiond runs it (frames and edges through
+// the EventAssembler, the engine, the OutputStage, recorded as it goes), then
+// replayed from the recording files with protocol::Replayer: the engine
+// outputs and the transmitted frames must be bit-identical. Also with
+// injected wire faults and health records, with the time-merge fallback, and
+// against the same events fed to an engine directly.
+#include <catch2/catch.hpp>
+
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include "qfusion/core/engine.hpp"
+#include "qfusion/protocol/output_stage.hpp"
+#include "qfusion/protocol/recording.hpp"
+#include "qfusion/protocol/replay.hpp"
+#include "qfusion/protocol/wire_feed.hpp"
+#include "qfusion/sim/scenario.hpp"
+#include "recording_sink.hpp"
+
+using namespace qfusion::protocol;
+namespace hal = qfusion::hal;
+namespace core = qfusion::core;
+namespace sim = qfusion::sim;
+namespace fs = std::filesystem;
+using qfusion::testsupport::RecordingSink;
+
+namespace {
+
+const FrameIds kIds{};
+
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    path = fs::temp_directory_path() / ("qfusion-replay-test-" + std::to_string(::getpid()) + "-" +
+                                        std::to_string(counter()++));
+    fs::create_directories(path);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+  static int& counter() {
+    static int c = 0;
+    return c;
+  }
+  std::string file(const char* name) const { return (path / name).string(); }
+};
+
+struct TimedFrame {
+  hal::TimeNs t;
+  CanFrame f;
+};
+
+bool same_frame(const CanFrame& a, const CanFrame& b) {
+  return a.id == b.id && a.dlc == b.dlc && std::memcmp(a.data, b.data, 8) == 0;
+}
+
+template <class T>
+bool same_bits(const T& a, const T& b) {
+  return std::memcmp(&a, &b, sizeof(T)) == 0;
+}
+
+bool same_fused(const hal::FusedOutput& a, const hal::FusedOutput& b) {
+  return a.t == b.t && a.seq == b.seq && same_bits(a.accel, b.accel) && same_bits(a.accel_sigma, b.accel_sigma) &&
+         same_bits(a.bias, b.bias) && same_bits(a.scale_factor, b.scale_factor) && same_bits(a.velocity, b.velocity) &&
+         same_bits(a.position, b.position) && a.fringe == b.fringe && a.flags == b.flags;
+}
+
+bool same_status(const hal::ShotStatus& a, const hal::ShotStatus& b) {
+  return a.t_trigger == b.t_trigger && a.seq == b.seq && a.decision == b.decision &&
+         a.channel_mask == b.channel_mask && a.branch == b.branch && a.fringe == b.fringe &&
+         same_bits(a.a_prior, b.a_prior) && same_bits(a.a_prior_sigma, b.a_prior_sigma) &&
+         same_bits(a.a_quantum, b.a_quantum) && same_bits(a.a_quantum_sigma, b.a_quantum_sigma) &&
+         same_bits(a.p_wrong, b.p_wrong) && same_bits(a.margin, b.margin) && same_bits(a.innovation, b.innovation) &&
+         same_bits(a.bias, b.bias) && same_bits(a.bias_sigma, b.bias_sigma) &&
+         same_bits(a.scale_factor, b.scale_factor);
+}
+
+// What qfusiond does with its input (hold 0): push, release all, record each
+// processed item, engine, OutputStage, one health record per status set.
+class LivePipeline final : public hal::OutputSink {
+ public:
+  LivePipeline(const core::EngineConfig& cfg, const TriggerConfig& trig, RecordingWriter* w)
+      : asm_(kIds, trig), out_(kIds), engine_(cfg, *this), w_(w) {}
+
+  void receive_item(const WireItem& wi) {
+    receive(asm_, wi, [&](const AssembledItem& it) {
+      if (w_ != nullptr) w_->item(it);
+      now_ = it.t;
+      if (it.has_event) engine_.on_event(it.event);
+    });
+  }
+  void finish() { engine_.flush(); }
+
+  void on_fused(const hal::FusedOutput& o) override {
+    frames.push_back({now_, out_.fused(o)});
+    sink.on_fused(o);
+  }
+  void on_shot(const hal::ShotStatus& st) override {
+    // Environment health, as the Linux loop would see it: a bus warning now and then.
+    const std::uint16_t env = (sets_ % 7 == 3) ? health_flags::kCanErrorWarning
+                                               : (sets_ % 11 == 5 ? health_flags::kRealtimeDegraded : 0);
+    ++sets_;
+    CanFrame fr[Encoder::kStatusFrames];
+    const int n = out_.status(st, engine_.counters(), asm_, env, fr);
+    if (w_ != nullptr) w_->health(now_, out_.last_health(), asm_.frames_processed());
+    for (int i = 0; i < n; ++i) frames.push_back({now_, fr[i]});
+    sink.on_shot(st);
+  }
+
+  EventAssembler asm_;
+  OutputStage out_;
+  core::Engine engine_;
+  RecordingWriter* w_;
+  hal::TimeNs now_ = 0;
+  std::uint64_t sets_ = 0;
+  std::vector<TimedFrame> frames;
+  RecordingSink sink;
+};
+
+sim::ScenarioConfig scenario(double duration_s, std::uint64_t seed) {
+  sim::ScenarioConfig sc;
+  sc.seed = seed;
+  sc.duration_s = duration_s;
+  sc.t_start_ns = 1'000'000'000;  // a monotonic-looking start
+  return sc;
+}
+
+TriggerConfig trigger_for(const sim::ScenarioConfig& sc) {
+  TriggerConfig t;
+  t.cycle_ns = static_cast<std::int64_t>(sc.atom.shot_period_s * 1e9);
+  t.min_cycle_ns = 200'000'000;
+  return t;
+}
+
+enum class Faults { None, Some };
+
+// Runs the scenario live (into files) and returns the pipeline.
+std::unique_ptr<LivePipeline> run_live(const sim::ScenarioConfig& sc, const TempDir& dir, Faults faults) {
+  const core::EngineConfig cfg = sim::engine_config(sc);
+  RecordingWriter* w = new RecordingWriter();
+  std::string err;
+  REQUIRE(w->open(dir.file("can.log"), dir.file("gpio.log"), "", "vcan0", err));
+  auto live = std::make_unique<LivePipeline>(cfg, trigger_for(sc), w);
+  sim::Scenario scen(sc);
+  WireFeed feed(scen, kIds, "gpiochip0", 0);
+  WireItem wi;
+  std::uint64_t n = 0;
+  while (feed.next(wi)) {
+    ++n;
+    if (faults == Faults::Some) {
+      if (!wi.is_edge && n % 997 == 0) wi.frame.data[2] ^= 0x40;  // bad CRC
+      if (!wi.is_edge && n % 1499 == 0) wi.frame.dlc = 6;         // wrong DLC
+      if (n % 2003 == 0) continue;                                // lost frame / edge
+      if (wi.is_edge && wi.edge.seq == 7) {                       // double trigger
+        live->receive_item(wi);
+        wi.edge.t += 1'000'000;
+      }
+      if (!wi.is_edge && n % 1201 == 0) live->receive_item(wi);   // repeated frame
+      if (n % 3001 == 0) {                                        // unknown id
+        WireItem u = wi;
+        u.is_edge = false;
+        u.frame = CanFrame{};
+        u.frame.id = 0x123;
+        u.frame.dlc = 8;
+        live->receive_item(u);
+      }
+    }
+    live->receive_item(wi);
+  }
+  live->finish();
+  REQUIRE(w->close(err));
+  delete w;
+  live->w_ = nullptr;
+  return live;
+}
+
+struct ReplayOut {
+  std::vector<TimedFrame> frames;
+  RecordingSink sink;
+  DecodeCounters dc;
+  core::EngineCounters ec;
+  std::uint64_t health_used = 0;
+};
+
+ReplayOut run_replay(const sim::ScenarioConfig& sc, const Recording& rec) {
+  ReplayOut out;
+  Replayer rp(sim::engine_config(sc), kIds, trigger_for(sc));
+  rp.set_frame_sink([&](hal::TimeNs t, const CanFrame& f) { out.frames.push_back({t, f}); });
+  rp.set_output_sink(&out.sink);
+  rp.run(rec);
+  out.dc = rp.assembler().decode_counters();
+  out.ec = rp.engine().counters();
+  out.health_used = rp.health_records_used();
+  return out;
+}
+
+void require_identical(const LivePipeline& live, const ReplayOut& rp) {
+  REQUIRE(rp.sink.fused.size() == live.sink.fused.size());
+  REQUIRE(rp.sink.shots.size() == live.sink.shots.size());
+  REQUIRE(rp.frames.size() == live.frames.size());
+  std::size_t bad_fused = 0, bad_shots = 0, bad_frames = 0;
+  for (std::size_t i = 0; i < live.sink.fused.size(); ++i) bad_fused += same_fused(live.sink.fused[i], rp.sink.fused[i]) ? 0 : 1;
+  for (std::size_t i = 0; i < live.sink.shots.size(); ++i) bad_shots += same_status(live.sink.shots[i], rp.sink.shots[i]) ? 0 : 1;
+  for (std::size_t i = 0; i < live.frames.size(); ++i) {
+    bad_frames += (same_frame(live.frames[i].f, rp.frames[i].f) && live.frames[i].t == rp.frames[i].t) ? 0 : 1;
+  }
+  CHECK(bad_fused == 0);
+  CHECK(bad_shots == 0);
+  CHECK(bad_frames == 0);
+  const DecodeCounters& a = live.asm_.decode_counters();
+  CHECK(a.frames == rp.dc.frames);
+  CHECK(a.accepted == rp.dc.accepted);
+  for (int r = 0; r < kRejectCount; ++r) CHECK(a.rejected[r] == rp.dc.rejected[r]);
+  CHECK(a.classical_gaps == rp.dc.classical_gaps);
+  CHECK(a.readout_gaps == rp.dc.readout_gaps);
+  CHECK(std::memcmp(&live.engine_.counters(), &rp.ec, sizeof rp.ec) == 0);
+}
+
+}  // namespace
+
+TEST_CASE("replay of a simulated recording is bit-identical to the live run") {
+  TempDir dir;
+  const sim::ScenarioConfig sc = scenario(120.0, 42);
+  const auto live = run_live(sc, dir, Faults::None);
+  REQUIRE(live->sink.fused.size() > 20000);
+  REQUIRE(live->sink.shots.size() > 100);
+  CHECK(live->engine_.counters().shot_count(hal::ShotDecision::Accepted) > 100);
+
+  Recording rec;
+  std::vector<std::string> errors;
+  REQUIRE(load_recording(dir.file("can.log"), dir.file("gpio.log"), rec, errors));
+  CHECK(errors.empty());
+  CHECK(rec.ordered);
+  CHECK(rec.health.size() == live->sink.shots.size());
+  const ReplayOut rp = run_replay(sc, rec);
+  CHECK(rp.health_used == rec.health.size());
+  require_identical(*live, rp);
+  CHECK(live->asm_.decode_counters().rejected_total() == 0);
+}
+
+TEST_CASE("replay with wire faults and health records is bit-identical") {
+  TempDir dir;
+  const sim::ScenarioConfig sc = scenario(60.0, 7);
+  const auto live = run_live(sc, dir, Faults::Some);
+  const DecodeCounters& dc = live->asm_.decode_counters();
+  CHECK(dc.rejected[static_cast<int>(Reject::BadCrc)] > 0);
+  CHECK(dc.rejected[static_cast<int>(Reject::WrongDlc)] > 0);
+  CHECK(dc.rejected[static_cast<int>(Reject::BadCounter)] > 0);
+  CHECK(dc.rejected[static_cast<int>(Reject::UnknownId)] > 0);
+  CHECK(dc.classical_gaps > 0);
+  CHECK(live->asm_.trigger_counters().glitches == 1);
+
+  Recording rec;
+  std::vector<std::string> errors;
+  REQUIRE(load_recording(dir.file("can.log"), dir.file("gpio.log"), rec, errors));
+  CHECK(errors.empty());
+  const ReplayOut rp = run_replay(sc, rec);
+  require_identical(*live, rp);
+  // The status sets carry the recorded environment flags and the derived decode-reject flag.
+  StatusAssembler sa(kIds);
+  std::size_t warn = 0, rejects = 0;
+  StatusReadback last;
+  for (const TimedFrame& tf : rp.frames) {
+    StatusReadback sb;
+    if (tf.f.id == kIds.status && sa.push(tf.f, sb)) {
+      warn += (sb.health_flags & health_flags::kCanErrorWarning) ? 1 : 0;
+      rejects += (sb.health_flags & health_flags::kDecodeRejects) ? 1 : 0;
+      last = sb;
+    }
+  }
+  CHECK(last.trigger_faults == 1);  // the glitch, dropped before the engine, is counted
+  CHECK(warn > 0);
+  CHECK(rejects > 0);
+}
+
+TEST_CASE("edge logs without frames_before are merged by time") {
+  TempDir dir;
+  const sim::ScenarioConfig sc = scenario(30.0, 3);
+  const auto live = run_live(sc, dir, Faults::None);
+  Recording rec;
+  std::vector<std::string> errors;
+  REQUIRE(load_recording(dir.file("can.log"), dir.file("gpio.log"), rec, errors));
+  for (GpioEdge& e : rec.edges) e.has_frames_before = false;
+  rec.ordered = false;
+  const ReplayOut rp = run_replay(sc, rec);
+  require_identical(*live, rp);
+}
+
+TEST_CASE("the recorded pipeline matches feeding the decoded events straight to an engine") {
+  // The assembler must not change the events: the same scenario, each event
+  // put through the wire codec on its own and fed in the simulator's order.
+  const sim::ScenarioConfig sc = scenario(60.0, 11);
+  TempDir dir;
+  const auto live = run_live(sc, dir, Faults::None);
+
+  RecordingSink direct;
+  core::Engine engine(sim::engine_config(sc), direct);
+  sim::Scenario scen(sc);
+  Encoder enc(kIds);
+  Decoder dec(kIds);
+  hal::InputEvent ev;
+  std::uint32_t latest = 0;
+  while (scen.next(ev)) {
+    hal::InputEvent q = ev;
+    if (ev.kind == hal::InputEvent::Kind::Classical) {
+      REQUIRE(dec.decode(enc.classical(ev.classical), quantise_can_time(ev.classical.t), hal::TimeSource::Kernel,
+                         latest, q) == Reject::None);
+    } else if (ev.kind == hal::InputEvent::Kind::Readout) {
+      REQUIRE(dec.decode(enc.readout(ev.readout), quantise_can_time(ev.readout.t_rx), hal::TimeSource::Kernel, latest,
+                         q) == Reject::None);
+    } else {
+      q.trigger.time_source = hal::TimeSource::Kernel;
+      latest = ev.trigger.seq;
+    }
+    engine.on_event(q);
+  }
+  engine.flush();
+  REQUIRE(direct.fused.size() == live->sink.fused.size());
+  REQUIRE(direct.shots.size() == live->sink.shots.size());
+  std::size_t bad = 0;
+  for (std::size_t i = 0; i < direct.fused.size(); ++i) bad += same_fused(direct.fused[i], live->sink.fused[i]) ? 0 : 1;
+  for (std::size_t i = 0; i < direct.shots.size(); ++i) bad += same_status(direct.shots[i], live->sink.shots[i]) ? 0 : 1;
+  CHECK(bad == 0);
+}
+
+TEST_CASE("record_events writes a replayable recording of a scenario") {
+  TempDir dir;
+  const sim::ScenarioConfig sc = scenario(20.0, 5);
+  RecordingWriter w;
+  std::string err;
+  REQUIRE(w.open(dir.file("can.log"), dir.file("gpio.log"), "", "vcan0", err));
+  sim::Scenario scen(sc);
+  const RecordStats st = record_events(scen, kIds, trigger_for(sc), w);
+  REQUIRE(w.close(err));
+  CHECK(st.edges == 20);
+  CHECK(st.frames == 4001 + 20);
+  Recording rec;
+  std::vector<std::string> errors;
+  REQUIRE(load_recording(dir.file("can.log"), dir.file("gpio.log"), rec, errors));
+  CHECK(errors.empty());
+  CHECK(rec.frames.size() == st.frames);
+  CHECK(rec.edges.size() == st.edges);
+  CHECK(rec.health.empty());
+  const ReplayOut rp = run_replay(sc, rec);
+  CHECK(rp.sink.fused.size() == 4001);
+  CHECK(rp.sink.shots.size() == 20);
+  CHECK(rp.health_used == 0);
+}
