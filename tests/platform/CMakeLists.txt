@@ -1,10 +1,5 @@
-# Platform tests: wire protocol, logs, assembler, configuration, replay, DBC.
-qfusion_add_test(platform_protocol_tests
-  SOURCES test_can_codec.cpp test_logs.cpp test_assembler.cpp
-  LIBS qfusion::protocol
-  LABELS platform unit)
-
-qfusion_add_test(platform_replay_tests
-  SOURCES test_replay.cpp
-  LIBS qfusion::protocol qfusion::sim qfusion_test_support
-  LABELS platform integration)
+# tests/platform: one fragment per part of platform/, each kept by that
+# part's author (linux_tests.cmake: the Linux backend; add yours beside it).
+foreach(fragment protocol_tests config_tests app_tests linux_tests)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/${fragment}.cmake OPTIONAL)
+endforeach()
