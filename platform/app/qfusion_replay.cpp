@@ -1,0 +1,217 @@
+// qfusion-replay: feeds a recorded session (candump log of the input frames +
+// GPIO edge log) through core::Engine offline, in the order the live daemon
+// processed it (protocol::Replayer: the same EventAssembler, engine and
+// OutputStage as qfusiond), and writes the output frames as a candump log.
+//
+//   qfusion-replay --config qfusiond.toml --candump can.log --gpio gpio.log
+//                  [--out-candump out.log] [--csv fused.csv] [--expect live-out.log]
+//
+// Exit status: 0 ok, 1 --expect mismatch (or --strict and a bad log line),
+// 2 bad arguments, configuration or unreadable file.
+#include <CLI/CLI.hpp>
+
+#include <cinttypes>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "qfusion/config/daemon_config.hpp"
+#include "qfusion/core/counters.hpp"
+#include "qfusion/protocol/candump.hpp"
+#include "qfusion/protocol/recording.hpp"
+#include "qfusion/protocol/replay.hpp"
+
+namespace {
+
+using namespace qfusion;
+
+class CsvSink final : public hal::OutputSink {
+ public:
+  bool open(const std::string& path, std::string& err) {
+    fused_ = std::fopen(path.c_str(), "w");
+    const std::string shots = path + ".shots.csv";
+    shots_ = std::fopen(shots.c_str(), "w");
+    if (fused_ == nullptr || shots_ == nullptr) {
+      err = "cannot create " + path + " / " + shots;
+      return false;
+    }
+    std::fputs("t_ns,seq,accel,accel_sigma,bias,scale_factor,velocity,position,fringe,flags\n", fused_);
+    std::fputs("t_trigger_ns,seq,decision,channel_mask,branch,fringe,a_prior,a_prior_sigma,a_quantum,"
+               "a_quantum_sigma,p_wrong,margin,innovation,bias,bias_sigma,scale_factor\n",
+               shots_);
+    return true;
+  }
+  ~CsvSink() override {
+    if (fused_ != nullptr) std::fclose(fused_);
+    if (shots_ != nullptr) std::fclose(shots_);
+  }
+  void on_fused(const hal::FusedOutput& o) override {
+    std::fprintf(fused_, "%" PRId64 ",%u,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%d,%u\n", o.t, o.seq, o.accel,
+                 o.accel_sigma, o.bias, o.scale_factor, o.velocity, o.position, o.fringe, o.flags);
+  }
+  void on_shot(const hal::ShotStatus& s) override {
+    std::fprintf(shots_, "%" PRId64 ",%u,%s,%u,%d,%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+                 s.t_trigger, s.seq, core::to_string(s.decision), s.channel_mask, s.branch, s.fringe, s.a_prior,
+                 s.a_prior_sigma, s.a_quantum, s.a_quantum_sigma, s.p_wrong, s.margin, s.innovation, s.bias,
+                 s.bias_sigma, s.scale_factor);
+  }
+
+ private:
+  std::FILE* fused_ = nullptr;
+  std::FILE* shots_ = nullptr;
+};
+
+std::string frame_text(const protocol::CanFrame& f) {
+  char buf[96];
+  protocol::format_candump_line(buf, sizeof buf, 0, "-", f);
+  std::string s(buf);
+  const std::size_t sp = s.rfind(' ');
+  s = s.substr(sp + 1);
+  if (!s.empty() && s.back() == '\n') s.pop_back();
+  return s;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"qfusion-replay: replay a recorded qfusiond session through the fusion engine"};
+  std::string config_path, candump_path, gpio_path, out_path, csv_path, expect_path, iface;
+  bool strict = false, quiet = false;
+  app.add_option("--config", config_path, "qfusiond configuration (TOML): engine, frame ids, trigger rule")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("--candump", candump_path, "Recorded input frames (candump -l format, CLOCK_MONOTONIC stamps)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("--gpio", gpio_path, "Recorded GPIO edge log (with health records)")->check(CLI::ExistingFile);
+  app.add_option("--out-candump", out_path, "Write the output frames here (candump -l format)");
+  app.add_option("--csv", csv_path, "Write the fused outputs to FILE and the shot statuses to FILE.shots.csv");
+  app.add_option("--expect", expect_path,
+                 "Compare the output frames, in order, with this candump log (e.g. the live run's out.log); "
+                 "stamps are ignored")
+      ->check(CLI::ExistingFile);
+  app.add_option("--iface", iface, "Interface name written in --out-candump [default: can.interface]");
+  app.add_flag("--strict", strict, "Fail (exit 1) if a log line cannot be parsed");
+  app.add_flag("-q,--quiet", quiet, "Print only errors");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+
+  config::DaemonConfig cfg;
+  const config::ConfigResult cr = config::load_config_file(config_path, cfg);
+  if (!cr.ok) {
+    std::fprintf(stderr, "qfusion-replay: invalid configuration:\n%s", cr.message().c_str());
+    return 2;
+  }
+  if (iface.empty()) iface = cfg.can.interface;
+
+  protocol::Recording rec;
+  std::vector<std::string> log_errors;
+  if (!protocol::load_recording(candump_path, gpio_path, rec, log_errors)) {
+    for (const auto& e : log_errors) std::fprintf(stderr, "qfusion-replay: %s\n", e.c_str());
+    return 2;
+  }
+  for (const auto& e : log_errors) std::fprintf(stderr, "qfusion-replay: skipped: %s\n", e.c_str());
+  if (strict && !log_errors.empty()) return 1;
+
+  protocol::RecordingWriter out;
+  std::string err;
+  if (!out_path.empty() && !out.open("", "", out_path, iface, err)) {
+    std::fprintf(stderr, "qfusion-replay: %s\n", err.c_str());
+    return 2;
+  }
+  CsvSink csv;
+  if (!csv_path.empty() && !csv.open(csv_path, err)) {
+    std::fprintf(stderr, "qfusion-replay: %s\n", err.c_str());
+    return 2;
+  }
+
+  std::vector<protocol::CanFrame> produced;
+  protocol::Replayer rp(cfg.engine, cfg.can.ids, cfg.trigger());
+  rp.set_frame_sink([&](hal::TimeNs t, const protocol::CanFrame& f) {
+    out.output(t, f);
+    if (!expect_path.empty()) produced.push_back(f);
+  });
+  if (!csv_path.empty()) rp.set_output_sink(&csv);
+  if (!rp.engine().configured()) {
+    std::fprintf(stderr, "qfusion-replay: the engine refuses the configuration\n");
+    return 2;
+  }
+  rp.run(rec);
+  if (!out.close(err)) {
+    std::fprintf(stderr, "qfusion-replay: %s\n", err.c_str());
+    return 2;
+  }
+
+  int status = 0;
+  if (!expect_path.empty()) {
+    protocol::CandumpLog expect;
+    if (!protocol::read_candump_file(expect_path, expect, err)) {
+      std::fprintf(stderr, "qfusion-replay: %s\n", err.c_str());
+      return 2;
+    }
+    for (const auto& e : expect.errors) std::fprintf(stderr, "qfusion-replay: %s %s\n", expect_path.c_str(), e.c_str());
+    std::size_t n = std::min(expect.records.size(), produced.size());
+    std::size_t first_bad = n;
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto& a = expect.records[i].frame;
+      const auto& b = produced[i];
+      bool same = a.id == b.id && a.dlc == b.dlc;
+      for (int k = 0; same && k < a.dlc && k < 8; ++k) same = a.data[k] == b.data[k];
+      if (!same) {
+        first_bad = i;
+        break;
+      }
+    }
+    if (first_bad < n || expect.records.size() != produced.size()) {
+      status = 1;
+      std::fprintf(stderr, "qfusion-replay: MISMATCH against %s: %zu expected frames, %zu replayed", expect_path.c_str(),
+                   expect.records.size(), produced.size());
+      if (first_bad < n) {
+        std::fprintf(stderr, "; first difference at frame %zu: expected %s, replayed %s", first_bad,
+                     frame_text(expect.records[first_bad].frame).c_str(), frame_text(produced[first_bad]).c_str());
+      }
+      std::fputc('\n', stderr);
+    } else if (!quiet) {
+      std::printf("expect: %zu frames identical to %s\n", produced.size(), expect_path.c_str());
+    }
+  }
+
+  if (!quiet) {
+    const auto& dc = rp.assembler().decode_counters();
+    const auto& tc = rp.assembler().trigger_counters();
+    const auto& ec = rp.engine().counters();
+    std::printf("recording: %zu frames, %zu edges, %zu health records, order %s, %zu bad lines\n", rec.frames.size(),
+                rec.edges.size(), rec.health.size(), rec.ordered ? "recorded" : "by time", log_errors.size());
+    std::printf("decoder: frames %" PRIu64 " accepted %" PRIu64, dc.frames, dc.accepted);
+    for (int r = 1; r < protocol::kRejectCount; ++r) {
+      std::printf(" %s %" PRIu64, protocol::to_string(static_cast<protocol::Reject>(r)), dc.rejected[r]);
+    }
+    std::printf(" classical_gaps %" PRIu64 " readout_gaps %" PRIu64 " not_available %" PRIu64 "\n",
+                dc.classical_gaps, dc.readout_gaps, dc.not_available);
+    std::printf("triggers: edges %" PRIu64 " accepted %" PRIu64 " glitches %" PRIu64 " backwards %" PRIu64
+                " missing %" PRIu64 "\n",
+                tc.edges, tc.accepted, tc.glitches, tc.backwards, tc.missing);
+    std::printf("engine: classical %" PRIu64 "/%" PRIu64 " (held nonfinite %" PRIu64 " range %" PRIu64
+                ", dropped time %" PRIu64 ", seq gaps %" PRIu64 ", time gaps %" PRIu64 ")\n",
+                ec.classical_accepted, ec.classical_received, ec.classical_held_nonfinite, ec.classical_held_range,
+                ec.classical_dropped_time, ec.classical_seq_gaps, ec.classical_time_gaps);
+    std::printf("engine: triggers %" PRIu64 "/%" PRIu64 " (glitches %" PRIu64 ", dropped time %" PRIu64
+                ", overflow %" PRIu64 "); readouts %" PRIu64 "/%" PRIu64 " (no trigger %" PRIu64
+                ", duplicate %" PRIu64 ", bad channel %" PRIu64 ", late %" PRIu64 ")\n",
+                ec.triggers_accepted, ec.triggers_received, ec.trigger_glitches, ec.triggers_dropped_time,
+                ec.triggers_overflow, ec.readouts_matched, ec.readouts_received, ec.readouts_no_trigger,
+                ec.readouts_duplicate, ec.readouts_bad_channel, ec.readouts_late);
+    std::printf("shots:");
+    for (int d = 0; d < static_cast<int>(hal::ShotDecision::kCount); ++d) {
+      if (ec.shots[d] != 0) std::printf(" %s %" PRIu64, core::to_string(static_cast<hal::ShotDecision>(d)), ec.shots[d]);
+    }
+    std::printf(" (total %" PRIu64 ")\n", ec.shots_total());
+    std::printf("outputs: fused %" PRIu64 " frames, status %" PRIu64 " sets (%" PRIu64 " with recorded health)\n",
+                rp.fused_frames(), rp.status_sets(), rp.health_records_used());
+    std::printf("bias %.9g m/s^2, scale factor %.9g\n", rp.engine().filter().bias(), rp.engine().filter().scale_factor());
+  }
+  return status;
+}

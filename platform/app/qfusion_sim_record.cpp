@@ -1,0 +1,112 @@
+// qfusion-sim-record: writes a simulated scenario as a session recording, as
+// qfusiond would record it receiving the same input over CAN and GPIO
+// (protocol::record_events), so qfusion-replay can be tested on the host.
+//
+//   qfusion-sim-record --config qfusiond.toml --out DIR [--seed N] [--duration S] [--expect]
+//
+// DIR/can.log, DIR/gpio.log; with --expect also DIR/out.log, the frames a live
+// qfusiond would transmit (from protocol::Replayer), for `qfusion-replay --expect`.
+#include <CLI/CLI.hpp>
+
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <cinttypes>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "qfusion/config/daemon_config.hpp"
+#include "qfusion/config/sim_scenario.hpp"
+#include "qfusion/protocol/recording.hpp"
+#include "qfusion/protocol/replay.hpp"
+#include "qfusion/sim/scenario.hpp"
+
+int main(int argc, char** argv) {
+  using namespace qfusion;
+  CLI::App app{"qfusion-sim-record: write a simulated scenario as a qfusiond session recording"};
+  std::string config_path, dir, chip = "gpiochip0";
+  std::int64_t seed = -1;
+  double duration = 0.0;
+  double t_start = 1.0;
+  unsigned line = 0;
+  bool expect = false;
+  app.add_option("--config", config_path, "qfusiond configuration (TOML): [engine], [sim], [can.ids], [gpio]")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("--out", dir, "Output directory (created): can.log, gpio.log [, out.log]")->required();
+  app.add_option("--seed", seed, "Override sim.seed");
+  app.add_option("--duration", duration, "Override sim.duration_s [s]");
+  app.add_option("--t-start", t_start, "Monotonic time of the first sample [s]")->capture_default_str();
+  app.add_option("--chip", chip, "Chip name written in the edge log")->capture_default_str();
+  app.add_option("--line", line, "Line offset written in the edge log")->capture_default_str();
+  app.add_flag("--expect", expect, "Also write out.log: the output frames a live run transmits");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+
+  config::DaemonConfig cfg;
+  const config::ConfigResult cr = config::load_config_file(config_path, cfg);
+  if (!cr.ok) {
+    std::fprintf(stderr, "qfusion-sim-record: invalid configuration:\n%s", cr.message().c_str());
+    return 2;
+  }
+  if (seed >= 0) cfg.sim.seed = static_cast<std::uint64_t>(seed);
+  if (duration > 0.0) cfg.sim.duration_s = duration;
+  sim::ScenarioConfig sc;
+  std::string err;
+  if (!config::scenario_config(cfg, sc, err)) {
+    std::fprintf(stderr, "qfusion-sim-record: %s\n", err.c_str());
+    return 2;
+  }
+  if (!(t_start >= 0.0 && t_start < 1e9)) {
+    std::fprintf(stderr, "qfusion-sim-record: --t-start must be in [0, 1e9) s\n");
+    return 2;
+  }
+  sc.t_start_ns = static_cast<hal::TimeNs>(t_start * 1e9);
+  if (::mkdir(dir.c_str(), 0755) != 0 && errno != EEXIST) {
+    std::fprintf(stderr, "qfusion-sim-record: cannot create %s: %s\n", dir.c_str(), std::strerror(errno));
+    return 2;
+  }
+  const std::string can_path = dir + "/can.log", gpio_path = dir + "/gpio.log", out_path = dir + "/out.log";
+  protocol::RecordingWriter w;
+  if (!w.open(can_path, gpio_path, "", cfg.can.interface, err)) {
+    std::fprintf(stderr, "qfusion-sim-record: %s\n", err.c_str());
+    return 2;
+  }
+  sim::Scenario scen(sc);
+  const protocol::RecordStats st = protocol::record_events(scen, cfg.can.ids, cfg.trigger(), w, chip.c_str(), line);
+  if (!w.close(err)) {
+    std::fprintf(stderr, "qfusion-sim-record: %s\n", err.c_str());
+    return 2;
+  }
+  std::printf("recorded %" PRIu64 " frames to %s, %" PRIu64 " edges to %s\n", st.frames, can_path.c_str(), st.edges,
+              gpio_path.c_str());
+
+  if (expect) {
+    protocol::Recording rec;
+    std::vector<std::string> errors;
+    if (!protocol::load_recording(can_path, gpio_path, rec, errors) || !errors.empty()) {
+      std::fprintf(stderr, "qfusion-sim-record: cannot read back the recording\n");
+      return 2;
+    }
+    protocol::RecordingWriter ow;
+    if (!ow.open("", "", out_path, cfg.can.interface, err)) {
+      std::fprintf(stderr, "qfusion-sim-record: %s\n", err.c_str());
+      return 2;
+    }
+    protocol::Replayer rp(cfg.engine, cfg.can.ids, cfg.trigger());
+    rp.set_frame_sink([&](hal::TimeNs t, const protocol::CanFrame& f) { ow.output(t, f); });
+    rp.run(rec);
+    if (!ow.close(err)) {
+      std::fprintf(stderr, "qfusion-sim-record: %s\n", err.c_str());
+      return 2;
+    }
+    std::printf("expected output: %" PRIu64 " fused frames, %" PRIu64 " status sets to %s\n", rp.fused_frames(),
+                rp.status_sets(), out_path.c_str());
+  }
+  return 0;
+}
