@@ -2,6 +2,7 @@
 #include "qfusion/config/daemon_config.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -281,12 +282,22 @@ void read_engine(Reader& r, core::EngineConfig& e) {
   r.finish();
 }
 
-void read_id(Reader& r, std::string_view k, std::uint32_t& out, bool extended) {
-  std::int64_t v = out;
-  if (extended) {
-    r.integer(k, v, 0, 0x1FFFFFFF, "0 .. 0x1FFFFFFF (29-bit id, can.ids.extended = true)");
-  } else {
-    r.integer(k, v, 0, 0x7FF, "0 .. 0x7FF (11-bit id; set can.ids.extended = true for 29-bit ids)");
+void read_id(Reader& r, std::string_view k, std::uint32_t& out, bool extended, std::vector<std::string>& errors) {
+  const toml::node* n = r.get(k);
+  if (n == nullptr) return;
+  const char* rule = extended ? "0 .. 0x1FFFFFFF (29-bit id, can.ids.extended = true)"
+                              : "0 .. 0x7FF (11-bit id; set can.ids.extended = true for 29-bit ids)";
+  auto i = n->as_integer();
+  if (!i) {
+    r.error(k, std::string("must be an integer id (") + rule + "), got " + type_name(*n) + line_of(*n));
+    return;
+  }
+  const std::int64_t v = i->get();
+  if (v < 0 || v > (extended ? 0x1FFFFFFF : 0x7FF)) {
+    char hex[32];
+    std::snprintf(hex, sizeof hex, v < 0 ? "%lld" : "0x%llX", static_cast<long long>(v));
+    errors.push_back(r.key(k) + " = " + hex + ": must be " + rule + line_of(*n));
+    return;
   }
   out = static_cast<std::uint32_t>(v);
 }
@@ -303,7 +314,7 @@ void read_can(Reader& r, CanSettings& c, std::vector<std::string>& errors) {
   Reader ids = r.sub("ids");
   ids.boolean("extended", c.extended_ids);
   protocol::FrameIds f{};
-  read_id(ids, "classical", f.classical, c.extended_ids);
+  read_id(ids, "classical", f.classical, c.extended_ids, errors);
   if (const toml::node* n = ids.get("readout")) {
     const toml::array* arr = n->as_array();
     if (arr == nullptr || arr->size() < 1 || arr->size() > 2) {
@@ -322,8 +333,8 @@ void read_can(Reader& r, CanSettings& c, std::vector<std::string>& errors) {
       if (arr->size() == 1) f.readout[1] = f.readout[0];  // one channel: channel 1 unreachable
     }
   }
-  read_id(ids, "fused", f.fused, c.extended_ids);
-  read_id(ids, "status", f.status, c.extended_ids);
+  read_id(ids, "fused", f.fused, c.extended_ids, errors);
+  read_id(ids, "status", f.status, c.extended_ids, errors);
   ids.finish();
   const bool two = f.readout[1] != f.readout[0];
   const std::uint32_t all[] = {f.classical, f.readout[0], f.fused, f.status, f.readout[1]};
@@ -485,14 +496,16 @@ ConfigResult parse_config(std::string_view text, DaemonConfig& out, std::string_
     r.number("scale_factor", c.sim.scale_factor, -0.5, 0.5, "-0.5 .. 0.5");
     r.finish();
     const double two_T = 2.0 * c.engine.atom.half_interrogation_s;
-    if (c.sim.shot_period_s <= two_T) {
+    if (!core::validate(c.engine).ok) {
+      // engine.* is reported below; relations to it would only repeat that.
+    } else if (c.sim.shot_period_s <= two_T) {
       errors.push_back("sim.shot_period_s = " + fmt_num(c.sim.shot_period_s) +
                        ": must be longer than 2 * engine.atom.half_interrogation_s");
     } else if (c.sim.trigger_offset_s > c.sim.shot_period_s - two_T) {
       errors.push_back("sim.trigger_offset_s = " + fmt_num(c.sim.trigger_offset_s) +
                        ": must be <= sim.shot_period_s - 2 * engine.atom.half_interrogation_s");
     }
-    if (c.sim.truth_corner_hz > 0.05 * c.engine.classical.rate_hz) {
+    if (core::validate(c.engine).ok && c.sim.truth_corner_hz > 0.05 * c.engine.classical.rate_hz) {
       errors.push_back("sim.truth_corner_hz = " + fmt_num(c.sim.truth_corner_hz) +
                        ": must be <= engine.classical.rate_hz / 20");
     }
