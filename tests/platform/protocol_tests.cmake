@@ -37,3 +37,9 @@ if(TARGET qfusion-sim-record AND TARGET qfusion-replay)
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/replay_tool_test.cmake)
   set_tests_properties(platform_replay_tool PROPERTIES LABELS "platform;integration")
 endif()
+
+# Allocation check (replaces the global allocator: its own binary).
+qfusion_add_test(platform_protocol_alloc_tests
+  SOURCES test_protocol_alloc.cpp ${PROJECT_SOURCE_DIR}/tests/support/counting_allocator.cpp
+  LIBS qfusion::protocol
+  LABELS platform unit)
