@@ -116,9 +116,9 @@ const char* to_string(Reject r);
 // CAN bus state bits from error frames; they describe the state at the time
 // the status set was sent.
 namespace health_flags {
-inline constexpr std::uint16_t kCanErrorWarning = 1u << 0;  // controller error warning
-inline constexpr std::uint16_t kCanErrorPassive = 1u << 1;  // controller error passive
-inline constexpr std::uint16_t kCanBusOff = 1u << 2;        // bus-off seen since the last status
+inline constexpr std::uint16_t kCanErrorWarning = 1u << 0;  // controller error warning (or worse) now
+inline constexpr std::uint16_t kCanErrorPassive = 1u << 1;  // controller error passive (or worse) now
+inline constexpr std::uint16_t kCanBusOff = 1u << 2;        // controller bus-off now
 inline constexpr std::uint16_t kCanRestarted = 1u << 3;     // controller restarted since the last status
 inline constexpr std::uint16_t kCanRxOverflow = 1u << 4;    // socket receive queue dropped frames (SO_RXQ_OVFL)
 inline constexpr std::uint16_t kGpioOverflow = 1u << 5;     // GPIO edge events lost (kernel queue full)
