@@ -7,6 +7,9 @@ add_library(qfusion_sim STATIC
   src/atom_sensor.cpp
   src/scenario.cpp
   src/run.cpp
+  src/draws.cpp
+  src/allan.cpp
+  src/allan_study.cpp
 )
 add_library(qfusion::sim ALIAS qfusion_sim)
 target_include_directories(qfusion_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -14,5 +17,6 @@ target_link_libraries(qfusion_sim PUBLIC qfusion::core PRIVATE qfusion::warnings
 # -ffp-contract=off comes from the top level: same bits on every architecture.
 
 find_package(CLI11 CONFIG REQUIRED)
-add_executable(qfusion-sim app/main.cpp app/report.cpp app/csv_writer.cpp)
+add_executable(qfusion-sim app/main.cpp app/report.cpp app/csv_writer.cpp
+  app/cmd_draws.cpp app/cmd_allan.cpp)
 target_link_libraries(qfusion-sim PRIVATE qfusion::sim CLI11::CLI11 qfusion::warnings)

@@ -3,6 +3,8 @@
 //   qfusion-sim run [options]   one scenario through core::Engine, side by side
 //                               with a classical-only navigation, scored
 //                               against the truth (docs/simulation.md).
+//   qfusion-sim draws [options] the Figs 3/4 single-shot draw study (cmd_draws.cpp).
+//   qfusion-sim allan [options] the static Allan deviation study (cmd_allan.cpp).
 //
 // Exit codes: 0 ok, 1 run-time failure (e.g. a write error), 2 bad arguments
 // or configuration.
@@ -17,6 +19,7 @@
 #include <optional>
 #include <string>
 
+#include "cmd_results.hpp"
 #include "csv_writer.hpp"
 #include "qfusion/core/config.hpp"
 #include "qfusion/sim/run.hpp"
@@ -220,6 +223,9 @@ int main(int argc, char** argv) {
   run->add_flag("--quiet", a.quiet, "Print nothing on success (errors still go to stderr; --progress still shows)");
   run->add_flag("--progress", a.progress, "Show progress on stderr even when it is not a terminal");
 
+  const sim::app::Subcommand draws = sim::app::add_draws_command(app);
+  const sim::app::Subcommand allan = sim::app::add_allan_command(app);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -228,6 +234,8 @@ int main(int argc, char** argv) {
   }
   try {
     if (run->parsed()) return cmd_run(a);
+    if (draws.cmd->parsed()) return draws.run();
+    if (allan.cmd->parsed()) return allan.run();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "qfusion-sim: %s\n", e.what());
     return kExitRuntime;

@@ -7,3 +7,8 @@ qfusion_add_test(sim_end_to_end_tests
   SOURCES test_end_to_end.cpp
   LIBS qfusion::sim
   LABELS sim integration)
+
+qfusion_add_test(sim_results_tests
+  SOURCES test_allan.cpp test_draws.cpp
+  LIBS qfusion::sim
+  LABELS sim unit)
