@@ -3,6 +3,10 @@
 # and runs the test suite for each preset (host = GCC Release, asan = GCC with
 # ASan/LSan/UBSan, clang = Clang Release). Stops at the first preset that fails.
 #
+# The HIL tests (ctest label "hil": Debian 12's kernel under QEMU with vcan and
+# gpio-sim, tests/hil, about 1-2 minutes) run once, in the host preset; the
+# other presets exclude the label. QFUSION_HIL=0 leaves them out (a loud skip).
+#
 #   scripts/test.sh                 all three presets
 #   scripts/test.sh host clang      only these presets
 #
@@ -65,10 +69,20 @@ for preset in "${PRESETS[@]}"; do
 
   echo "==== [$(now)] preset $preset: test ===="
   log="$ROOT/build/$preset/ctest-summary.log"
+  ctest_args=()
+  if [[ "$preset" != host ]]; then
+    ctest_args=(-LE hil)
+  elif [[ "${QFUSION_HIL:-1}" == 0 ]]; then
+    ctest_args=(-LE hil)
+    echo "test.sh: ############ HIL tests SKIPPED (QFUSION_HIL=0) ############" >&2
+  fi
   set +e
-  ctest --preset "$preset" 2>&1 | tee "$log"
+  ctest --preset "$preset" "${ctest_args[@]}" 2>&1 | tee "$log"
   rc=${PIPESTATUS[0]}
   set -e
+  if grep -q '(Skipped)' "$log"; then
+    echo "test.sh: ############ SKIPPED in preset $preset: $(grep '(Skipped)' "$log" | sed -E 's/^[[:space:]]*[0-9]+ - //' | tr '\n' ' ')############" >&2
+  fi
 
   # ctest's closing line: "100% tests passed, 0 tests failed out of 57".
   line=$(grep -E '[0-9]+% tests passed, [0-9]+ tests? failed out of [0-9]+' "$log" | tail -n 1 || true)

@@ -138,8 +138,24 @@ TEST_CASE("rx_meta: real UDP loopback socket with SO_TIMESTAMPING and SO_RXQ_OVF
   const int small = 1;  // the kernel rounds up to its minimum: a few datagrams
   REQUIRE(setsockopt(rx, SOL_SOCKET, SO_RCVBUF, &small, sizeof small) == 0);
 
-  const Ns before = real_now();
+  // The kernel turns receive timestamping on through a static key from a work
+  // item: datagrams queued in the first moments after setsockopt may carry no
+  // stamp (qfusiond then falls back to the user-space time). Warm up first.
   char payload[512] = {};
+  for (int i = 0; i < 50; ++i) {
+    sendto(tx, payload, 8, 0, reinterpret_cast<sockaddr*>(&a), sizeof a);
+    usleep(2000);
+    char sink[64];
+    alignas(cmsghdr) unsigned char control[256];
+    iovec iov{sink, sizeof sink};
+    msghdr m{};
+    m.msg_iov = &iov;
+    m.msg_iovlen = 1;
+    m.msg_control = control;
+    m.msg_controllen = sizeof control;
+    if (recvmsg(rx, &m, 0) >= 0 && parse_rx_meta(m).have_sw) break;
+  }
+  const Ns before = real_now();
   for (int i = 0; i < 200; ++i)
     sendto(tx, payload, sizeof payload, 0, reinterpret_cast<sockaddr*>(&a), sizeof a);
   const Ns after = real_now();

@@ -9,6 +9,7 @@ if(TARGET qfusion_linux)
       ${CMAKE_CURRENT_LIST_DIR}/linux_clock_map_test.cpp
       ${CMAKE_CURRENT_LIST_DIR}/linux_spsc_queue_test.cpp
       ${CMAKE_CURRENT_LIST_DIR}/linux_bus_state_test.cpp
+      ${CMAKE_CURRENT_LIST_DIR}/linux_devices_test.cpp
     LIBS qfusion::linux
     LABELS "platform;linux")
 endif()

@@ -287,11 +287,11 @@ std::uint16_t LiveLoop::env_health() {
 
 void LiveLoop::on_shot(const hal::ShotStatus& st) {
   const std::uint16_t env = env_health();
-  // Health record first (replay pairs the n-th record with the n-th set).
-  rec_.edge(protocol::health_record(mono_now(), env, asm_->frames_processed()));
   protocol::CanFrame frames[protocol::Encoder::kStatusFrames];
   const int n = out_->status(st, engine_->counters(), *asm_, env, frames);
   for (int i = 0; i < n; ++i) send(frames[i]);
+  // One health record per set (replay gives the n-th record to the n-th set).
+  rec_.edge(protocol::health_record(mono_now(), out_->last_health(), asm_->frames_processed()));
   status_sets_sent_++;
   if (cfg_.print_shots)
     rec_.text("shot %u %s fringe %d bias %.6e", st.seq, core::to_string(st.decision), st.fringe, st.bias);

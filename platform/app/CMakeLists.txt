@@ -1,0 +1,18 @@
+# The programs: qfusiond (the daemon), qfusion-sim-feed (the HIL feeder) and
+# qfusion-replay (offline replay of recordings).
+find_package(CLI11 CONFIG REQUIRED)
+
+# --- qfusiond and qfusion-sim-feed (Linux backend side) ---------------------
+if(TARGET qfusion_linux)
+  add_executable(qfusiond qfusiond.cpp)
+  target_link_libraries(qfusiond PRIVATE qfusion::linux qfusion::daemon_sim CLI11::CLI11
+                        qfusion::warnings)
+  target_compile_definitions(qfusiond PRIVATE QFUSION_VERSION="${PROJECT_VERSION}")
+
+  add_executable(qfusion-sim-feed qfusion_sim_feed.cpp)
+  target_link_libraries(qfusion-sim-feed PRIVATE qfusion::linux qfusion::daemon_sim CLI11::CLI11
+                        qfusion::warnings)
+endif()
+
+# --- qfusion-replay and qfusion-sim-record (protocol side) -----------------
+include(${CMAKE_CURRENT_SOURCE_DIR}/protocol_tools.cmake OPTIONAL)

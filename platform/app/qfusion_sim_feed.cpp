@@ -1,0 +1,333 @@
+// qfusion-sim-feed: plays a simulated scenario on the real kernel stacks, in
+// real time, for the HIL tests (and for bench testing a board):
+//   classical samples and atom readouts -> CAN frames (protocol::Encoder) on a
+//                                          SocketCAN interface,
+//   shot triggers                        -> rising edges on a gpio-sim line
+//                                          (writes pull-up / pull-down to the
+//                                          line's sysfs "pull" attribute),
+// and writes the scenario's truth to a file for the assertions. The scenario
+// and the frame ids come from the same TOML file qfusiond reads ([sim],
+// [engine], [can.ids]), so `qfusiond --backend sim` with that file runs the
+// very same scenario.
+//
+// Faults (--fault, repeatable), K = classical sample seq, N = shot seq:
+//   bad-crc@K          sample K with its CRC byte inverted
+//   wrong-dlc@K        sample K sent with DLC 6
+//   unknown-id@K       an extra, well-formed frame on id 0x555 after sample K
+//   counter-gap@K      sample K not sent (the counter jumps)
+//   missing-trigger@N  shot N not run at all (no edge, no readout): a lost cycle
+//   orphan-readout@N   shot N's edge lost, its readout still sent (readout
+//                      without a trigger)
+//   double-trigger@N   a second edge 3 ms after shot N's edge (a glitch)
+//   burst@K:COUNT      after sample K, COUNT frames back to back at SCHED_FIFO
+//                      (id readout[0], bad CRC: harmless once decoded) to
+//                      overflow the receiver's socket queue
+#include <sched.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "qfusion/linux/can_socket.hpp"
+#include "qfusion/linux/clock_map.hpp"
+#include "qfusion/protocol/can_codec.hpp"
+#include "qfusion/config/daemon_config.hpp"
+#include "qfusion/config/sim_scenario.hpp"
+#include "qfusion/sim/scenario.hpp"
+
+namespace lb = qfusion::linux_backend;
+namespace proto = qfusion::protocol;
+namespace hal = qfusion::hal;
+namespace sim = qfusion::sim;
+
+namespace {
+
+struct Faults {
+  std::map<std::uint32_t, int> bad_crc, wrong_dlc, unknown_id, counter_gap;
+  std::map<std::uint32_t, int> missing_trigger, orphan_readout, double_trigger;
+  std::map<std::uint32_t, int> burst;  // K -> count
+};
+
+bool parse_fault(const std::string& spec, Faults& f, std::string& err) {
+  const auto at = spec.find('@');
+  if (at == std::string::npos) {
+    err = "--fault " + spec + ": expected KIND@INDEX";
+    return false;
+  }
+  const std::string kind = spec.substr(0, at);
+  std::string rest = spec.substr(at + 1);
+  int count = 1;
+  const auto colon = rest.find(':');
+  if (colon != std::string::npos) {
+    count = std::stoi(rest.substr(colon + 1));
+    rest = rest.substr(0, colon);
+  }
+  const auto idx = static_cast<std::uint32_t>(std::stoul(rest));
+  std::map<std::string, std::map<std::uint32_t, int>*> kinds = {
+      {"bad-crc", &f.bad_crc},           {"wrong-dlc", &f.wrong_dlc},
+      {"unknown-id", &f.unknown_id},     {"counter-gap", &f.counter_gap},
+      {"missing-trigger", &f.missing_trigger}, {"orphan-readout", &f.orphan_readout},
+      {"double-trigger", &f.double_trigger},   {"burst", &f.burst}};
+  auto it = kinds.find(kind);
+  if (it == kinds.end()) {
+    err = "--fault " + spec + ": unknown kind '" + kind + "'";
+    return false;
+  }
+  (*it->second)[idx] = count;
+  return true;
+}
+
+void sleep_until(lb::Ns t) {
+  timespec ts{};
+  ts.tv_sec = t / 1'000'000'000;
+  ts.tv_nsec = t % 1'000'000'000;
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+class Pull {
+ public:
+  bool open(const std::string& path, std::string& err) {
+    if (path.empty()) return true;
+    f_ = std::fopen(path.c_str(), "w");
+    if (!f_) {
+      err = "--gpio-pull " + path + ": " + std::strerror(errno);
+      return false;
+    }
+    set(false);
+    return true;
+  }
+  void set(bool up) {
+    if (!f_) return;
+    std::fputs(up ? "pull-up" : "pull-down", f_);
+    std::fflush(f_);
+    std::rewind(f_);
+    edges_ += up ? 1 : 0;
+  }
+  int edges() const { return edges_; }
+  ~Pull() {
+    if (f_) std::fclose(f_);
+  }
+
+ private:
+  std::FILE* f_ = nullptr;
+  int edges_ = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"qfusion-sim-feed: play a simulated scenario as CAN frames and gpio-sim edges, in real time"};
+  std::string config_path, iface, pull_path, truth_path;
+  double duration = -1.0, lead_s = 0.3, speed = 1.0;
+  std::int64_t seed = -1;
+  std::vector<std::string> fault_specs;
+  bool fifo = false;
+  app.add_option("--config", config_path, "qfusiond TOML: [sim] scenario, [engine] sensors, [can] interface and ids");
+  app.add_option("--interface", iface, "SocketCAN interface (default: the config's can.interface)");
+  app.add_option("--gpio-pull", pull_path, "gpio-sim line's sysfs 'pull' file (e.g. .../sim_gpio3/pull); none: no edges");
+  app.add_option("--truth", truth_path, "Write the scenario's truth to FILE");
+  app.add_option("--duration", duration, "Scenario duration [s] (default: sim.duration_s)");
+  app.add_option("--seed", seed, "Scenario seed (default: sim.seed)");
+  app.add_option("--lead", lead_s, "Delay before the first event [s]")->capture_default_str();
+  app.add_option("--speed", speed, "Playback speed (1 = real time)")->capture_default_str();
+  app.add_option("--fault", fault_specs, "Fault to inject (repeatable), see the source header");
+  app.add_flag("--fifo", fifo, "Run at SCHED_FIFO 50 (if permitted)");
+  CLI11_PARSE(app, argc, argv);
+
+  Faults faults;
+  std::string err;
+  for (const auto& s : fault_specs) {
+    if (!parse_fault(s, faults, err)) {
+      std::cerr << "qfusion-sim-feed: " << err << "\n";
+      return 2;
+    }
+  }
+
+  qfusion::config::DaemonConfig cfg;
+  if (!config_path.empty()) {
+    const auto r = qfusion::config::load_config_file(config_path, cfg);
+    if (!r.ok) {
+      std::cerr << "qfusion-sim-feed: " << r.message();
+      return 2;
+    }
+  }
+  if (duration > 0) cfg.sim.duration_s = duration;
+  if (seed >= 0) cfg.sim.seed = static_cast<std::uint64_t>(seed);
+  if (iface.empty()) iface = cfg.can.interface;
+  if (speed <= 0) {
+    std::cerr << "qfusion-sim-feed: --speed must be > 0\n";
+    return 2;
+  }
+  const double duration_s = cfg.sim.duration_s;
+  const double const_bias = cfg.sim.const_bias;
+  const std::uint64_t scenario_seed = cfg.sim.seed;
+  sim::ScenarioConfig sc;
+  if (!qfusion::config::scenario_config(cfg, sc, err)) {
+    std::cerr << "qfusion-sim-feed: " << err << "\n";
+    return 2;
+  }
+  sim::Scenario scenario(sc);
+  const proto::FrameIds ids = cfg.can.ids;
+  proto::Encoder enc(ids);
+
+  lb::CanSocket can;
+  lb::CanSocketConfig cc;
+  cc.interface = iface;
+  cc.error_frames = false;
+  cc.timestamping = false;
+  if (!can.open(cc, err)) {
+    std::cerr << "qfusion-sim-feed: " << err << "\n";
+    return 1;
+  }
+  Pull pull;
+  if (!pull.open(pull_path, err)) {
+    std::cerr << "qfusion-sim-feed: " << err << "\n";
+    return 1;
+  }
+  std::ofstream truth;
+  if (!truth_path.empty()) {
+    truth.open(truth_path);
+    if (!truth) {
+      std::cerr << "qfusion-sim-feed: cannot write " << truth_path << "\n";
+      return 1;
+    }
+    truth.precision(17);
+  }
+  if (fifo) {
+    sched_param sp{};
+    sp.sched_priority = 50;
+    if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) std::cerr << "qfusion-sim-feed: SCHED_FIFO not permitted\n";
+  }
+
+  const lb::Ns t0 = lb::mono_now() + static_cast<lb::Ns>(lead_s * 1e9);
+  auto wall = [&](hal::TimeNs t) {
+    return t0 + static_cast<lb::Ns>(static_cast<double>(t - scenario.t_start()) / speed);
+  };
+  if (truth) {
+    truth << "# qfusion-sim-feed truth v1\n";
+    truth << "meta t0_mono_ns " << t0 << " duration_s " << duration_s << " seed " << scenario_seed << " const_bias "
+          << const_bias << "\n";
+    truth << "# c seq t_rel_ns a_true bias accel sent\n# s seq t_trigger_rel_ns a_eff branch n edge readout\n";
+  }
+
+  std::uint64_t sent = 0, skipped = 0, burst_sent = 0, burst_dropped = 0;
+  lb::Ns pulldown_at = -1;
+  auto service_pulldown = [&](lb::Ns before) {
+    if (pulldown_at >= 0 && pulldown_at <= before) {
+      sleep_until(pulldown_at);
+      pull.set(false);
+      pulldown_at = -1;
+    }
+  };
+  auto edge = [&](lb::Ns at) {
+    sleep_until(at);
+    pull.set(true);
+    pulldown_at = at + 1'000'000;
+  };
+  std::map<std::uint32_t, bool> shot_edge, shot_readout;
+  auto send = [&](const proto::CanFrame& f) {
+    if (can.send(f.id, f.dlc, f.data)) sent++;
+  };
+
+  hal::InputEvent ev;
+  while (scenario.next(ev)) {
+    hal::TimeNs t = 0;
+    switch (ev.kind) {
+      case hal::InputEvent::Kind::Classical: t = ev.classical.t; break;
+      case hal::InputEvent::Kind::Trigger: t = ev.trigger.t; break;
+      case hal::InputEvent::Kind::Readout: t = ev.readout.t_rx; break;
+    }
+    const lb::Ns at = wall(t);
+    service_pulldown(at);
+    if (ev.kind == hal::InputEvent::Kind::Classical) {
+      const auto& s = ev.classical;
+      const sim::ClassicalTruth& tr = scenario.last_classical();
+      const bool gap = faults.counter_gap.count(s.seq) != 0;
+      proto::CanFrame f = enc.classical(s);
+      if (faults.bad_crc.count(s.seq)) f.data[7] = static_cast<std::uint8_t>(f.data[7] ^ 0xFF);
+      if (faults.wrong_dlc.count(s.seq)) f.dlc = 6;
+      sleep_until(at);
+      if (!gap) {
+        send(f);
+      } else {
+        skipped++;
+      }
+      if (truth)
+        truth << "c " << s.seq << " " << (s.t - scenario.t_start()) << " " << tr.a << " " << tr.bias << " "
+              << s.accel << " " << (gap ? 0 : 1) << (faults.bad_crc.count(s.seq) || faults.wrong_dlc.count(s.seq) ? " bad" : "")
+              << "\n";
+      if (faults.unknown_id.count(s.seq)) {
+        proto::CanFrame u{};
+        u.id = 0x555;
+        u.dlc = 8;
+        u.data[7] = proto::frame_crc(u.id, u.data);
+        send(u);
+      }
+      if (auto b = faults.burst.find(s.seq); b != faults.burst.end()) {
+        sched_param old{};
+        const int old_policy = sched_getscheduler(0);
+        sched_getparam(0, &old);
+        sched_param sp{};
+        sp.sched_priority = 80;
+        const bool rt = sched_setscheduler(0, SCHED_FIFO, &sp) == 0;
+        proto::CanFrame bf{};
+        bf.id = ids.readout[0];
+        bf.dlc = 8;
+        for (int i = 0; i < b->second; ++i) {
+          bf.data[0] = static_cast<std::uint8_t>(i);
+          bf.data[7] = static_cast<std::uint8_t>(proto::frame_crc(bf.id, bf.data) ^ 0x5A);
+          if (can.send(bf.id, bf.dlc, bf.data)) {
+            burst_sent++;
+          } else {
+            burst_dropped++;
+            usleep(50);
+          }
+        }
+        sched_setscheduler(0, old_policy, &old);
+        std::cerr << "qfusion-sim-feed: burst of " << b->second << " frames after sample " << s.seq
+                  << (rt ? " (SCHED_FIFO 80)" : " (no SCHED_FIFO)") << ", " << burst_dropped << " not queued\n";
+      }
+    } else if (ev.kind == hal::InputEvent::Kind::Trigger) {
+      const std::uint32_t n = ev.trigger.seq;
+      const bool lost = faults.missing_trigger.count(n) || faults.orphan_readout.count(n);
+      shot_edge[n] = !lost;
+      if (!lost) edge(at);
+      if (faults.double_trigger.count(n)) {
+        service_pulldown(at + 2'000'000);
+        edge(at + 3'000'000);
+      }
+    } else {
+      const auto& r = ev.readout;
+      const bool drop = faults.missing_trigger.count(r.seq) != 0;
+      shot_readout[r.seq] = !drop;
+      if (!drop) {
+        proto::CanFrame f = enc.readout(r);
+        sleep_until(at);
+        send(f);
+      }
+      if (truth && r.channel == 0) {
+        const sim::ShotTruth* st = scenario.shot_truth(r.seq);
+        if (st)
+          truth << "s " << r.seq << " " << (st->t_trigger - scenario.t_start()) << " " << st->a_eff << " "
+                << static_cast<int>(st->ch[0].branch) << " " << st->ch[0].n << " " << (shot_edge[r.seq] ? 1 : 0) << " "
+                << (drop ? 0 : 1) << "\n";
+      }
+    }
+  }
+  service_pulldown(INT64_MAX);
+  if (truth) truth << "end sent " << sent << " skipped " << skipped << " edges " << pull.edges() << " burst "
+                   << burst_sent << "\n";
+  std::cerr << "qfusion-sim-feed: " << sent << " frames, " << pull.edges() << " edges, " << burst_sent
+            << " burst frames in " << static_cast<double>(lb::mono_now() - t0) * 1e-9 << " s\n";
+  return 0;
+}

@@ -1,0 +1,33 @@
+# HIL tests on the real kernel stacks: Debian 12's kernel under QEMU/TCG with
+# vcan and gpio-sim (scripts/hil/). ctest label "hil"; exit code 77 (QEMU
+# cannot run here) is reported as a loud SKIP, not a pass.
+if(NOT TARGET qfusiond)
+  return()
+endif()
+
+find_package(CLI11 CONFIG REQUIRED)
+add_executable(qfusion-hil-check hil_check.cpp)
+target_link_libraries(qfusion-hil-check PRIVATE qfusion::daemon_config qfusion::protocol CLI11::CLI11 qfusion::warnings)
+add_executable(qfusion-hil-echo hil_echo.cpp)
+target_link_libraries(qfusion-hil-echo PRIVATE qfusion::linux qfusion::warnings)
+
+set(QFUSION_HIL_BINARIES qfusiond qfusion-sim-feed qfusion-hil-check qfusion-hil-echo)
+if(TARGET qfusion-replay)
+  list(APPEND QFUSION_HIL_BINARIES qfusion-replay)
+endif()
+set(_hil_bins "")
+foreach(b IN LISTS QFUSION_HIL_BINARIES)
+  list(APPEND _hil_bins "$<TARGET_FILE:${b}>")
+endforeach()
+list(JOIN _hil_bins ":" _hil_bins_joined)
+
+# One ctest for the whole VM boot (every tests/hil/t*.sh runs in it), alone
+# (RUN_SERIAL) so the in-VM measurements are not disturbed by other tests.
+add_test(NAME hil:vm
+         COMMAND ${CMAKE_SOURCE_DIR}/scripts/hil/run.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(hil:vm PROPERTIES
+  LABELS "hil"
+  SKIP_RETURN_CODE 77
+  TIMEOUT 900
+  RUN_SERIAL TRUE
+  ENVIRONMENT "QFUSION_HIL_BINS=${_hil_bins_joined}")

@@ -1,0 +1,427 @@
+// qfusion-hil-check: the assertions of the HIL tests (runs inside the VM, on
+// files the test wrote: the feeder's truth, a candump -L capture of vcan0,
+// qfusiond's --stats file). Prints "MEASURE name value" lines (collected by
+// scripts/hil/run.sh), "check: ..." lines, and exits 0 iff every check held.
+//
+//   qfusion-hil-check nominal --config CFG --truth T --capture C --stats S [limits]
+//   qfusion-hil-check stats S --expect KEY>=N ... [--expect KEY==N] [--expect KEY>N]
+//   qfusion-hil-check health --config CFG --capture C --flag BIT   (some status set has it)
+//   qfusion-hil-check latency --capture C --request ID --reply ID --name NAME
+//   qfusion-hil-check same --ids ID,ID A.log B.log   (same id#data sequence)
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "qfusion/config/daemon_config.hpp"
+#include "qfusion/protocol/can_codec.hpp"
+#include "qfusion/protocol/candump.hpp"
+
+namespace proto = qfusion::protocol;
+namespace hal = qfusion::hal;
+
+namespace {
+
+int failures = 0;
+
+void check(bool ok, const std::string& what) {
+  std::printf("check: %s %s\n", ok ? "ok  " : "FAIL", what.c_str());
+  if (!ok) failures++;
+}
+
+void measure(const std::string& name, double v, const char* unit) {
+  std::printf("MEASURE %s %.6g %s\n", name.c_str(), v, unit);
+}
+
+std::string fmt(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.4g", v);
+  return b;
+}
+
+bool load_capture(const std::string& path, std::vector<proto::CandumpRecord>& out) {
+  proto::CandumpLog log;
+  std::string err;
+  if (!proto::read_candump_file(path, log, err)) {
+    std::fprintf(stderr, "hil-check: %s: %s\n", path.c_str(), err.c_str());
+    return false;
+  }
+  out = std::move(log.records);
+  return true;
+}
+
+std::map<std::string, double> load_stats(const std::string& path) {
+  std::map<std::string, double> m;
+  std::ifstream f(path);
+  std::string k;
+  double v;
+  std::string line;
+  while (std::getline(f, line)) {
+    std::istringstream is(line);
+    if (is >> k >> v) m[k] = v;
+  }
+  return m;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+double pct(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
+}
+double rms(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x * x;
+  return v.empty() ? 0 : std::sqrt(s / static_cast<double>(v.size()));
+}
+
+struct ClassicalTruth {
+  double a = 0, bias = 0, accel = 0;
+  bool sent = true;
+};
+struct ShotTruth {
+  double a_eff = 0;
+  int branch = 0, n = 0;
+  bool edge = true, readout = true;
+};
+
+bool load_truth(const std::string& path, std::map<std::uint32_t, ClassicalTruth>& c,
+                std::map<std::uint32_t, ShotTruth>& s) {
+  std::ifstream f(path);
+  if (!f) return false;
+  std::string line;
+  while (std::getline(f, line)) {
+    std::istringstream is(line);
+    std::string tag;
+    is >> tag;
+    if (tag == "c") {
+      std::uint32_t seq;
+      long long t;
+      ClassicalTruth ct;
+      int sent = 1;
+      is >> seq >> t >> ct.a >> ct.bias >> ct.accel >> sent;
+      ct.sent = sent != 0;
+      c[seq] = ct;
+    } else if (tag == "s") {
+      std::uint32_t seq;
+      long long t;
+      ShotTruth st;
+      int e = 1, r = 1;
+      is >> seq >> t >> st.a_eff >> st.branch >> st.n >> e >> r;
+      st.edge = e != 0;
+      st.readout = r != 0;
+      s[seq] = st;
+    }
+  }
+  return true;
+}
+
+// ---------------------------------------------------------------------------
+int nominal(const std::string& cfg_path, const std::string& truth_path, const std::string& cap_path,
+            const std::string& stats_path, double min_accept, double max_fused_rms, double max_bias_err,
+            double min_fused_ratio) {
+  qfusion::config::DaemonConfig cfg;
+  const auto cr = qfusion::config::load_config_file(cfg_path, cfg);
+  if (!cr.ok) {
+    std::fprintf(stderr, "hil-check: %s", cr.message().c_str());
+    return 2;
+  }
+  const proto::FrameIds ids = cfg.can.ids;
+  std::map<std::uint32_t, ClassicalTruth> ct;
+  std::map<std::uint32_t, ShotTruth> st;
+  if (!load_truth(truth_path, ct, st)) {
+    std::fprintf(stderr, "hil-check: cannot read %s\n", truth_path.c_str());
+    return 2;
+  }
+  std::vector<proto::CandumpRecord> cap;
+  if (!load_capture(cap_path, cap)) return 2;
+  const auto stats = load_stats(stats_path);
+
+  proto::Decoder dec(ids);
+  proto::StatusAssembler sa(ids);
+  bool have_c = false;
+  std::uint32_t last_c = 0;
+  hal::TimeNs last_c_t = 0;
+  bool have_r = false;
+  std::uint32_t shot = 0;
+  std::uint8_t last_counter = 0;
+  std::vector<double> fused_err, fused_err_late, raw_err_late, lat_us;
+  std::uint64_t n_classical = 0, n_fused = 0, sets = 0, accepted = 0, wrong = 0;
+  std::vector<double> bias_err;  // per status set, vs the classical truth bias at that time
+  std::vector<double> bias_sig, bias_true;
+  for (const auto& r : cap) {
+    const proto::CanFrame& f = r.frame;
+    if (f.id == ids.classical) {
+      hal::InputEvent ev;
+      if (dec.decode(f, r.t, hal::TimeSource::Kernel, 0, ev) == proto::Reject::None) {
+        have_c = true;
+        last_c = ev.classical.seq;
+        last_c_t = r.t;
+        n_classical++;
+      }
+    } else if (f.id == ids.readout[0]) {
+      const std::uint8_t c = f.data[5];
+      if (!have_r) {
+        shot = c;
+        have_r = true;
+      } else {
+        shot += static_cast<std::uint8_t>(c - last_counter);
+      }
+      last_counter = c;
+    } else if (f.id == ids.fused) {
+      hal::FusedOutput o;
+      if (!proto::decode_fused(f, ids, o) || !have_c) continue;
+      n_fused++;
+      lat_us.push_back(static_cast<double>(r.t - last_c_t) * 1e-3);
+      auto it = ct.find(last_c);
+      if (it == ct.end()) continue;
+      const double e = o.accel - it->second.a;
+      fused_err.push_back(e);
+      const double t_rel = static_cast<double>(last_c) / cfg.engine.classical.rate_hz;
+      if (t_rel > cfg.sim.duration_s / 2) {
+        fused_err_late.push_back(e);
+        raw_err_late.push_back(it->second.accel - it->second.a);
+      }
+    } else if (f.id == ids.status) {
+      proto::StatusReadback sr;
+      if (!sa.push(f, sr)) continue;
+      sets++;
+      auto sit = st.find(shot);
+      if (sr.decision == hal::ShotDecision::Accepted) {
+        accepted++;
+        if (sit != st.end() && (sit->second.n != sr.fringe || sit->second.branch != sr.branch)) wrong++;
+      }
+      auto cit = ct.find(last_c);
+      if (cit != ct.end()) {
+        bias_err.push_back(sr.bias - cit->second.bias);
+        bias_true.push_back(cit->second.bias);
+        bias_sig.push_back(sr.bias_sigma);
+      }
+    }
+  }
+  std::uint64_t sent_c = 0;
+  for (const auto& [k, v] : ct) sent_c += v.sent ? 1 : 0;
+  const double accept_ratio = st.empty() ? 0 : static_cast<double>(accepted) / static_cast<double>(st.size());
+  const double rms_all = rms(fused_err), rms_late = rms(fused_err_late), raw_late = rms(raw_err_late);
+  measure("classical_frames_seen", static_cast<double>(n_classical), "frames");
+  measure("fused_frames", static_cast<double>(n_fused), "frames");
+  measure("status_sets", static_cast<double>(sets), "sets");
+  measure("shots_accepted_ratio", accept_ratio, "");
+  measure("fused_rms_error", rms_all, "m/s^2");
+  measure("fused_rms_error_second_half", rms_late, "m/s^2");
+  measure("raw_classical_rms_error_second_half", raw_late, "m/s^2");
+  if (!bias_err.empty()) {
+    measure("bias_error_first_shot", bias_err.front(), "m/s^2");
+    measure("bias_error_last_shot", bias_err.back(), "m/s^2");
+    measure("bias_true_last_shot", bias_true.back(), "m/s^2");
+    measure("bias_sigma_first_shot", bias_sig.front(), "m/s^2");
+    measure("bias_sigma_last_shot", bias_sig.back(), "m/s^2");
+  }
+  measure("rx_to_fused_tx_latency_median", median(lat_us), "us");
+  measure("rx_to_fused_tx_latency_p99", pct(lat_us, 0.99), "us");
+  if (stats.count("cpu_s") && stats.count("wall_s") && stats.at("wall_s") > 0) {
+    measure("qfusiond_cpu_percent_at_200Hz", 100.0 * stats.at("cpu_s") / stats.at("wall_s"), "%");
+  }
+  if (stats.count("maxrss_kb")) measure("qfusiond_maxrss", stats.at("maxrss_kb"), "KiB");
+  if (stats.count("latency_median_us")) measure("qfusiond_internal_latency_median", stats.at("latency_median_us"), "us");
+
+  check(n_classical == sent_c, "every classical frame sent was captured (" + std::to_string(n_classical) + " of " +
+                                   std::to_string(sent_c) + ")");
+  check(n_fused == n_classical, "one fused frame per classical frame (" + std::to_string(n_fused) + ")");
+  check(sets == st.size(), "one status set per shot (" + std::to_string(sets) + " of " + std::to_string(st.size()) + ")");
+  check(accept_ratio >= min_accept, "shots accepted " + fmt(accept_ratio) + " >= " + fmt(min_accept));
+  check(wrong == 0, "no accepted shot with a wrong fringe (" + std::to_string(wrong) + ")");
+  check(rms_late <= max_fused_rms, "fused rms error (second half) " + fmt(rms_late) + " <= " + fmt(max_fused_rms));
+  check(rms_late * min_fused_ratio <= raw_late,
+        "fused error " + fmt(rms_late) + " at least " + fmt(min_fused_ratio) + "x below the raw classical " + fmt(raw_late));
+  check(!bias_err.empty() && std::fabs(bias_err.back()) <= max_bias_err,
+        "bias converged: |error| at the last shot " + fmt(bias_err.empty() ? 1e9 : bias_err.back()) + " <= " + fmt(max_bias_err));
+  // The engine starts from b = 0: its initial error is the whole true bias.
+  check(!bias_err.empty() && std::fabs(bias_err.back()) < 0.1 * std::fabs(bias_true.back()),
+        "bias learned: |error| at the last shot below 10% of the true bias " +
+            fmt(bias_true.empty() ? 0 : bias_true.back()));
+  check(bias_sig.size() >= 2 && bias_sig.back() < bias_sig.front(),
+        "bias sigma shrinks: " + fmt(bias_sig.empty() ? 0 : bias_sig.front()) + " -> " +
+            fmt(bias_sig.empty() ? 0 : bias_sig.back()));
+  check(stats.count("socket_drops") && stats.at("socket_drops") == 0, "no socket drops in the nominal run");
+  return failures ? 1 : 0;
+}
+
+bool parse_expect(const std::string& e, std::string& key, std::string& op, double& v) {
+  for (const char* o : {">=", "<=", "==", ">", "<"}) {
+    const auto p = e.find(o);
+    if (p != std::string::npos) {
+      key = e.substr(0, p);
+      op = o;
+      v = std::stod(e.substr(p + std::string(o).size()));
+      return true;
+    }
+  }
+  return false;
+}
+
+int stats_check(const std::string& path, const std::vector<std::string>& expects) {
+  const auto stats = load_stats(path);
+  if (stats.empty()) {
+    std::fprintf(stderr, "hil-check: no stats in %s\n", path.c_str());
+    return 2;
+  }
+  for (const auto& e : expects) {
+    std::string key, op;
+    double v = 0;
+    if (!parse_expect(e, key, op, v)) {
+      std::fprintf(stderr, "hil-check: bad --expect %s\n", e.c_str());
+      return 2;
+    }
+    auto it = stats.find(key);
+    const bool have = it != stats.end();
+    const double x = have ? it->second : std::nan("");
+    bool ok = have;
+    if (have) {
+      if (op == ">=") ok = x >= v;
+      else if (op == "<=") ok = x <= v;
+      else if (op == "==") ok = x == v;
+      else if (op == ">") ok = x > v;
+      else ok = x < v;
+    }
+    check(ok, key + " = " + (have ? fmt(x) : std::string("missing")) + ", expected " + op + " " + fmt(v));
+  }
+  return failures ? 1 : 0;
+}
+
+int health_check(const std::string& cfg_path, const std::string& cap_path, unsigned bit, int min_last_accepted) {
+  qfusion::config::DaemonConfig cfg;
+  if (!qfusion::config::load_config_file(cfg_path, cfg).ok) return 2;
+  std::vector<proto::CandumpRecord> cap;
+  if (!load_capture(cap_path, cap)) return 2;
+  proto::StatusAssembler sa(cfg.can.ids);
+  std::uint64_t sets = 0, with_flag = 0;
+  std::vector<bool> acc;
+  for (const auto& r : cap) {
+    proto::StatusReadback sr;
+    if (r.frame.id == cfg.can.ids.status && sa.push(r.frame, sr)) {
+      sets++;
+      if (sr.health_flags & (1u << bit)) with_flag++;
+      acc.push_back(sr.decision == hal::ShotDecision::Accepted);
+    }
+  }
+  check(with_flag > 0, "health bit " + std::to_string(bit) + " set in " + std::to_string(with_flag) + " of " +
+                           std::to_string(sets) + " status sets");
+  if (min_last_accepted > 0) {
+    int tail = 0;
+    for (auto it = acc.rbegin(); it != acc.rend() && *it; ++it) tail++;
+    check(tail >= min_last_accepted, "recovered: the last " + std::to_string(tail) + " shots accepted (>= " +
+                                         std::to_string(min_last_accepted) + ")");
+  }
+  return failures ? 1 : 0;
+}
+
+int latency(const std::string& cap_path, std::uint32_t req, std::uint32_t rep, const std::string& name) {
+  std::vector<proto::CandumpRecord> cap;
+  if (!load_capture(cap_path, cap)) return 2;
+  std::vector<double> us;
+  bool pending = false;
+  hal::TimeNs t_req = 0;
+  for (const auto& r : cap) {
+    if (r.frame.id == req) {
+      pending = true;
+      t_req = r.t;
+    } else if (r.frame.id == rep && pending) {
+      us.push_back(static_cast<double>(r.t - t_req) * 1e-3);
+      pending = false;
+    }
+  }
+  measure(name + "_median", median(us), "us");
+  measure(name + "_p99", pct(us, 0.99), "us");
+  measure(name + "_count", static_cast<double>(us.size()), "");
+  check(!us.empty(), name + ": request/reply pairs found (" + std::to_string(us.size()) + ")");
+  return failures ? 1 : 0;
+}
+
+int same(const std::string& ids_csv, const std::string& a, const std::string& b) {
+  std::vector<std::uint32_t> ids;
+  std::stringstream ss(ids_csv);
+  std::string tok;
+  while (std::getline(ss, tok, ',')) ids.push_back(static_cast<std::uint32_t>(std::stoul(tok, nullptr, 0)));
+  auto keep = [&](const proto::CandumpRecord& r) {
+    return std::find(ids.begin(), ids.end(), r.frame.id) != ids.end();
+  };
+  std::vector<proto::CandumpRecord> A, B;
+  if (!load_capture(a, A) || !load_capture(b, B)) return 2;
+  std::vector<proto::CanFrame> fa, fb;
+  for (auto& r : A)
+    if (keep(r)) fa.push_back(r.frame);
+  for (auto& r : B)
+    if (keep(r)) fb.push_back(r.frame);
+  std::size_t first_diff = std::min(fa.size(), fb.size());
+  for (std::size_t i = 0; i < std::min(fa.size(), fb.size()); ++i) {
+    const auto& x = fa[i];
+    const auto& y = fb[i];
+    if (x.id != y.id || x.dlc != y.dlc || std::memcmp(x.data, y.data, 8) != 0) {
+      first_diff = i;
+      break;
+    }
+  }
+  const bool ok = fa.size() == fb.size() && first_diff == fa.size() && !fa.empty();
+  measure("replay_frames_compared", static_cast<double>(fa.size()), "frames");
+  check(ok, "bit-identical output frames: " + std::to_string(fa.size()) + " vs " + std::to_string(fb.size()) +
+                (first_diff < std::min(fa.size(), fb.size()) ? ", first difference at frame " + std::to_string(first_diff)
+                                                              : std::string()));
+  return failures ? 1 : 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"qfusion-hil-check: HIL assertions"};
+  app.require_subcommand(1);
+  std::string cfg, truth, capture, stats, name = "latency", ids = "0x200,0x210", a, b;
+  double min_accept = 0.8, max_fused_rms = 3e-3, max_bias_err = 1.5e-3, min_ratio = 5.0;
+  std::vector<std::string> expects;
+  unsigned bit = 0;
+  int min_last = 0;
+  std::uint32_t req = 0, rep = 0;
+  auto* n = app.add_subcommand("nominal", "nominal run against the truth");
+  n->add_option("--config", cfg)->required();
+  n->add_option("--truth", truth)->required();
+  n->add_option("--capture", capture)->required();
+  n->add_option("--stats", stats)->required();
+  n->add_option("--min-accepted", min_accept);
+  n->add_option("--max-fused-rms", max_fused_rms);
+  n->add_option("--max-bias-error", max_bias_err);
+  n->add_option("--min-ratio", min_ratio);
+  auto* s = app.add_subcommand("stats", "expectations on a stats file");
+  s->add_option("file", stats)->required();
+  s->add_option("--expect", expects)->required();
+  auto* h = app.add_subcommand("health", "a health flag seen in the status sets");
+  h->add_option("--config", cfg)->required();
+  h->add_option("--capture", capture)->required();
+  h->add_option("--flag", bit)->required();
+  h->add_option("--recovered", min_last, "the last N shots must be accepted");
+  auto* l = app.add_subcommand("latency", "request -> reply latency in a capture");
+  l->add_option("--capture", capture)->required();
+  l->add_option("--request", req)->required();
+  l->add_option("--reply", rep)->required();
+  l->add_option("--name", name);
+  auto* sm = app.add_subcommand("same", "two logs carry the same frames");
+  sm->add_option("--ids", ids);
+  sm->add_option("a", a)->required();
+  sm->add_option("b", b)->required();
+  CLI11_PARSE(app, argc, argv);
+  if (*n) return nominal(cfg, truth, capture, stats, min_accept, max_fused_rms, max_bias_err, min_ratio);
+  if (*s) return stats_check(stats, expects);
+  if (*h) return health_check(cfg, capture, bit, min_last);
+  if (*l) return latency(capture, req, rep, name);
+  return same(ids, a, b);
+}

@@ -1,0 +1,90 @@
+# Helpers for the HIL tests (sourced; busybox ash).
+# Never rely on fixed sleeps under emulation: poll for the state instead.
+
+# wait_for CMD...: retry for up to ~10 s.
+wait_for() {
+  i=0
+  until "$@"; do
+    i=$((i + 1))
+    [ $i -ge 200 ] && return 1
+    sleep 0.05
+  done
+}
+
+# can_receivers IF: number of receivers registered on IF, over every list of
+# the CAN core (all: no filter; fil/sff/eff/inv: id filters; err: error frames).
+can_receivers() {
+  awk -v i="$1" '$1 == i {n++} END {print n + 0}' /proc/net/can/rcvlist_all /proc/net/can/rcvlist_fil \
+    /proc/net/can/rcvlist_sff /proc/net/can/rcvlist_eff /proc/net/can/rcvlist_inv /proc/net/can/rcvlist_err 2>/dev/null
+}
+
+# more_receivers IF N: more than N receivers registered on IF.
+more_receivers() { [ "$(can_receivers "$1")" -gt "$2" ]; }
+
+# Background processes of a test are ended when it exits, whatever happens.
+BG_PIDS=""
+bg_add() { BG_PIDS="$BG_PIDS $1"; }
+cleanup() { for p in $BG_PIDS; do kill -TERM "$p" 2>/dev/null; done; wait 2>/dev/null; }
+trap cleanup EXIT
+
+# die MSG: fail the test with a message (and the daemon's stderr, if any).
+die() {
+  echo "hil-test: $*"
+  [ -s "$HIL_TMP/qfusiond.err" ] && sed 's/^/  qfusiond: /' "$HIL_TMP/qfusiond.err" | tail -n 20
+  exit 1
+}
+
+# count_id FILE ID: frames with that id (hex, as candump prints it) in a capture.
+count_id() { grep -c " $2#" "$1" 2>/dev/null; true; }
+
+# line_used_by CHIP LINE CONSUMER: the GPIO line is requested by CONSUMER.
+line_used_by() { gpioinfo "$1" | grep -E "^[[:space:]]+line[[:space:]]+$2:.*\"$3\"" >/dev/null; }
+
+# start_candump IF FILE: candump -L (log format, kernel rx stamps) in the
+# background; waits until its socket is bound. Sets CANDUMP_PID.
+start_candump() {
+  before=$(can_receivers "$1")
+  candump -L "$1" > "$2" 2>/dev/null &
+  CANDUMP_PID=$!
+  bg_add $CANDUMP_PID
+  wait_for more_receivers "$1" "$before" || die "candump did not bind on $1"
+}
+
+# start_qfusiond CONFIG STATS [ARGS...]: qfusiond in the background; waits
+# until it has bound its CAN socket and requested the trigger line. Sets QF_PID.
+start_qfusiond() {
+  cfg=$1; stats=$2; shift 2
+  before=$(can_receivers "$HIL_CAN_IF")
+  qfusiond --config "$cfg" --backend linux --stats "$stats" "$@" 2> "$HIL_TMP/qfusiond.err" &
+  QF_PID=$!
+  bg_add $QF_PID
+  wait_for more_receivers "$HIL_CAN_IF" "$before" || die "qfusiond did not bind its CAN socket"
+  wait_for line_used_by "$SIM_CHIP" "$SIM_LINE" qfusiond || die "qfusiond did not request the trigger line"
+}
+
+# stop PID: SIGTERM and wait (clean shutdown); returns the process's status.
+stop() { kill -TERM "$1" 2>/dev/null; wait "$1"; }
+
+# wait_quiet FILE: the file stopped growing (0.3 s without a new line; at
+# most ~10 s): the daemon has answered whatever it will answer.
+wait_quiet() {
+  i=0
+  n=$(wc -l < "$1")
+  while [ $i -lt 30 ]; do
+    sleep 0.3
+    m=$(wc -l < "$1")
+    [ "$m" = "$n" ] && return 0
+    n=$m
+    i=$((i + 1))
+  done
+  return 1
+}
+
+# stat_of FILE KEY: a value from a "key value" stats file.
+stat_of() { awk -v k="$2" '$1 == k {print $2}' "$1"; }
+
+# proc_cpu_ticks PID: utime + stime of a process, in clock ticks.
+proc_cpu_ticks() { awk '{print $14 + $15}' "/proc/$1/stat"; }
+
+# proc_rss_kb PID
+proc_rss_kb() { awk '/^VmRSS:/ {print $2}' "/proc/$1/status"; }
