@@ -200,35 +200,44 @@ AllanReadout allan_readout(std::span<const AllanPoint> c) {
     });
   }
 
-  // White (-1/2) runs of at least 2 points: the first gives the velocity
-  // random walk, the last (if another) the long-tau white level.
+  // White (-1/2) runs: the first (local slope within 0.1 of -1/2, at least
+  // 2 points) gives the velocity random walk; the last one after it that is
+  // separated from it by a point off the line (tolerance 0.2: the long-tau
+  // points have few degrees of freedom) the long-tau white level.
   struct Run {
     std::size_t i, j;
     double level;
   };
-  std::vector<Run> runs;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (std::fabs(slope[i] + 0.5) > 0.1) continue;
-    std::size_t j = i;
-    while (j + 1 < n && std::fabs(slope[j + 1] + 0.5) <= 0.1) ++j;
-    if (j > i) {
-      double acc = 0.0;
-      for (std::size_t k = i; k <= j; ++k) acc += std::log(c[k].adev) + 0.5 * std::log(c[k].tau);
-      runs.push_back(Run{i, j, std::exp(acc / static_cast<double>(j - i + 1))});
+  auto find_runs = [&](std::size_t from, double tol) {
+    std::vector<Run> runs;
+    for (std::size_t i = from; i < n; ++i) {
+      if (std::fabs(slope[i] + 0.5) > tol) continue;
+      std::size_t j = i;
+      while (j + 1 < n && std::fabs(slope[j + 1] + 0.5) <= tol) ++j;
+      if (j > i) {
+        double acc = 0.0;
+        for (std::size_t k = i; k <= j; ++k) acc += std::log(c[k].adev) + 0.5 * std::log(c[k].tau);
+        runs.push_back(Run{i, j, std::exp(acc / static_cast<double>(j - i + 1))});
+      }
+      i = j;
     }
-    i = j;
-  }
-  if (!runs.empty()) {
+    return runs;
+  };
+  const std::vector<Run> first = find_runs(0, 0.1);
+  if (!first.empty()) {
+    const Run& f = first.front();
     r.white_found = true;
-    r.vrw = runs.front().level;
-    r.white_tau_lo = c[runs.front().i].tau;
-    r.white_tau_hi = c[runs.front().j].tau;
-  }
-  if (runs.size() > 1) {
-    r.long_white_found = true;
-    r.vrw_long = runs.back().level;
-    r.long_white_tau_lo = c[runs.back().i].tau;
-    r.long_white_tau_hi = c[runs.back().j].tau;
+    r.vrw = f.level;
+    r.white_tau_lo = c[f.i].tau;
+    r.white_tau_hi = c[f.j].tau;
+    const std::vector<Run> later = find_runs(f.j + 2, 0.2);
+    if (!later.empty()) {
+      const Run& l = later.back();
+      r.long_white_found = true;
+      r.vrw_long = l.level;
+      r.long_white_tau_lo = c[l.i].tau;
+      r.long_white_tau_hi = c[l.j].tau;
+    }
   }
 
   // Bias instability: the minimum.

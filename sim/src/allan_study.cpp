@@ -30,7 +30,12 @@ AllanCurve curve_of(const AllanAccumulator& acc) {
   AllanCurve c{};
   c.mean = acc.mean();
   c.samples = acc.size();
-  const std::vector<std::uint64_t> ms = acc.octaves(2);
+  // Octaves up to a quarter of the record (at least four independent block
+  // pairs, edf >= ~3): the last ones of octaves() rest on one or two.
+  std::vector<std::uint64_t> ms;
+  for (std::uint64_t m : acc.octaves(2)) {
+    if (4 * m <= acc.size()) ms.push_back(m);
+  }
   c.points = acc.evaluate(ms);
   c.readout = allan_readout(c.points);
   return c;

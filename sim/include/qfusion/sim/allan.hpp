@@ -150,7 +150,9 @@ struct AllanReadout {
   double vrw = 0.0;
   double white_tau_lo = 0.0, white_tau_hi = 0.0;  // the points the line was fitted to
   // A later -1/2 run (the fused output's quantum-limited long-tau white
-  // noise), if there is one after the first: the same fit, read at 1 s.
+  // noise), separated from the first by a point off the line: the same fit
+  // (slope tolerance 0.2, the long-tau points having few degrees of
+  // freedom), read at 1 s.
   bool long_white_found = false;
   double vrw_long = 0.0;
   double long_white_tau_lo = 0.0, long_white_tau_hi = 0.0;

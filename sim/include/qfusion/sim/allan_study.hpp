@@ -3,7 +3,8 @@
 // exactly), through core::Engine by sim::run_scenario. The classical error
 // a_c - a and the fused output error a_out - a of every 200 Hz sample are
 // streamed into two AllanAccumulators (X at the base rate: 8 bytes per
-// sample each), then evaluated at octave-spaced tau.
+// sample each), then evaluated at octave-spaced tau up to a quarter of the
+// run.
 #pragma once
 
 #include <cstdint>

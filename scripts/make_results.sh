@@ -1,0 +1,122 @@
+#!/usr/bin/env bash
+# Regenerates every result of the paper reproduction in one command: installs
+# what is missing (scripts/bootstrap.sh), builds qfusion-sim (host preset),
+# runs every study, writes the results to docs/results/ (JSON and small CSVs),
+# renders the figures to docs/results/figures/ and regenerates
+# docs/RESULTS.md from them.
+#
+#   scripts/make_results.sh                  everything (a few minutes on 2 cores)
+#   scripts/make_results.sh --quick          10x fewer Monte Carlo runs (a smoke test; not for committing)
+#   scripts/make_results.sh --build-dir DIR  use an already configured build tree instead of the host preset
+#
+# Studies: draws (Figs 3/4, and a 100 ppm scale-factor variant), run (Fig 5,
+# both modes), montecarlo figs6-8, fig9, vibration, sled, scale-factor,
+# jitter (docs/montecarlo-schema.md), allan (6 h static). Large intermediate
+# files (full-rate CSVs, Monte Carlo CSVs) stay in BUILD/results/.
+set -euo pipefail
+
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+ROOT=$(pwd)
+PY=/usr/bin/python3
+
+build_dir=""
+quick=0
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --quick) quick=1 ;;
+    --build-dir) build_dir="$2"; shift ;;
+    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
+    *) echo "usage: $0 [--quick] [--build-dir DIR]" >&2; exit 2 ;;
+  esac
+  shift
+done
+
+now_ms() { echo $(( $(date +%s%N) / 1000000 )); }
+secs() { printf '%d.%d' $(( $1 / 1000 )) $(( ($1 % 1000) / 100 )); }  # ms -> s.d
+T0=$(now_ms)
+step_no=0
+steps_total=13
+step_t0=$T0
+step() {
+  local now
+  now=$(now_ms)
+  if [[ $step_no -gt 0 ]]; then
+    echo "make_results:        done in $(secs $((now - step_t0))) s" >&2
+  fi
+  step_no=$((step_no + 1))
+  step_t0=$now
+  printf 'make_results: [%2d/%d] %s   (t = %s s)\n' "$step_no" "$steps_total" "$*" "$(secs $((now - T0)))" >&2
+}
+
+RES="$ROOT/docs/results"
+FIGS="$RES/figures"
+
+step "dependencies (scripts/bootstrap.sh) and build"
+if [[ -z "$build_dir" ]]; then
+  bash scripts/bootstrap.sh >&2 || { echo "make_results: scripts/bootstrap.sh failed" >&2; exit 1; }
+  { cmake --preset host && cmake --build --preset host --target qfusion-sim; } >&2 ||
+    { echo "make_results: building qfusion-sim (preset host) failed" >&2; exit 1; }
+  build_dir="$ROOT/build/host"
+fi
+SIM="$build_dir/sim/qfusion-sim"
+[[ -x "$SIM" ]] || { echo "make_results: $SIM not found" >&2; exit 1; }
+WORK="$build_dir/results"
+mkdir -p "$WORK" "$RES" "$FIGS"
+
+step "Figs 3/4: qfusion-sim draws (10,000 draws, U(+-10) and U(+-1000), with and without shot noise)"
+"$SIM" draws --quiet --json "$RES/draws.json"
+"$SIM" draws --quiet --scale-factor-ppm 100 --json "$RES/draws_scale_factor.json"
+
+step "Fig 5: qfusion-sim run, paper and qfusion mode (seed 5, 1000 s)"
+"$SIM" run --quiet --mode paper --seed 5 --csv "$WORK/fig5_paper.csv"
+"$SIM" run --quiet --mode qfusion --seed 5 --csv "$WORK/fig5_qfusion.csv"
+$PY scripts/fig5_series.py "$WORK/fig5_paper.csv" "$WORK/fig5_qfusion.csv" "$RES"
+
+# Monte Carlo studies (the runner's schema: docs/montecarlo-schema.md).
+have_mc=0
+if "$SIM" --help 2>/dev/null | grep -Eq '^ +montecarlo '; then have_mc=1; fi
+mc() {  # mc STUDY [extra options]
+  local study=$1
+  shift
+  if [[ $have_mc -eq 0 ]]; then
+    echo "make_results: qfusion-sim has no montecarlo subcommand yet: $study skipped" >&2
+    return 0
+  fi
+  local extra=()
+  if [[ $quick -eq 1 ]]; then
+    local runs
+    runs=$(case $study in figs6-8) echo 100 ;; *) echo 20 ;; esac)
+    extra=(--runs "$runs")
+  fi
+  "$SIM" montecarlo --study "$study" --out "$WORK/montecarlo_$study" --progress "$@" "${extra[@]}"
+  cp "$WORK/montecarlo_$study.json" "$RES/montecarlo_$study.json"
+}
+
+step "Figs 6-8: qfusion-sim montecarlo --study figs6-8 (1000 runs x 1000 s per mode)"
+mc figs6-8
+step "Fig 9: qfusion-sim montecarlo --study fig9 (quadrature pair, 3 noise models)"
+mc fig9 --bin 10
+step "stress: platform vibration"
+mc vibration --bin 10
+step "stress: rocket sled"
+mc sled --bin 10
+step "stress: classical scale factor 100 ppm"
+mc scale-factor --bin 10
+step "stress: classical timestamp jitter +-1 ms"
+mc jitter --bin 10
+
+step "Allan deviation: qfusion-sim allan (6 h static run, both modes)"
+"$SIM" allan --quiet --progress --json "$RES/allan.json"
+
+step "figures: scripts/plot_results.py"
+$PY scripts/plot_results.py --results "$RES" --out "$FIGS"
+
+step "docs/RESULTS.md: scripts/results_md.py"
+$PY scripts/results_md.py --results "$RES" --out "$ROOT/docs/RESULTS.md"
+
+step "summary"
+du -sh "$RES" >&2
+echo "make_results: everything in $(secs $(( $(now_ms) - T0 ))) s; results in docs/results/, page docs/RESULTS.md" >&2
+if [[ $quick -eq 1 ]]; then
+  echo "make_results: --quick: reduced Monte Carlo runs; do not commit these results" >&2
+fi
