@@ -105,6 +105,15 @@ def classical_closed_form(t, b0=1e-3, sg=1e-3, tau=2000.0, sw=1.4e-3, dt=0.005):
 # ------------------------------------------------------------- sections
 
 
+def case_sigma_q(c):
+    sc = c.get('scenario') or {}
+    if c.get('noise') != 'accel':
+        return None
+    if c.get('sigma') == 'paper':
+        return sc.get('paper_sigma', 3.1e-4)
+    return 1.0 / (SCALE * math.sqrt(sc.get('atoms', 1e4)))
+
+
 def section_setup(d_draws, st68, allan):
     lines = ['## Set-up and σ choices', '',
              'The paper\'s sensors throughout: λ = 780 nm, T = 1 ms (one fringe = λ/(2T²) = %.4f m/s²), N = 10,000 '
@@ -120,7 +129,7 @@ def section_setup(d_draws, st68, allan):
         rows.append(['Figs 3/4 (draws)', d_draws['config']['sigma_choice'], e(d_draws['config']['sigma_q'], 3)])
     if st68:
         for c in st68['cases']:
-            rows.append(['Figs 6–8, %s' % c['name'], c.get('sigma', 'n/a'), '—'])
+            rows.append(['Figs 6–8, %s' % c['name'], c.get('sigma', 'n/a'), e(case_sigma_q(c), 3)])
     if allan:
         rows.append(['Allan deviation', allan['config']['sigma_choice'], '—'])
     if rows:
@@ -333,9 +342,13 @@ def section_figs68(st):
               table(['t [s]', 'quantity', 'classical', 'paper MC', 'paper σ (filter)', 'qfusion MC',
                      'qfusion σ (filter)'], rows, ['--:', '---'] + ['--:'] * 5), '']
     # Closed forms of classical-only navigation.
+    sc = ref.get('scenario') or {}
+    par = dict(b0=sc.get('classical_const_bias', 1e-3), sg=sc.get('classical_gm_sigma', 1e-3),
+               tau=sc.get('classical_gm_tau_s', 2000.0), sw=sc.get('classical_white_sigma', 1.4e-3),
+               dt=1.0 / st.get('rate_hz', 200.0))
     rows = []
     for t in st['checkpoints_s']:
-        cv, cpos = classical_closed_form(float(t))
+        cv, cpos = classical_closed_form(float(t), **par)
         cp = cp_at(ref, t)
         rows.append([str(t), e(cp['classical']['velocity'], 3), e(cv, 3),
                      '%+.1f %%' % (100 * (cp['classical']['velocity'] / cv - 1)),
@@ -343,9 +356,11 @@ def section_figs68(st):
                      '%+.1f %%' % (100 * (cp['classical']['position'] / cpos - 1))])
     lines += ['### Classical-only navigation against its closed form', '',
               'e_v(t) = ∫(b0 + b_gm + w): E[e_v²] = b0² t² + 2σ_gm² τ² (t/τ − 1 + e^{−t/τ}) + σ_c² Δt t, and '
-              'E[e_p²] = b0² t⁴/4 + σ_gm² ∬(t−s)(t−u) e^{−|s−u|/τ} ds du + σ_c² Δt t³/3 (b0 = 1e-3 fixed, '
-              'σ_gm = 1e-3, τ = 2000 s, Δt = 5 ms). With %d runs the RMS has a sampling error of about '
-              '1/√(2 R) = %.1f %% (dominated by the drawn b_gm(0)).' % (st['runs'], 100 / math.sqrt(2 * st['runs'])),
+              'E[e_p²] = b0² t⁴/4 + σ_gm² ∬(t−s)(t−u) e^{−|s−u|/τ} ds du + σ_c² Δt t³/3 (b0 = %s fixed, '
+              'σ_gm = %s, τ = %g s, σ_c = %s, Δt = %g ms). With R = %d runs an RMS has a sampling error of about '
+              '1/√(2R) = %.1f %% at most (the part from the fixed b0 has none).' %
+              (e(par['b0']), e(par['sg']), par['tau'], e(par['sw']), par['dt'] * 1e3, st['runs'],
+               100 / math.sqrt(2 * st['runs'])),
               '',
               table(['t [s]', 'v MC [m/s]', 'v closed form', 'diff', 'p MC [m]', 'p closed form', 'diff'], rows,
                     ['--:'] + ['--:'] * 6), '',
@@ -515,7 +530,9 @@ def main():
              '```sh', 'scripts/make_results.sh', '```', '',
              'Generated %s from commit %s. Results are deterministic functions of their seeds (run times aside). '
              'Every study is shown for the paper\'s method as written (*paper*) and for qfusion\'s (*qfusion*: '
-             'window prediction, bias-corrected prior, P(wrong) gate, honest R; see [method.md](method.md)).' %
+             'window prediction, bias-corrected prior, P(wrong) gate, honest R; see [method.md](method.md)). '
+             'What each study computes: [studies.md](studies.md) (draws, Allan, the pipeline) and '
+             '[montecarlo-schema.md](montecarlo-schema.md) (the Monte Carlo studies).' %
              (datetime.date.today().isoformat(), git_rev()), '',
              '- [Set-up and σ choices](#set-up-and-σ-choices)',
              '- [Fig. 1](#fig-1-the-fringe-and-its-unambiguous-range)',
