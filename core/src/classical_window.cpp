@@ -25,12 +25,6 @@ inline void add_piece(double l, double r, double ta, double tb, double T, double
 
 }  // namespace
 
-void ClassicalRing::push(const BufferedSample& s) {
-  buf_[head_] = s;
-  head_ = (head_ + 1) % kCapacity;
-  if (size_ < kCapacity) ++size_;
-}
-
 std::ptrdiff_t ClassicalRing::last_at_or_before(hal::TimeNs time) const {
   // Shots are resolved a few samples behind the newest one: scan backwards.
   for (std::size_t k = size_; k > 0; --k) {

@@ -19,6 +19,7 @@
 #include <optional>
 #include <string>
 
+#include "cmd_montecarlo.hpp"
 #include "cmd_results.hpp"
 #include "csv_writer.hpp"
 #include "qfusion/core/config.hpp"
@@ -225,6 +226,7 @@ int main(int argc, char** argv) {
 
   const sim::app::Subcommand draws = sim::app::add_draws_command(app);
   const sim::app::Subcommand allan = sim::app::add_allan_command(app);
+  const sim::app::MontecarloCommand montecarlo = sim::app::add_montecarlo_command(app);
 
   try {
     app.parse(argc, argv);
@@ -236,6 +238,7 @@ int main(int argc, char** argv) {
     if (run->parsed()) return cmd_run(a);
     if (draws.cmd->parsed()) return draws.run();
     if (allan.cmd->parsed()) return allan.run();
+    if (montecarlo.cmd->parsed()) return montecarlo.run();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "qfusion-sim: %s\n", e.what());
     return kExitRuntime;

@@ -28,7 +28,27 @@ ClassicalSensor::ClassicalSensor(const ClassicalSensorConfig& cfg, hal::TimeNs p
   const double x = dt / cfg.gm_tau_s;
   gm_phi_ = dm::exp(-x);
   gm_step_sigma_ = cfg.gm_sigma * dm::sqrt(one_minus_exp_neg(2.0 * x));
+  gm_step_uniform_ = gm_step_sigma_ * dm::sqrt(3.0);
   b_gm_ = cfg.gm_sigma * bias_rng_.gaussian();  // stationary start
+}
+
+void ClassicalSensor::sample_block(const double* a, std::size_t n, Reading* out) {
+  while (n > 0) {
+    const std::size_t m = n < kBatch ? n : kBatch;
+    // Every sample but the very first advances the bias first.
+    const std::size_t nb = started_ ? m : m - 1;
+    bias_rng_.signed_uniforms(zb_, nb);
+    noise_rng_.gaussians(zn_, m);
+    std::size_t kb = 0;
+    for (std::size_t k = 0; k < m; ++k) {
+      if (started_) b_gm_ = gm_phi_ * b_gm_ + gm_step_uniform_ * zb_[kb++];
+      started_ = true;
+      out[k] = reading(a[k], zn_[k]);
+    }
+    a += m;
+    out += m;
+    n -= m;
+  }
 }
 
 }  // namespace qfusion::sim

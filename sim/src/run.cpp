@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <limits>
 #include <memory>
 
 #include "qfusion/core/dmath.hpp"
@@ -37,12 +38,27 @@ ShotVerdict judge_shot(const hal::ShotStatus& st, const ShotTruth& truth, int re
   return v;
 }
 
+void RunBins::reset(hal::TimeNs width, std::size_t n) {
+  bin_ns = width;
+  bins = n;
+  at.assign(n * kAtFields, 0.0);
+  sum_sq.assign(n * kSumFields, 0.0);
+  count.assign(n, 0);
+  reached.assign(n, 0);
+}
+
 namespace {
+
+constexpr hal::TimeNs kNever = std::numeric_limits<hal::TimeNs>::max();
 
 class Runner final : public hal::OutputSink {
  public:
   Runner(Scenario& sc, const core::EngineConfig& cfg, const RunOptions& opt)
-      : sc_(sc), engine_(cfg, *this), observer_(opt.observer) {
+      : sc_(sc),
+        engine_(cfg, *this),
+        observer_(opt.observer),
+        sample_observer_(opt.sample_callbacks ? opt.observer : nullptr),
+        bins_(opt.bins) {
     const double duration_s = static_cast<double>(sc.t_end() - sc.t_start()) * 1e-9;
     std::vector<double> cps;
     for (double t : opt.checkpoints_s) {
@@ -57,24 +73,44 @@ class Runner final : public hal::OutputSink {
       cp_ns_.push_back(static_cast<hal::TimeNs>(dm::round_half_away(t * 1e9)));
     }
     res_.engine_configured = engine_.configured();
+    next_cp_ns_ = cp_ns_.empty() ? kNever : cp_ns_[0];
+    if (bins_ != nullptr && bins_->bins > 0 && bins_->bin_ns > 0) next_bin_ns_ = bins_->bin_ns;
   }
 
   RunResult run() {
     hal::InputEvent ev{};
     std::uint64_t events = 0;
-    while (sc_.next(ev)) {
-      if (ev.kind == hal::InputEvent::Kind::Classical) {
-        const ClassicalTruth& ct = sc_.last_classical();
-        nav_c_.step(ct.t, ct.accel);
-        Slot& s = ring_[ct.seq % kRing];
-        s.truth = ct;
-        s.v_c = nav_c_.velocity();
-        s.p_c = nav_c_.position();
-        s.valid = true;
-        ++res_.classical_samples;
+    for (;;) {
+      // Classical samples go straight to the engine, in runs between the
+      // shot events (the same sequence of calls as through next()).
+      const std::span<const ClassicalTruth> run = sc_.classical_run();
+      if (!run.empty()) {
+        hal::ClassicalSample cs{};
+        cs.time_source = hal::TimeSource::Simulated;
+        for (const ClassicalTruth& ct : run) {
+          // The classical-only navigation integrates on the stamped times,
+          // as the engine does.
+          nav_c_.step(ct.t_stamp, ct.accel);
+          cur_ = &ct;
+          cur_v_c_ = nav_c_.velocity();
+          cur_p_c_ = nav_c_.position();
+          cs.t = ct.t_stamp;
+          cs.accel = ct.accel;
+          cs.seq = ct.seq;
+          cs.status = ct.status;
+          engine_.on_classical(cs);
+        }
+        cur_ = nullptr;
+        sc_.consume_classical(run.size());
+        res_.classical_samples += run.size();
+        if (observer_ != nullptr && (events += run.size()) >= 0x4000u) {
+          events = 0;
+          observer_->on_progress(sc_.progress());
+        }
+        continue;
       }
+      if (!sc_.next(ev)) break;
       engine_.on_event(ev);
-      if (observer_ != nullptr && (++events & 0x3FFFu) == 0) observer_->on_progress(sc_.progress());
     }
     engine_.flush();
     // Checkpoints the samples did not reach exactly (duration not a multiple
@@ -88,21 +124,22 @@ class Runner final : public hal::OutputSink {
     return res_;
   }
 
+  // The engine publishes a sample's output inside on_classical for that
+  // sample, so the truth is the sample being fed (cur_).
   void on_fused(const hal::FusedOutput& out) override {
     ++res_.fused_outputs;
-    const Slot& s = ring_[out.seq % kRing];
-    if (!s.valid || s.truth.t != out.t || s.truth.seq != out.seq) {
+    if (cur_ == nullptr || cur_->t_stamp != out.t || cur_->seq != out.seq) {
       ++res_.fused_unmatched;
       return;
     }
-    const ClassicalTruth& tr = s.truth;
+    const ClassicalTruth& tr = *cur_;
     last_c_[kAccel] = tr.accel - tr.a;
-    last_c_[kVelocity] = s.v_c - tr.v;
-    last_c_[kPosition] = s.p_c - tr.p;
+    last_c_[kVelocity] = cur_v_c_ - tr.v;
+    last_c_[kPosition] = cur_p_c_ - tr.p;
     last_f_[kAccel] = out.accel - tr.a;
     last_f_[kVelocity] = out.velocity - tr.v;
     last_f_[kPosition] = out.position - tr.p;
-    const hal::TimeNs r = out.t - sc_.t_start();
+    const hal::TimeNs r = tr.t - sc_.t_start();
     if (r > 0) {
       for (int q = 0; q < kQuantities; ++q) {
         sum_c_[q] += last_c_[q] * last_c_[q];
@@ -110,14 +147,18 @@ class Runner final : public hal::OutputSink {
       }
       ++count_;
     }
-    while (next_cp_ < cp_ns_.size() && r >= cp_ns_[next_cp_]) record_checkpoint();
-    if (observer_ != nullptr) {
+    if (r >= next_cp_ns_) {
+      while (next_cp_ < cp_ns_.size() && r >= cp_ns_[next_cp_]) record_checkpoint();
+      next_cp_ns_ = next_cp_ < cp_ns_.size() ? cp_ns_[next_cp_] : kNever;
+    }
+    if (r >= next_bin_ns_) record_bins(r, out, tr);
+    if (sample_observer_ != nullptr) {
       SampleRecord rec{};
       rec.truth = &tr;
-      rec.classical_v = s.v_c;
-      rec.classical_p = s.p_c;
+      rec.classical_v = cur_v_c_;
+      rec.classical_p = cur_p_c_;
       rec.fused = &out;
-      observer_->on_sample(rec);
+      sample_observer_->on_sample(rec);
     }
   }
 
@@ -151,13 +192,33 @@ class Runner final : public hal::OutputSink {
   }
 
  private:
-  struct Slot {
-    ClassicalTruth truth{};
-    double v_c = 0.0;
-    double p_c = 0.0;
-    bool valid = false;
-  };
-  static constexpr std::size_t kRing = 512;  // power of two: seq % kRing survives seq wrap-around
+  // Every bin whose end this sample reached gets its values (one sample can
+  // close several bins when the bins are shorter than the sample period).
+  void record_bins(hal::TimeNs r, const hal::FusedOutput& out, const ClassicalTruth& tr) {
+    RunBins& b = *bins_;
+    const double cum[RunBins::kSumFields] = {sum_c_[0], sum_c_[1], sum_c_[2], sum_f_[0], sum_f_[1], sum_f_[2]};
+    while (next_bin_ < b.bins && r >= static_cast<hal::TimeNs>(next_bin_ + 1) * b.bin_ns) {
+      double* at = &b.at[next_bin_ * RunBins::kAtFields];
+      at[RunBins::kClassicalA] = last_c_[kAccel];
+      at[RunBins::kClassicalV] = last_c_[kVelocity];
+      at[RunBins::kClassicalP] = last_c_[kPosition];
+      at[RunBins::kFusedA] = last_f_[kAccel];
+      at[RunBins::kFusedV] = last_f_[kVelocity];
+      at[RunBins::kFusedP] = last_f_[kPosition];
+      at[RunBins::kAccelSigma] = out.accel_sigma;
+      at[RunBins::kBiasError] = out.bias - tr.bias;
+      double* sq = &b.sum_sq[next_bin_ * RunBins::kSumFields];
+      for (int k = 0; k < RunBins::kSumFields; ++k) {
+        sq[k] = cum[k] - bin_cum_[k];
+        bin_cum_[k] = cum[k];
+      }
+      b.count[next_bin_] = static_cast<std::uint32_t>(count_ - bin_count_);
+      bin_count_ = count_;
+      b.reached[next_bin_] = 1;
+      ++next_bin_;
+    }
+    next_bin_ns_ = next_bin_ < b.bins ? static_cast<hal::TimeNs>(next_bin_ + 1) * b.bin_ns : kNever;
+  }
 
   // The channel whose (s, n) the engine reports (see judge_shot).
   int reference_channel(const hal::ShotStatus& st, const ShotTruth& truth) const {
@@ -183,10 +244,19 @@ class Runner final : public hal::OutputSink {
   core::Engine engine_;
   core::Nav1D nav_c_{};
   RunObserver* observer_ = nullptr;
-  std::array<Slot, kRing> ring_{};
+  RunObserver* sample_observer_ = nullptr;
+  RunBins* bins_ = nullptr;
+  const ClassicalTruth* cur_ = nullptr;  // the classical sample being fed to the engine
+  double cur_v_c_ = 0.0;
+  double cur_p_c_ = 0.0;
   RunResult res_{};
   std::vector<hal::TimeNs> cp_ns_;
   std::size_t next_cp_ = 0;
+  hal::TimeNs next_cp_ns_ = kNever;
+  std::size_t next_bin_ = 0;
+  hal::TimeNs next_bin_ns_ = kNever;
+  double bin_cum_[RunBins::kSumFields] = {};
+  std::uint64_t bin_count_ = 0;
   double sum_c_[kQuantities] = {};
   double sum_f_[kQuantities] = {};
   double last_c_[kQuantities] = {};
@@ -200,7 +270,11 @@ class Runner final : public hal::OutputSink {
 
 RunResult run_scenario(const ScenarioConfig& scenario, const core::EngineConfig& engine_cfg, const RunOptions& options) {
   auto sc = std::make_unique<Scenario>(scenario);
-  auto runner = std::make_unique<Runner>(*sc, engine_cfg, options);
+  return run_scenario(*sc, engine_cfg, options);
+}
+
+RunResult run_scenario(Scenario& scenario, const core::EngineConfig& engine_cfg, const RunOptions& options) {
+  auto runner = std::make_unique<Runner>(scenario, engine_cfg, options);
   return runner->run();
 }
 

@@ -1,5 +1,6 @@
 #include "qfusion/sim/scenario.hpp"
 
+#include <algorithm>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -57,6 +58,9 @@ ScenarioError validate(const ScenarioConfig& cfg) {
   if (!in_range(c.gm_tau_s, 1e-3, 1e12)) return fail("classical.gm_tau_s", "in [1e-3, 1e12] s", c.gm_tau_s);
   if (!in_range(c.scale_factor, -0.5, 0.5)) return fail("classical.scale_factor", "in [-0.5, 0.5]", c.scale_factor);
   if (!in_range(c.quantisation, 0.0, c.range)) return fail("classical.quantisation", "in [0, classical.range] m/s^2", c.quantisation);
+  if (!in_range(c.timestamp_jitter_s, 0.0, 0.49 / c.rate_hz)) {
+    return fail("classical.timestamp_jitter_s", "in [0, 0.49 / classical.rate_hz] s", c.timestamp_jitter_s);
+  }
 
   const auto& t = cfg.truth;
   if (!in_range(t.sigma_a, 0.0, 1e4)) return fail("truth.sigma_a", "in [0, 1e4] m/s^2", t.sigma_a);
@@ -158,6 +162,15 @@ Scenario::Scenario(const ScenarioConfig& cfg, std::unique_ptr<TruthProfile> trut
   const hal::TimeNs horizon = static_cast<hal::TimeNs>(kBlock) * period_ns_ + latency_ns_ + 2 * two_T_ns_;
   const auto cap = static_cast<std::size_t>(horizon / shot_period_ns_ + 4) * static_cast<std::size_t>(channels_);
   ro_.assign(cap, hal::ShotReadout{});
+  jitter_rng_.reseed(derive_seed(cfg.seed, cfg.run_index, Stream::ClassicalTiming));
+  jitter_ns_ = cfg.classical.timestamp_jitter_s * 1e9;
+  next_tc_ = n_classical_ > 0 ? t_start_ : kNever;
+  next_trigger_t_ = n_shots_ > 0 ? trigger_time(0) : kNever;
+  schedule_node_time();
+}
+
+void Scenario::schedule_node_time() {
+  next_tn_ = sched_shot_ < n_shots_ ? trigger_time(sched_shot_) + quad_.node_offset(sched_node_) : kNever;
 }
 
 const ShotTruth* Scenario::shot_truth(std::uint32_t seq) const {
@@ -172,41 +185,56 @@ double Scenario::progress() const {
 }
 
 void Scenario::fill_block() {
+  // The last emitted sample lives in block_, which is about to be rewritten.
+  if (last_classical_ != &last_held_) {
+    last_held_ = *last_classical_;
+    last_classical_ = &last_held_;
+  }
   std::size_t np = 0;
   std::size_t nc = 0;
   const int last_node = quad_.nodes();
   while (np < kMaxPoints && nc < kBlock) {
-    const hal::TimeNs tc =
-        sched_classical_ < n_classical_ ? t_start_ + static_cast<hal::TimeNs>(sched_classical_) * period_ns_ : kNever;
-    const hal::TimeNs tn = sched_shot_ < n_shots_ ? trigger_time(sched_shot_) + quad_.node_offset(sched_node_) : kNever;
-    if (tc == kNever && tn == kNever) break;
-    if (tn <= tc) {
-      pt_time_[np] = tn;
+    if (next_tc_ < next_tn_) {
+      // A run of classical instants up to the next window node.
+      const std::size_t room = std::min(kBlock - nc, kMaxPoints - np);
+      std::size_t k = 0;
+      while (k < room && next_tc_ < next_tn_) {
+        pt_time_[np + k] = next_tc_;
+        pt_node_[np + k] = -1;
+        ++k;
+        ++sched_classical_;
+        next_tc_ = sched_classical_ < n_classical_ ? next_tc_ + period_ns_ : kNever;
+      }
+      np += k;
+      nc += k;
+    } else {
+      if (next_tn_ == kNever) break;
+      pt_time_[np] = next_tn_;
       pt_node_[np] = static_cast<std::int16_t>(sched_node_);
+      ++np;
       if (++sched_node_ == last_node) {
         sched_node_ = 0;
         ++sched_shot_;
       }
-    } else {
-      pt_time_[np] = tc;
-      pt_node_[np] = -1;
-      ++sched_classical_;
-      ++nc;
+      schedule_node_time();
     }
-    ++np;
   }
   truth_->advance(std::span<const hal::TimeNs>(pt_time_.data(), np), std::span<TruthPoint>(pt_truth_.data(), np));
 
-  // Classical samples of this block are numbered from the first unscheduled one.
+  // The classical samples (their deviates drawn ahead in one batch), numbered
+  // from the first unscheduled one; the window nodes are noted for below.
   auto seq = static_cast<std::uint32_t>(sched_classical_ - nc);
+  const double bias_before = classical_.bias();  // bias at the last sample of the previous block
+  classical_.prepare(nc);
   std::size_t ci = 0;
+  std::size_t nn = 0;
   for (std::size_t i = 0; i < np; ++i) {
     const TruthPoint& tp = pt_truth_[i];
-    const int node = pt_node_[i];
-    if (node < 0) {
-      const ClassicalSensor::Reading r = classical_.sample(tp.a);
+    if (pt_node_[i] < 0) {
+      const ClassicalSensor::Reading r = classical_.take(tp.a);
       ClassicalTruth& ct = block_[ci++];
       ct.t = tp.t;
+      ct.t_stamp = tp.t;
       ct.seq = seq++;
       ct.a = tp.a;
       ct.jerk = tp.jerk;
@@ -216,13 +244,27 @@ void Scenario::fill_block() {
       ct.accel = r.accel;
       ct.status = r.status;
     } else {
-      if (node == 0) {
-        window_acc_ = 0.0;
-        bias_at_trigger_ = classical_.bias();
-      }
-      window_acc_ += quad_.weight(node) * tp.a;
-      if (node == last_node - 1) finish_window();
+      node_pt_[nn] = static_cast<std::uint16_t>(i);
+      node_ci_[nn] = static_cast<std::uint16_t>(ci);
+      ++nn;
     }
+  }
+  if (jitter_ns_ > 0.0) {
+    for (std::size_t k = 0; k < ci; ++k) {
+      const double u = 2.0 * jitter_rng_.uniform() - 1.0;
+      block_[k].t_stamp += static_cast<hal::TimeNs>(dm::round_half_away(jitter_ns_ * u));
+    }
+  }
+  // The atom-window nodes; a window's "bias at the trigger" is the bias at the
+  // last classical sample before its first node.
+  for (std::size_t k = 0; k < nn; ++k) {
+    const int node = pt_node_[node_pt_[k]];
+    if (node == 0) {
+      window_acc_ = 0.0;
+      bias_at_trigger_ = node_ci_[k] > 0 ? block_[node_ci_[k] - 1u].bias : bias_before;
+    }
+    window_acc_ += quad_.weight(node) * pt_truth_[node_pt_[k]].a;
+    if (node == last_node - 1) finish_window();
   }
   block_size_ = ci;
   block_pos_ = 0;
@@ -247,32 +289,49 @@ void Scenario::finish_window() {
   ++proc_shot_;
 }
 
+std::span<const ClassicalTruth> Scenario::classical_run() {
+  while (block_pos_ == block_size_ && more_to_schedule()) fill_block();
+  const hal::TimeNs tr = ro_count_ > 0 ? ro_[ro_head_].t_rx : kNever;
+  const hal::TimeNs limit = next_trigger_t_ < tr ? next_trigger_t_ : tr;
+  std::size_t end = block_pos_;
+  while (end < block_size_ && block_[end].t <= limit) ++end;  // ties: classical first
+  return std::span<const ClassicalTruth>(block_.data() + block_pos_, end - block_pos_);
+}
+
+void Scenario::consume_classical(std::size_t n) {
+  if (n == 0) return;
+  block_pos_ += n;
+  last_classical_ = &block_[block_pos_ - 1];
+  clock_.advance_to(last_classical_->t);
+}
+
 bool Scenario::next(hal::InputEvent& out) {
   while (block_pos_ == block_size_ && more_to_schedule()) fill_block();
   const hal::TimeNs tc = block_pos_ < block_size_ ? block_[block_pos_].t : kNever;
-  const hal::TimeNs tt = next_trigger_ < n_shots_ ? trigger_time(next_trigger_) : kNever;
+  const hal::TimeNs tt = next_trigger_t_;
   const hal::TimeNs tr = ro_count_ > 0 ? ro_[ro_head_].t_rx : kNever;
-  if (tc == kNever && tt == kNever && tr == kNever) return false;
   if (tc <= tt && tc <= tr) {
+    if (tc == kNever) return false;
     const ClassicalTruth& ct = block_[block_pos_++];
     out.kind = hal::InputEvent::Kind::Classical;
-    out.classical.t = ct.t;
+    out.classical.t = ct.t_stamp;
     out.classical.accel = ct.accel;
     out.classical.seq = ct.seq;
     out.classical.status = ct.status;
     out.classical.time_source = hal::TimeSource::Simulated;
-    last_classical_ = ct;
+    last_classical_ = &ct;
     clock_.advance_to(ct.t);
   } else if (tt <= tr) {
     out.kind = hal::InputEvent::Kind::Trigger;
     out.trigger.t = tt;
     out.trigger.seq = next_trigger_++;
     out.trigger.time_source = hal::TimeSource::Simulated;
+    next_trigger_t_ = next_trigger_ < n_shots_ ? trigger_time(next_trigger_) : kNever;
     clock_.advance_to(tt);
   } else {
     out.kind = hal::InputEvent::Kind::Readout;
     out.readout = ro_[ro_head_];
-    ro_head_ = (ro_head_ + 1) % ro_.size();
+    ro_head_ = ro_head_ + 1 == ro_.size() ? 0 : ro_head_ + 1;
     --ro_count_;
     clock_.advance_to(tr);
   }

@@ -80,7 +80,40 @@ GaussMarkovTruth::GaussMarkovTruth(const GaussMarkovTruthConfig& cfg, hal::TimeN
   if (nominal_step_ns > 0) {
     cache_[0].dt = nominal_step_ns;
     cache_[0].step = gm2_discretise(omega_, q_, ns_to_s(nominal_step_ns));
+    const Gm2Step& st = cache_[0].step;
+    const double h = ns_to_s(nominal_step_ns);
+    const double h2 = h * h;
+    nom_.dt = nominal_step_ns;
+    nom_.p00 = st.phi[0][0];
+    nom_.p01 = st.phi[0][1];
+    nom_.p10 = st.phi[1][0];
+    nom_.p11 = st.phi[1][1];
+    nom_.l11 = st.l11;
+    nom_.l21 = st.l21;
+    nom_.l22 = st.l22;
+    nom_.h = h;
+    nom_.h_2 = h / 2.0;
+    nom_.h2_12 = h2 / 12.0;
+    nom_.pa0 = 7.0 * h2 / 20.0;
+    nom_.pa1 = 3.0 * h2 / 20.0;
+    nom_.pj0 = h2 * h / 20.0;
+    nom_.pj1 = -(h2 * h / 30.0);
   }
+}
+
+// The nominal step: the same transition as any other, the Hermite rule with
+// its coefficients multiplied out (the same rule, rounded differently).
+inline void GaussMarkovTruth::step_nominal(double z1, double z2) {
+  const NominalStep& n = nom_;
+  const double a0 = s_.a;
+  const double j0 = s_.jerk;
+  const double a1 = n.p00 * a0 + n.p01 * j0 + n.l11 * z1;
+  const double j1 = n.p10 * a0 + n.p11 * j0 + n.l21 * z1 + n.l22 * z2;
+  s_.p += n.h * s_.v + (n.pa0 * a0 + n.pa1 * a1) + (n.pj0 * j0 + n.pj1 * j1);
+  s_.v += n.h_2 * (a0 + a1) + n.h2_12 * (j0 - j1);
+  s_.a = a1;
+  s_.jerk = j1;
+  s_.t += n.dt;
 }
 
 const Gm2Step& GaussMarkovTruth::step_for(hal::TimeNs dt) {
@@ -94,23 +127,75 @@ const Gm2Step& GaussMarkovTruth::step_for(hal::TimeNs dt) {
   return slot.step;
 }
 
+// One step of dt > 0 with the deviates z1, z2.
+void GaussMarkovTruth::step_with(hal::TimeNs dt, double z1, double z2) {
+  if (dt == nom_.dt) {
+    step_nominal(z1, z2);
+    return;
+  }
+  const Gm2Step& st = step_for(dt);
+  const double a1 = st.phi[0][0] * s_.a + st.phi[0][1] * s_.jerk + st.l11 * z1;
+  const double j1 = st.phi[1][0] * s_.a + st.phi[1][1] * s_.jerk + st.l21 * z1 + st.l22 * z2;
+  hermite_step(s_, ns_to_s(dt), a1, j1);
+  s_.t += dt;
+}
+
 const TruthPoint& GaussMarkovTruth::step_to(hal::TimeNs t) {
   const hal::TimeNs dt = t - s_.t;
   if (dt == 0) return s_;
   if (dt < 0) throw std::invalid_argument("GaussMarkovTruth: time went backwards");
-  const Gm2Step& st = cache_[0].dt == dt ? cache_[0].step : step_for(dt);
   const double z1 = rng_.gaussian();
   const double z2 = rng_.gaussian();
-  const double a1 = st.phi[0][0] * s_.a + st.phi[0][1] * s_.jerk + st.l11 * z1;
-  const double j1 = st.phi[1][0] * s_.a + st.phi[1][1] * s_.jerk + st.l21 * z1 + st.l22 * z2;
-  hermite_step(s_, ns_to_s(dt), a1, j1);
-  s_.t = t;
+  step_with(dt, z1, z2);
   return s_;
 }
 
+// The same as step_to over every time, with the deviates drawn in batches:
+// each step with dt > 0 takes two, in order, so the sequence is the same.
 void GaussMarkovTruth::advance(std::span<const hal::TimeNs> times, std::span<TruthPoint> out) {
   if (out.size() < times.size()) throw std::invalid_argument("GaussMarkovTruth: output span too small");
-  for (std::size_t i = 0; i < times.size(); ++i) out[i] = step_to(times[i]);
+  std::size_t i = 0;
+  while (i < times.size()) {
+    // The next chunk: at most kBatch steps that move time.
+    std::size_t end = i;
+    std::size_t steps = 0;
+    hal::TimeNs t = s_.t;
+    while (end < times.size() && steps < kBatch) {
+      if (times[end] < t) throw std::invalid_argument("GaussMarkovTruth: time went backwards");
+      if (times[end] != t) ++steps;
+      t = times[end++];
+    }
+    rng_.gaussians(z_, 2 * steps);
+    // The nominal step on local copies (the stores to out[] could otherwise
+    // alias the coefficients and force reloads); the same arithmetic as
+    // step_nominal().
+    const NominalStep n = nom_;
+    TruthPoint st = s_;
+    std::size_t k = 0;
+    for (; i < end; ++i) {
+      const hal::TimeNs dt = times[i] - st.t;
+      if (dt == n.dt) {
+        const double z1 = z_[k], z2 = z_[k + 1];
+        k += 2;
+        const double a0 = st.a;
+        const double j0 = st.jerk;
+        const double a1 = n.p00 * a0 + n.p01 * j0 + n.l11 * z1;
+        const double j1 = n.p10 * a0 + n.p11 * j0 + n.l21 * z1 + n.l22 * z2;
+        st.p += n.h * st.v + (n.pa0 * a0 + n.pa1 * a1) + (n.pj0 * j0 + n.pj1 * j1);
+        st.v += n.h_2 * (a0 + a1) + n.h2_12 * (j0 - j1);
+        st.a = a1;
+        st.jerk = j1;
+        st.t += n.dt;
+      } else if (dt != 0) {
+        s_ = st;
+        step_with(dt, z_[k], z_[k + 1]);
+        k += 2;
+        st = s_;
+      }
+      out[i] = st;
+    }
+    s_ = st;
+  }
 }
 
 // --- SineTruth ---------------------------------------------------------------

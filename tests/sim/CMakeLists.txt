@@ -12,3 +12,8 @@ qfusion_add_test(sim_results_tests
   SOURCES test_allan.cpp test_draws.cpp
   LIBS qfusion::sim
   LABELS sim unit)
+
+qfusion_add_test(sim_montecarlo_tests
+  SOURCES test_montecarlo.cpp test_profiles.cpp
+  LIBS qfusion::sim
+  LABELS sim integration)

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "qfusion/sim/rng.hpp"
+#include "stats.hpp"
 
 using qfusion::sim::derive_seed;
 using qfusion::sim::make_stream;
@@ -82,13 +83,15 @@ TEST_CASE("uniform doubles: 53-bit grid on the unit interval, mean and variance"
   for (int i = 0; i < 1000; ++i) REQUIRE(h.uniform_pos() > 0.0);
 }
 
-TEST_CASE("Gaussian deviates (polar method): mean, variance, kurtosis, tails", "[sim][rng]") {
+TEST_CASE("Gaussian deviates (ziggurat and polar): mean, variance, kurtosis, tails", "[sim][rng]") {
+  const bool polar = GENERATE(false, true);
+  INFO((polar ? "polar" : "ziggurat"));
   Xoshiro256pp g(2024);
   constexpr int n = 1'000'000;
   double s1 = 0.0, s2 = 0.0, s4 = 0.0;
   int tail = 0;
   for (int i = 0; i < n; ++i) {
-    const double z = g.gaussian();
+    const double z = polar ? g.gaussian_polar() : g.gaussian();
     s1 += z;
     s2 += z * z;
     s4 += z * z * z * z;
@@ -105,6 +108,69 @@ TEST_CASE("Gaussian deviates (polar method): mean, variance, kurtosis, tails", "
   // P(|z| > 2) = 0.0455003; SE = sqrt(p (1-p) / n).
   const double p = 0.04550026389635842;
   CHECK(std::abs(static_cast<double>(tail) / n - p) < 5.0 * std::sqrt(p * (1 - p) / n));
+}
+
+TEST_CASE("ziggurat: layer tables, CDF by chi-square, the tail beyond r", "[sim][rng]") {
+  const auto& zt = qfusion::sim::ziggurat_tables();
+  constexpr int L = qfusion::sim::ZigguratTables::kLayers;
+  const double v = qfusion::sim::ZigguratTables::kV;
+  // Every layer i >= 1 has area x[i] (f[i+1] - f[i]) = v; the base strip
+  // x[0] f(r) = v; the top layer closes at x[L] = 0 to within the rounding
+  // of the recursion (Marsaglia & Tsang's r, v give 1e-12 or better).
+  CHECK(zt.x[1] == qfusion::sim::ZigguratTables::kR);
+  CHECK(std::abs(zt.x[0] * zt.f[1] - v) < 1e-15);
+  for (int i = 1; i < L - 1; ++i) CHECK(std::abs(zt.x[i] * (zt.f[i + 1] - zt.f[i]) - v) < 1e-15);
+  CHECK(std::abs(zt.x[L - 1] * (1.0 - zt.f[L - 1]) - v) < 1e-11);
+  CHECK(zt.x[L] == 0.0);
+  for (int i = 0; i < L; ++i) CHECK(zt.x[i] > zt.x[i + 1]);
+
+  // Chi-square of 200 equiprobable bins of Phi(z) over n = 2e6 deviates:
+  // 199 dof, mean 199, sd sqrt(2 * 199) = 20; bound at mean + 5 sd = 300.
+  Xoshiro256pp g(77);
+  constexpr int n = 2'000'000, bins = 200;
+  std::vector<double> count(bins, 0.0);
+  int beyond_r = 0, beyond_45 = 0;
+  for (int i = 0; i < n; ++i) {
+    const double z = g.gaussian();
+    int b = static_cast<int>(qfusion::testsupport::normal_cdf(z) * bins);
+    if (b >= bins) b = bins - 1;
+    count[static_cast<std::size_t>(b)] += 1.0;
+    beyond_r += std::abs(z) > qfusion::sim::ZigguratTables::kR ? 1 : 0;
+    beyond_45 += std::abs(z) > 4.5 ? 1 : 0;
+  }
+  double chi2 = 0.0;
+  const double e = static_cast<double>(n) / bins;
+  for (double c : count) chi2 += (c - e) * (c - e) / e;
+  CHECK(chi2 < 300.0);
+  // The tail method: P(|z| > r) = 2.58e-4 (n p = 516, sd 23) and
+  // P(|z| > 4.5) = 6.80e-6 (n p = 13.6, sd 3.7); 5 sd each.
+  const double p_r = 2.0 * (1.0 - qfusion::testsupport::normal_cdf(qfusion::sim::ZigguratTables::kR));
+  CHECK(std::abs(beyond_r - n * p_r) < 5.0 * std::sqrt(n * p_r));
+  const double p45 = 2.0 * (1.0 - qfusion::testsupport::normal_cdf(4.5));
+  CHECK(std::abs(beyond_45 - n * p45) < 5.0 * std::sqrt(n * p45) + 1.0);
+}
+
+TEST_CASE("batch draws give exactly the sequence of single draws", "[sim][rng]") {
+  for (std::size_t n : {std::size_t{0}, std::size_t{1}, std::size_t{7}, std::size_t{1000}}) {
+    Xoshiro256pp a(31), b(31);
+    std::vector<double> z(n), u(n);
+    a.gaussians(z.data(), n);
+    for (std::size_t i = 0; i < n; ++i) REQUIRE(z[i] == b.gaussian());
+    a.signed_uniforms(u.data(), n);
+    for (std::size_t i = 0; i < n; ++i) REQUIRE(u[i] == b.signed_uniform());
+    REQUIRE(a.next() == b.next());
+  }
+  // signed_uniform is on [-1, 1) with variance 1/3 (SE sqrt(4/45/n)).
+  Xoshiro256pp g(5);
+  constexpr int n = 400'000;
+  double s2 = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double x = g.signed_uniform();
+    REQUIRE(x >= -1.0);
+    REQUIRE(x < 1.0);
+    s2 += x * x;
+  }
+  CHECK(std::abs(s2 / n - 1.0 / 3.0) < 5.0 * std::sqrt(4.0 / 45.0 / n));
 }
 
 TEST_CASE("derive_seed: distinct seeds per (campaign, run, stream)", "[sim][rng]") {

@@ -34,7 +34,11 @@ class ClassicalRing {
   static constexpr std::size_t kCapacity = 1024;  // 5.1 s at 200 Hz
 
   void clear() { head_ = 0; size_ = 0; }
-  void push(const BufferedSample& s);
+  void push(const BufferedSample& s) {
+    buf_[head_] = s;
+    head_ = (head_ + 1) % kCapacity;
+    if (size_ < kCapacity) ++size_;
+  }
   std::size_t size() const { return size_; }
   // i = 0 is the oldest retained sample.
   const BufferedSample& at(std::size_t i) const {

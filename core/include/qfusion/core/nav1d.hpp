@@ -9,7 +9,18 @@ class Nav1D {
  public:
   void reset(double v0 = 0.0, double p0 = 0.0);
   // Integrates from the previous call; the first call only sets the start.
-  void step(hal::TimeNs t, double accel);
+  // (Inline: it runs twice per classical sample in the simulator.)
+  void step(hal::TimeNs t, double accel) {
+    if (started_) {
+      const double dt = static_cast<double>(t - t_) * 1e-9;
+      const double v_new = v_ + 0.5 * (a_ + accel) * dt;
+      p_ += 0.5 * (v_ + v_new) * dt;
+      v_ = v_new;
+    }
+    started_ = true;
+    t_ = t;
+    a_ = accel;
+  }
 
   double velocity() const { return v_; }
   double position() const { return p_; }

@@ -2,10 +2,20 @@
 //   a_c = (1 + s) a + b_const + b_gm + w,
 // b_const a fixed (or drawn) constant bias, b_gm a first-order Gauss-Markov
 // bias (sigma, tau) propagated exactly from sample to sample and started from
-// its stationary distribution, w white noise per sample; then optional
-// quantisation and saturation (clip to +-range, status kSaturated).
+// its stationary distribution, w Gaussian white noise per sample; then
+// optional quantisation and saturation (clip to +-range, status kSaturated).
+//
+// The Gauss-Markov step b1 = phi b0 + sigma sqrt(1 - phi^2) e is driven by a
+// uniform e of unit variance (sqrt(3) U(-1, 1)) rather than a Gaussian: the
+// process then has exactly the Gauss-Markov mean and covariance at every
+// sample; its stationary law, a weighted sum of (1 + phi^2) / (1 - phi^2)
+// = 4e5 effective steps (200 Hz, tau = 2000 s), is Gaussian to within an
+// excess kurtosis of -1.2 (1 - phi^2) / (1 + phi^2) = -3e-6. The uniform
+// costs a third of a Gaussian deviate, and this draw is one of four per
+// sample. The start b_gm(0) is a Gaussian draw.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include "qfusion/core/dmath.hpp"
@@ -25,6 +35,9 @@ struct ClassicalSensorConfig {
   double scale_factor = 0.0;        // s [-]
   double quantisation = 0.0;        // LSB [m/s^2]; 0 = off
   double range = 2000.0;            // saturation |a_c| [m/s^2]
+  // Timestamp error: each sample is taken on the nominal grid but stamped
+  // t + U(-jitter, +jitter) (integer ns, its own random stream); 0 = off.
+  double timestamp_jitter_s = 0.0;  // [s], below half the sample period
 };
 
 // 1 - e^{-x} for x >= 0 without cancellation for small x.
@@ -46,11 +59,45 @@ class ClassicalSensor {
   // bias is advanced by one period before every sample but the first.
   Reading sample(double a) {
     if (started_) {
-      b_gm_ = gm_phi_ * b_gm_ + gm_step_sigma_ * bias_rng_.gaussian();
+      b_gm_ = gm_phi_ * b_gm_ + gm_step_uniform_ * bias_rng_.signed_uniform();
     }
     started_ = true;
+    return reading(a, noise_rng_.gaussian());
+  }
+
+  // The readings for n consecutive samples, bit-identical to n calls of
+  // sample() (the deviates are drawn in batches).
+  void sample_block(const double* a, std::size_t n, Reading* out);
+
+  // Draw-ahead form of sample_block for a caller's own loop: prepare(n)
+  // draws the deviates of the next n <= kBatch samples, then n calls of
+  // take(a) give the readings n calls of sample() would.
+  static constexpr std::size_t kBatch = 256;
+  void prepare(std::size_t n) {
+    const std::size_t nb = started_ || n == 0 ? n : n - 1;
+    bias_rng_.signed_uniforms(zb_, nb);
+    noise_rng_.gaussians(zn_, n);
+    kb_ = 0;
+    kn_ = 0;
+  }
+  Reading take(double a) {
+    if (started_) b_gm_ = gm_phi_ * b_gm_ + gm_step_uniform_ * zb_[kb_++];
+    started_ = true;
+    return reading(a, zn_[kn_++]);
+  }
+
+  double const_bias() const { return b_const_; }
+  double gm_bias() const { return b_gm_; }
+  double bias() const { return b_const_ + b_gm_; }
+  double gm_phi() const { return gm_phi_; }
+  double gm_step_sigma() const { return gm_step_sigma_; }
+  const ClassicalSensorConfig& config() const { return cfg_; }
+
+ private:
+  // The reading at the current bias for true a and white-noise deviate z.
+  Reading reading(double a, double z) const {
     const double bias = b_const_ + b_gm_;
-    double y = (1.0 + cfg_.scale_factor) * a + bias + cfg_.white_sigma * noise_rng_.gaussian();
+    double y = (1.0 + cfg_.scale_factor) * a + bias + cfg_.white_sigma * z;
     if (cfg_.quantisation > 0.0) y = cfg_.quantisation * core::dm::round_half_away(y / cfg_.quantisation);
     std::uint8_t status = 0;
     if (y > cfg_.range) {
@@ -63,14 +110,6 @@ class ClassicalSensor {
     return Reading{y, status, bias};
   }
 
-  double const_bias() const { return b_const_; }
-  double gm_bias() const { return b_gm_; }
-  double bias() const { return b_const_ + b_gm_; }
-  double gm_phi() const { return gm_phi_; }
-  double gm_step_sigma() const { return gm_step_sigma_; }
-  const ClassicalSensorConfig& config() const { return cfg_; }
-
- private:
   ClassicalSensorConfig cfg_{};
   Xoshiro256pp noise_rng_;
   Xoshiro256pp bias_rng_;
@@ -78,7 +117,12 @@ class ClassicalSensor {
   double b_gm_ = 0.0;
   double gm_phi_ = 1.0;
   double gm_step_sigma_ = 0.0;
+  double gm_step_uniform_ = 0.0;  // gm_step_sigma_ * sqrt(3): the half-width of the uniform drive
   bool started_ = false;
+  double zn_[kBatch] = {};  // batch of white-noise deviates
+  double zb_[kBatch] = {};  // batch of bias drives (signed uniforms)
+  std::size_t kn_ = 0;      // next of zn_ / zb_ for take()
+  std::size_t kb_ = 0;
 };
 
 }  // namespace qfusion::sim

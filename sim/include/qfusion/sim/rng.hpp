@@ -4,9 +4,15 @@
 // Clang, on x86-64, aarch64 or armhf:
 //   - xoshiro256++ (Blackman & Vigna 2019), its state filled by splitmix64;
 //   - uniform doubles from the top 53 bits;
-//   - Gaussians by Marsaglia's polar method, with the logarithm and square root
-//     from qfusion::core::dm (libm's log is not bit-reproducible, and the
-//     std:: distributions are implementation-defined, so neither is used).
+//   - Gaussians by a 256-layer ziggurat (Marsaglia & Tsang 2000, in the
+//     64-bit form of Doornik's ZIGNOR: layer from the low 8 bits, a signed
+//     uniform from the top 52), its tables computed once at start-up with
+//     qfusion::core::dm, whose exp/log/sqrt give the same bits everywhere
+//     (libm's are not bit-reproducible, and the std:: distributions are
+//     implementation-defined, so neither is used). About 99 % of the draws
+//     take one 64-bit word, a multiply and a compare; the wedges use
+//     dm::exp and the tail beyond r = 3.654 Marsaglia's exponential method
+//     with dm::log. Marsaglia's polar method stays available (gaussian_polar).
 //
 // Independent streams: each consumer (truth, classical noise, classical bias,
 // atom noise) gets its own generator seeded with derive_seed(campaign, run,
@@ -14,11 +20,25 @@
 // run index), never on which thread ran it or in what order.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include "qfusion/core/dmath.hpp"
 
 namespace qfusion::sim {
+
+// Tables of the 256-layer normal ziggurat: x[0] = v / f(r) (the base strip's
+// pseudo-width), x[1] = r, x[i+1] = f^{-1}(f(x[i]) + v / x[i]), x[256] = 0,
+// f[i] = exp(-x[i]^2 / 2); every layer has area v.
+struct ZigguratTables {
+  static constexpr int kLayers = 256;
+  static constexpr double kR = 3.6541528853610088;    // start of the tail
+  static constexpr double kV = 0.00492867323399;       // area of each layer
+  double x[kLayers + 1];
+  double f[kLayers + 1];
+};
+// Computed on first use (thread-safe), identical on every platform.
+const ZigguratTables& ziggurat_tables();
 
 // splitmix64 finaliser (Stafford's Mix13): a bijection on 64-bit words.
 constexpr std::uint64_t mix64(std::uint64_t z) {
@@ -39,6 +59,8 @@ enum class Stream : std::uint64_t {
   ClassicalNoise = 2,  // white noise of the classical sensor
   ClassicalBias = 3,   // constant (if drawn) and Gauss-Markov bias
   AtomNoise = 4,       // quantum noise of the atom interferometer(s)
+  ClassicalTiming = 5, // timestamp jitter of the classical sensor
+  TruthExtra = 6,      // random parameters of added truth components (vibration, sled)
 };
 
 // Seed of one stream of one run of one campaign. Each step is a bijection of
@@ -90,9 +112,74 @@ class Xoshiro256pp {
   // Uniform on (0, 1]: never zero, for logarithms.
   double uniform_pos() { return static_cast<double>((next() >> 11) + 1) * 0x1.0p-53; }
 
+  // Uniform on [-1, 1) from the top 52 bits (every value exact; mean -2^-52).
+  double signed_uniform() { return static_cast<double>(static_cast<std::int64_t>(next() >> 12)) * 0x1.0p-51 - 1.0; }
+  // n of them, exactly the sequence n calls of signed_uniform() give.
+  void signed_uniforms(double* out, std::size_t n) {
+    std::uint64_t s0 = s_[0], s1 = s_[1], s2 = s_[2], s3 = s_[3];
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::uint64_t bits = rotl(s0 + s3, 23) + s0;
+      const std::uint64_t t = s1 << 17;
+      s2 ^= s0;
+      s3 ^= s1;
+      s1 ^= s2;
+      s0 ^= s3;
+      s2 ^= t;
+      s3 = rotl(s3, 45);
+      out[k] = static_cast<double>(static_cast<std::int64_t>(bits >> 12)) * 0x1.0p-51 - 1.0;
+    }
+    s_[0] = s0, s_[1] = s1, s_[2] = s2, s_[3] = s3;
+  }
+
+  // Standard normal deviate (ziggurat).
+  double gaussian() { return gaussian(tables()); }
+  // The same, with the tables passed in (hot loops fetch them once).
+  double gaussian(const ZigguratTables& zt) {
+    for (;;) {
+      const std::uint64_t bits = next();
+      const auto i = static_cast<unsigned>(bits & 0xFFu);
+      // Signed uniform on [-1, 1) from the top 52 bits (exact).
+      const double u = static_cast<double>(static_cast<std::int64_t>(bits >> 12)) * 0x1.0p-51 - 1.0;
+      const double x = u * zt.x[i];
+      if (__builtin_fabs(x) < zt.x[i + 1]) return x;
+      double r = 0.0;
+      if (gaussian_slow(zt, i, u, x, r)) return r;  // else rejected: draw again
+    }
+  }
+
+  // n deviates, exactly the sequence n calls of gaussian() give (the state
+  // is kept in registers over the loop).
+  void gaussians(double* out, std::size_t n) {
+    const ZigguratTables& zt = tables();
+    std::uint64_t s0 = s_[0], s1 = s_[1], s2 = s_[2], s3 = s_[3];
+    std::size_t k = 0;
+    while (k < n) {
+      const std::uint64_t bits = rotl(s0 + s3, 23) + s0;
+      const std::uint64_t t = s1 << 17;
+      s2 ^= s0;
+      s3 ^= s1;
+      s1 ^= s2;
+      s0 ^= s3;
+      s2 ^= t;
+      s3 = rotl(s3, 45);
+      const auto i = static_cast<unsigned>(bits & 0xFFu);
+      const double u = static_cast<double>(static_cast<std::int64_t>(bits >> 12)) * 0x1.0p-51 - 1.0;
+      const double x = u * zt.x[i];
+      if (__builtin_fabs(x) < zt.x[i + 1]) {
+        out[k++] = x;
+        continue;
+      }
+      s_[0] = s0, s_[1] = s1, s_[2] = s2, s_[3] = s3;
+      double r = 0.0;
+      if (gaussian_slow(zt, i, u, x, r)) out[k++] = r;
+      s0 = s_[0], s1 = s_[1], s2 = s_[2], s3 = s_[3];
+    }
+    s_[0] = s0, s_[1] = s1, s_[2] = s2, s_[3] = s3;
+  }
+
   // Standard normal deviate, Marsaglia polar method. Each accepted pair gives
   // two deviates; the second is kept for the next call.
-  double gaussian() {
+  double gaussian_polar() {
     if (has_spare_) {
       has_spare_ = false;
       return spare_;
@@ -116,6 +203,14 @@ class Xoshiro256pp {
   const std::uint64_t* state() const { return s_; }
 
  private:
+  static const ZigguratTables& tables() {
+    static const ZigguratTables& t = ziggurat_tables();
+    return t;
+  }
+  // The rare paths of gaussian(): the tail (i == 0) and the wedge test;
+  // false when the point is rejected.
+  bool gaussian_slow(const ZigguratTables& zt, unsigned i, double u, double x, double& out);
+
   static constexpr std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
 
   std::uint64_t s_[4] = {};

@@ -93,9 +93,42 @@ class RunObserver {
   virtual void on_progress(double /*fraction*/) {}
 };
 
+// Per-run errors on a regular time grid, for Monte Carlo aggregation
+// (montecarlo.hpp); the runner fills it with no virtual call per sample.
+// Bin b (0-based) ends at t_b = (b + 1) * bin_ns after the run start and holds
+//   at[b][f]:     the value at the first classical sample at or after t_b;
+//   sum_sq[b][q]: the sum of e^2 over the samples after the previous bin's
+//                 last sample up to and including that sample (so with a
+//                 bin a multiple of the sample period: over (t_{b-1}, t_b]);
+//   count[b]:     how many samples that is.
+// Bins the run does not reach stay zero (count 0, reached false).
+struct RunBins {
+  enum AtField : int {
+    kClassicalA, kClassicalV, kClassicalP,  // classical-only error (estimate - truth)
+    kFusedA, kFusedV, kFusedP,              // fused error
+    kAccelSigma,                            // FusedOutput::accel_sigma
+    kBiasError,                             // FusedOutput::bias - true bias
+    kAtFields
+  };
+  static constexpr int kSumFields = 6;      // classical a, v, p, fused a, v, p
+  hal::TimeNs bin_ns = 1'000'000'000;
+  std::size_t bins = 0;
+  std::vector<double> at;                   // bins * kAtFields
+  std::vector<double> sum_sq;               // bins * kSumFields
+  std::vector<std::uint32_t> count;         // bins
+  std::vector<std::uint8_t> reached;        // bins
+
+  // Sizes for `n` bins of `width` ns and zeroes everything (no allocation
+  // when the size does not grow).
+  void reset(hal::TimeNs width, std::size_t n);
+};
+
 struct RunOptions {
   std::vector<double> checkpoints_s = {10.0, 100.0, 500.0, 1000.0};  // those beyond the run are skipped
   RunObserver* observer = nullptr;
+  // false: the observer gets on_shot and on_progress but no on_sample.
+  bool sample_callbacks = true;
+  RunBins* bins = nullptr;  // filled when set (reset by the caller)
 };
 
 struct RunResult {
@@ -113,5 +146,8 @@ struct RunResult {
 // Runs the whole scenario through an engine built from engine_cfg.
 RunResult run_scenario(const ScenarioConfig& scenario, const core::EngineConfig& engine_cfg,
                        const RunOptions& options = {});
+// The same on a scenario built by the caller (any truth profile); it must not
+// have emitted any event yet.
+RunResult run_scenario(Scenario& scenario, const core::EngineConfig& engine_cfg, const RunOptions& options = {});
 
 }  // namespace qfusion::sim

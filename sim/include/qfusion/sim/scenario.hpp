@@ -20,6 +20,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "qfusion/core/config.hpp"
@@ -62,7 +63,8 @@ core::EngineConfig engine_config(const ScenarioConfig& cfg, core::EngineConfig b
 
 // Truth behind one classical sample.
 struct ClassicalTruth {
-  hal::TimeNs t = 0;
+  hal::TimeNs t = 0;        // when the sample was taken (the truth's time)
+  hal::TimeNs t_stamp = 0;  // the time it is stamped with (t unless jittered)
   std::uint32_t seq = 0;
   double a = 0.0;         // true specific force
   double jerk = 0.0;
@@ -75,7 +77,7 @@ struct ClassicalTruth {
 
 class Scenario final : public hal::EventSource {
  public:
-  static constexpr std::size_t kBlock = 256;        // classical samples per truth block
+  static constexpr std::size_t kBlock = ClassicalSensor::kBatch;  // classical samples per truth block (256)
   static constexpr std::size_t kShotHistory = 64;   // shot truths kept for lookup by seq
 
   // The paper's band-limited Gaussian truth (GaussMarkovTruth, cfg.truth).
@@ -86,8 +88,17 @@ class Scenario final : public hal::EventSource {
 
   bool next(hal::InputEvent& out) override;
 
+  // Fast path for runners that feed classical samples straight to the
+  // engine: the classical samples next() would return next, before any
+  // trigger or readout, as a span of the current block (empty when another
+  // event is due first or the run is over). consume_classical(n) then
+  // marks the first n of them as emitted, exactly as n calls of next()
+  // would (last_classical(), the clock).
+  std::span<const ClassicalTruth> classical_run();
+  void consume_classical(std::size_t n);
+
   // Truth of the classical sample emitted last.
-  const ClassicalTruth& last_classical() const { return last_classical_; }
+  const ClassicalTruth& last_classical() const { return *last_classical_; }
   // Truth of shot seq, or nullptr if it has not been simulated yet or is older
   // than the last kShotHistory shots. Shots are simulated when their window
   // ends, before their readouts are emitted.
@@ -114,6 +125,7 @@ class Scenario final : public hal::EventSource {
  private:
   void fill_block();
   void finish_window();
+  void schedule_node_time();
   bool more_to_schedule() const { return sched_classical_ < n_classical_ || sched_shot_ < n_shots_; }
 
   ScenarioConfig cfg_{};
@@ -138,6 +150,12 @@ class Scenario final : public hal::EventSource {
   std::uint64_t sched_classical_ = 0;
   std::uint32_t sched_shot_ = 0;
   int sched_node_ = 0;
+  hal::TimeNs next_tc_ = 0;       // time of classical sample sched_classical_ (or never)
+  hal::TimeNs next_tn_ = 0;       // time of node sched_node_ of shot sched_shot_ (or never)
+  hal::TimeNs next_trigger_t_ = 0;
+  // Timestamp jitter of the classical samples.
+  Xoshiro256pp jitter_rng_;
+  double jitter_ns_ = 0.0;
   // Window being integrated.
   std::uint32_t proc_shot_ = 0;
   double window_acc_ = 0.0;
@@ -149,6 +167,8 @@ class Scenario final : public hal::EventSource {
   std::array<std::int16_t, kMaxPoints> pt_node_{};  // -1: classical sample, else window node index
   std::array<TruthPoint, kMaxPoints> pt_truth_{};
   std::array<ClassicalTruth, kBlock> block_{};
+  std::array<std::uint16_t, kMaxPoints> node_pt_{};         // points that are window nodes
+  std::array<std::uint16_t, kMaxPoints> node_ci_{};         // classical samples before each
   std::size_t block_size_ = 0;
   std::size_t block_pos_ = 0;
 
@@ -160,7 +180,8 @@ class Scenario final : public hal::EventSource {
   std::array<ShotTruth, kShotHistory> shots_{};
   std::uint32_t next_trigger_ = 0;
 
-  ClassicalTruth last_classical_{};
+  ClassicalTruth last_held_{};  // a copy of the last emitted sample, kept across block refills
+  const ClassicalTruth* last_classical_ = &last_held_;
 };
 
 }  // namespace qfusion::sim

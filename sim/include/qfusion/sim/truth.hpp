@@ -126,6 +126,18 @@ class GaussMarkovTruth final : public TruthProfile {
     hal::TimeNs dt = -1;
     Gm2Step step{};
   };
+  // The nominal step with the Hermite rule's coefficients multiplied out
+  // (no divisions on the per-sample path).
+  struct NominalStep {
+    hal::TimeNs dt = -1;
+    double p00 = 1.0, p01 = 0.0, p10 = 0.0, p11 = 1.0;  // Phi
+    double l11 = 0.0, l21 = 0.0, l22 = 0.0;             // Cholesky of Qd
+    double h = 0.0, h_2 = 0.0, h2_12 = 0.0;             // h, h/2, h^2/12
+    double pa0 = 0.0, pa1 = 0.0, pj0 = 0.0, pj1 = 0.0;  // 7h^2/20, 3h^2/20, h^3/20, -h^3/30
+  };
+  static constexpr std::size_t kBatch = 256;  // steps per batch of deviates
+  void step_nominal(double z1, double z2);
+  void step_with(hal::TimeNs dt, double z1, double z2);
 
   GaussMarkovTruthConfig cfg_{};
   double omega_ = 0.0;
@@ -136,6 +148,8 @@ class GaussMarkovTruth final : public TruthProfile {
   // atom-window sub-steps and the pieces around them recur every shot).
   std::array<CacheEntry, 4> cache_{};
   std::size_t cache_next_ = 1;
+  NominalStep nom_{};
+  double z_[2 * kBatch] = {};
 };
 
 // ---------------------------------------------------------------------------

@@ -1,0 +1,174 @@
+// Monte Carlo campaigns over sim::run_scenario, and the named studies.
+//
+// A case is one scenario + engine configuration; a campaign runs it R times,
+// run r with ScenarioConfig::run_index = r, so every random stream of the run
+// is derive_seed(campaign seed, r, stream): a run's numbers depend only on
+// (seed, r), never on the thread that ran it. Runs go to a pool of
+// std::threads; each fills a per-run buffer (RunBins plus the consistency
+// propagator's sigmas), and the buffers are added into the campaign totals
+// strictly in run-index order, so every sum is bit-identical for any thread
+// count. At most a fixed window of finished runs waits for its turn, so
+// memory stays flat in R.
+//
+// What is aggregated, per time bin b (bin end t_b; see RunBins):
+//   ms_at[f]   = (1/R) sum_r at_r[b][f]^2        (errors, accel_sigma, bias error)
+//   ms_bin[q]  = sum_r sum_sq_r[b][q] / sum_r count_r[b]
+//   ms_pred[k] = (1/R) sum_r sigma_r,k(t_b)^2    (velocity, position, bias)
+// and the RMS is the square root. docs/montecarlo-schema.md names them in the
+// JSON and CSV.
+//
+// The consistency propagator: the filter reports var(b_hat) and
+// FusedOutput::accel_sigma, but no velocity or position sigma, because its
+// state has no navigation error. The propagator is a covariance-only model
+// of the error state x = [e_p, e_v, db_c, db_gm] (navigation errors and the
+// filter's bias errors) driven by the engine's own decisions:
+//   dx/dt = [e_v, db_c + db_gm + w, 0, -db_gm / tau + eta],
+//   w white with density sigma_c^2 dt (the trapezoid of white samples),
+//   eta white with density 2 sigma_gm^2 / tau (the filter's Gauss-Markov model),
+// propagated exactly between events; at every accepted shot (at the window
+// centre, where the filter updates) the engine's gain on the bias states,
+// K = P_b H^T / S with H = [0, 0, 1, 1] and S = H P H^T + R, is applied in
+// Joseph form with the engine's R (recovered from the shot status:
+// R = a_quantum_sigma^2 + var_c, var_c = a_prior_sigma^2 in paper mode and
+// a_prior_sigma^2 (1 + s)^2 - H P H^T in qfusion mode). The navigation
+// errors are not corrected by an update (the engine does not reset its
+// navigation), so their covariance is what the filter's gains imply. It
+// starts from P_b = the filter's initial covariance, e_v = e_p = 0. The
+// scale-factor state is not modelled (its runs are approximate).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "qfusion/core/config.hpp"
+#include "qfusion/hal/events.hpp"
+#include "qfusion/sim/profiles.hpp"
+#include "qfusion/sim/run.hpp"
+#include "qfusion/sim/scenario.hpp"
+
+namespace qfusion::sim {
+
+enum class ProfileKind : std::uint8_t { GaussMarkov, Vibration, Sled };
+
+struct CaseConfig {
+  std::string name;   // unique in a study (the CSV key)
+  std::string label;  // for legends
+  ScenarioConfig scenario{};     // seed = the campaign seed; run_index is set per run
+  core::EngineConfig engine{};   // as passed to the engine (use engine_config())
+  ProfileKind profile = ProfileKind::GaussMarkov;
+  VibrationConfig vibration{};
+  SledConfig sled{};
+};
+
+// Builds the scenario of run `run` of a case (its truth profile included).
+std::unique_ptr<Scenario> make_scenario(const CaseConfig& c, std::uint64_t run);
+
+struct CampaignOptions {
+  std::uint64_t runs = 1000;
+  unsigned threads = 0;          // 0: std::thread::hardware_concurrency()
+  double bin_s = 1.0;
+  std::vector<double> checkpoints_s = {10.0, 100.0, 500.0, 1000.0};
+  bool predict = true;           // run the consistency propagator
+  // Called from the worker that reduced them, in run-index order, with the
+  // run's own bins (for --keep-runs); must not throw.
+  std::function<void(std::uint64_t run, const RunBins& bins)> on_run;
+  // Called from the calling thread about 4 times a second and at the end.
+  std::function<void(std::uint64_t done, std::uint64_t total)> on_progress;
+};
+
+// Per-bin aggregate fields (ms_at).
+inline constexpr int kAtFields = RunBins::kAtFields;
+enum PredField : int { kPredVelocity = 0, kPredPosition = 1, kPredBias = 2, kPredFields = 3 };
+
+struct FringeTotals {
+  std::uint64_t shots = 0;
+  std::uint64_t decisions[static_cast<int>(hal::ShotDecision::kCount)] = {};
+  std::uint64_t accepted = 0;
+  std::uint64_t rejected = 0;                 // every decision but accepted and missing-readout
+  std::uint64_t undetected_wrong = 0;         // accepted with (s, n) != truth
+  std::uint64_t undetected_slips = 0;         // ... right branch, wrong n
+  std::uint64_t undetected_wrong_branch = 0;
+  std::uint64_t detected_wrong = 0;           // rejected, and the best candidate was wrong
+  std::uint64_t runs_with_undetected = 0;
+  std::uint64_t no_truth = 0;
+  double max_abs_a_error = 0.0;
+  double sum_sq_a_error_right = 0.0;          // summed in run order
+  std::uint64_t n_right = 0;
+  double rms_a_error_right() const;
+};
+
+struct CampaignResult {
+  std::uint64_t runs = 0;
+  double bin_s = 1.0;
+  std::size_t bins = 0;
+  std::vector<double> t_s;                    // bin end times
+  std::vector<std::uint64_t> reached;         // runs that reached each bin
+  std::vector<double> sum_at_sq;              // bins * kAtFields: sum over runs of at^2
+  std::vector<double> sum_bin_sq;             // bins * RunBins::kSumFields
+  std::vector<std::uint64_t> bin_count;       // bins: samples over all runs
+  std::vector<double> sum_pred_sq;            // bins * kPredFields
+  FringeTotals fringes{};
+  std::uint64_t classical_samples = 0;
+  std::uint64_t fused_unmatched = 0;
+  std::uint64_t engine_refused = 0;           // runs whose engine refused the configuration
+  double wall_s = 0.0;                        // not deterministic
+
+  // RMS over runs at bin b (0-based).
+  double rms_at(std::size_t b, int field) const;
+  double rms_bin(std::size_t b, int q) const;   // q: RunBins sum field
+  double rms_pred(std::size_t b, int k) const;
+  // The bin whose end is t (nearest), or bins if none.
+  std::size_t bin_at(double t) const;
+};
+
+// Runs one case. Throws std::invalid_argument for a bad configuration.
+CampaignResult run_campaign(const CaseConfig& c, const CampaignOptions& opt);
+
+// ---------------------------------------------------------------------------
+// Studies: named presets (docs/montecarlo-schema.md).
+
+struct StudyConfig {
+  std::string name;
+  std::string title;
+  std::uint64_t seed = 1;
+  std::uint64_t runs = 1000;
+  double duration_s = 1000.0;
+  double bin_s = 1.0;
+  std::vector<double> checkpoints_s = {10.0, 100.0, 500.0, 1000.0};
+  std::vector<CaseConfig> cases;
+};
+
+// The study names, in the order they are documented.
+const std::vector<std::string>& study_names();
+// The preset `name` with the given overrides (runs/duration 0: the preset's
+// default). Throws std::invalid_argument for an unknown name.
+StudyConfig make_study(const std::string& name, std::uint64_t seed = 1, std::uint64_t runs = 0, double duration_s = 0.0);
+
+struct StudyResult {
+  StudyConfig config;
+  std::vector<CampaignResult> cases;  // same order as config.cases
+  unsigned threads = 0;
+  double wall_s = 0.0;
+};
+
+// Runs every case of the study in order with opt's threads, predict and
+// callbacks (runs, bin and checkpoints come from the study; on_progress
+// counts runs over all cases; on_run gets (case index * runs + run)).
+StudyResult run_study(const StudyConfig& st, const CampaignOptions& opt);
+
+// Descriptive names of a case for the JSON (mode, noise, ...).
+const char* mode_str(core::Mode m);
+const char* noise_str(core::QuantumNoise n);
+const char* sigma_str(core::SigmaChoice s);
+const char* dual_str(core::DualCombine d);
+const char* profile_str(ProfileKind p);
+
+// The JSON document (schema qfusion.montecarlo v1). With run_info false the
+// non-deterministic run_info object is left out (what the tests compare).
+std::string study_json(const StudyResult& r, bool run_info = true, long peak_rss_kb = -1);
+// The RMS-against-time CSV.
+std::string study_csv(const StudyResult& r);
+
+}  // namespace qfusion::sim

@@ -1,0 +1,668 @@
+#include "qfusion/sim/montecarlo.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <exception>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+#include <utility>
+
+#include "qfusion/core/dmath.hpp"
+#include "qfusion/sim/classical_sensor.hpp"
+#include "qfusion/sim/rng.hpp"
+
+namespace qfusion::sim {
+
+namespace dm = core::dm;
+
+namespace {
+
+hal::TimeNs to_ns(double s) { return static_cast<hal::TimeNs>(dm::round_half_away(s * 1e9)); }
+
+// --- The consistency propagator ----------------------------------------------
+
+// (x - 1 + e^{-x}) / x^2 for x >= 0, cancellation-free.
+double phi2(double x) {
+  if (x < 0.1) return 0.5 - x / 6.0 + x * x / 24.0 - x * x * x / 120.0 + x * x * x * x / 720.0;
+  return (x - one_minus_exp_neg(x)) / (x * x);
+}
+// (1 - e^{-x}) / x.
+double phi1(double x) { return x > 0.0 ? one_minus_exp_neg(x) / x : 1.0; }
+
+class Propagator {
+ public:
+  using Mat = double[4][4];
+
+  explicit Propagator(const core::EngineConfig& ec) {
+    beta_ = 1.0 / ec.filter.gm_tau_s;
+    const double dt = 1.0 / ec.classical.rate_hz;
+    qw_ = ec.classical.white_sigma * ec.classical.white_sigma * dt;
+    qeta_ = 2.0 * ec.filter.gm_sigma * ec.filter.gm_sigma * beta_;
+    p0c_ = ec.filter.const_bias_sigma0 * ec.filter.const_bias_sigma0;
+    p0g_ = ec.filter.gm_sigma * ec.filter.gm_sigma;
+    paper_ = ec.mode == core::Mode::Paper;
+  }
+
+  void reset() {
+    for (auto& r : P_) for (double& x : r) x = 0.0;
+    P_[2][2] = p0c_;
+    P_[3][3] = p0g_;
+    t_ns_ = 0;
+  }
+
+  // To time t (ns from the run start), then the engine's update for an
+  // accepted shot with the status sigmas.
+  void update_at(hal::TimeNs t_ns, const hal::ShotStatus& st) {
+    propagate(P_, t_ns - t_ns_);
+    t_ns_ = t_ns;
+    const double hph = P_[2][2] + 2.0 * P_[2][3] + P_[3][3];
+    double var_c = st.a_prior_sigma * st.a_prior_sigma;
+    if (!paper_) {
+      const double g = 1.0 + st.scale_factor;
+      var_c = var_c * g * g - hph;
+      if (var_c < 0.0) var_c = 0.0;
+    }
+    const double r = st.a_quantum_sigma * st.a_quantum_sigma + var_c;
+    const double s = hph + r;
+    if (!(s > 0.0)) return;
+    double k[4] = {0.0, 0.0, (P_[2][2] + P_[2][3]) / s, (P_[3][2] + P_[3][3]) / s};
+    // A = I - K H, H = [0, 0, 1, 1]; P = A P A^T + K r K^T.
+    Mat A{};
+    for (int i = 0; i < 4; ++i) {
+      A[i][i] = 1.0;
+      A[i][2] -= k[i];
+      A[i][3] -= k[i];
+    }
+    Mat AP{};
+    mul(A, P_, AP);
+    for (int i = 0; i < 4; ++i) {
+      for (int j = 0; j < 4; ++j) {
+        double acc = 0.0;
+        for (int m = 0; m < 4; ++m) acc += AP[i][m] * A[j][m];
+        P_[i][j] = acc + k[i] * r * k[j];
+      }
+    }
+    symmetrise(P_);
+  }
+
+  // Variances of [e_v, e_p, bias] at t_ns (>= the last update), from a copy.
+  void sigmas_sq_at(hal::TimeNs t_ns, double out[kPredFields]) {
+    Mat P;
+    for (int i = 0; i < 4; ++i) for (int j = 0; j < 4; ++j) P[i][j] = P_[i][j];
+    propagate(P, t_ns - t_ns_);
+    out[kPredVelocity] = P[1][1];
+    out[kPredPosition] = P[0][0];
+    out[kPredBias] = P[2][2] + 2.0 * P[2][3] + P[3][3];
+  }
+
+  void set_state(hal::TimeNs t_ns, const Mat& P) {
+    for (int i = 0; i < 4; ++i) for (int j = 0; j < 4; ++j) P_[i][j] = P[i][j];
+    t_ns_ = t_ns;
+  }
+  const Mat& P() const { return P_; }
+  hal::TimeNs time_ns() const { return t_ns_; }
+
+ private:
+  struct Step {
+    hal::TimeNs h = -1;
+    Mat phi{};
+    Mat q{};
+  };
+
+  static void mul(const Mat& a, const Mat& b, Mat& out) {
+    for (int i = 0; i < 4; ++i) {
+      for (int j = 0; j < 4; ++j) {
+        double acc = 0.0;
+        for (int m = 0; m < 4; ++m) acc += a[i][m] * b[m][j];
+        out[i][j] = acc;
+      }
+    }
+  }
+  static void symmetrise(Mat& P) {
+    for (int i = 0; i < 4; ++i) {
+      for (int j = i + 1; j < 4; ++j) {
+        const double m = 0.5 * (P[i][j] + P[j][i]);
+        P[i][j] = m;
+        P[j][i] = m;
+      }
+    }
+  }
+
+  void propagate(Mat& P, hal::TimeNs h_ns) {
+    if (h_ns <= 0) return;
+    const Step& st = step(h_ns);
+    Mat FP{};
+    mul(st.phi, P, FP);
+    for (int i = 0; i < 4; ++i) {
+      for (int j = 0; j < 4; ++j) {
+        double acc = 0.0;
+        for (int m = 0; m < 4; ++m) acc += FP[i][m] * st.phi[j][m];
+        P[i][j] = acc + st.q[i][j];
+      }
+    }
+    symmetrise(P);
+  }
+
+  const Step& step(hal::TimeNs h_ns) {
+    for (const Step& s : cache_) {
+      if (s.h == h_ns) return s;
+    }
+    Step& s = cache_[next_];
+    next_ = (next_ + 1) % cache_.size();
+    s.h = h_ns;
+    const double h = static_cast<double>(h_ns) * 1e-9;
+    const double b = beta_;
+    for (auto& r : s.phi) for (double& x : r) x = 0.0;
+    for (auto& r : s.q) for (double& x : r) x = 0.0;
+    // x = [e_p, e_v, db_c, db_gm]
+    s.phi[0][0] = 1.0;
+    s.phi[0][1] = h;
+    s.phi[0][2] = h * h / 2.0;
+    s.phi[0][3] = h * h * phi2(b * h);
+    s.phi[1][1] = 1.0;
+    s.phi[1][2] = h;
+    s.phi[1][3] = h * phi1(b * h);
+    s.phi[2][2] = 1.0;
+    s.phi[3][3] = dm::exp(-b * h);
+    // White acceleration noise on e_v.
+    s.q[0][0] = qw_ * h * h * h / 3.0;
+    s.q[0][1] = qw_ * h * h / 2.0;
+    s.q[1][0] = s.q[0][1];
+    s.q[1][1] = qw_ * h;
+    // Gauss-Markov driving noise: q_eta int_0^h u u^T, u(s) = Phi(s) e_gm,
+    // by 8-point Gauss-Legendre on panels of at most 10 s (the integrand is
+    // a low-order polynomial times slow exponentials).
+    static constexpr double kX[4] = {0.1834346424956498, 0.5255324099163290, 0.7966664774136267, 0.9602898564975363};
+    static constexpr double kW[4] = {0.3626837833783620, 0.3137066458778873, 0.2223810344533745, 0.1012285362903763};
+    const int panels = static_cast<int>(h / 10.0) + 1;
+    const double ph = h / panels;
+    for (int pnl = 0; pnl < panels; ++pnl) {
+      const double mid = (pnl + 0.5) * ph;
+      for (int k = 0; k < 4; ++k) {
+        for (int sgn = -1; sgn <= 1; sgn += 2) {
+          const double u = mid + sgn * kX[k] * ph / 2.0;
+          const double w = kW[k] * ph / 2.0 * qeta_;
+          const double v[4] = {u * u * phi2(b * u), u * phi1(b * u), 0.0, dm::exp(-b * u)};
+          for (int i = 0; i < 4; ++i) {
+            for (int j = 0; j < 4; ++j) s.q[i][j] += w * v[i] * v[j];
+          }
+        }
+      }
+    }
+    return s;
+  }
+
+  double beta_ = 0.0, qw_ = 0.0, qeta_ = 0.0, p0c_ = 0.0, p0g_ = 0.0;
+  bool paper_ = false;
+  Mat P_{};
+  hal::TimeNs t_ns_ = 0;
+  std::array<Step, 6> cache_{};
+  std::size_t next_ = 0;
+};
+
+// --- One run -------------------------------------------------------------------
+
+struct RunRecord {
+  RunBins bins;
+  std::vector<double> pred;  // bins * kPredFields
+  FringeTotals fringes;
+  std::uint64_t classical = 0;
+  std::uint64_t unmatched = 0;
+  bool refused = false;
+  bool ready = false;
+};
+
+struct Snapshot {
+  hal::TimeNs t_rx = 0;   // from the run start
+  hal::TimeNs t_mid = 0;
+  Propagator::Mat P{};
+};
+
+// The channel whose (s, n) a rejected shot's status carries (see run.hpp
+// judge_shot for accepted shots): one channel, the switch rule's pick (the
+// smaller |normalised signal|), else the sharper of the two.
+int rejected_ref_channel(const Scenario& sc, const core::EngineConfig& ec, const ShotTruth& t) {
+  if (t.channels < 2) return 0;
+  const auto n0 = sc.atom_sensor().model(0).normalised(t.ch[0].signal);
+  const auto n1 = sc.atom_sensor().model(1).normalised(t.ch[1].signal);
+  const double a0 = n0 < 0.0 ? -n0 : n0;
+  const double a1 = n1 < 0.0 ? -n1 : n1;
+  if (ec.dual == core::DualCombine::Switch) return a1 < a0 ? 1 : 0;
+  return a1 < a0 ? 1 : 0;  // weighted: the one nearer the linear part is the sharper (projection/detection)
+}
+
+class ShotObserver final : public RunObserver {
+ public:
+  ShotObserver(const Scenario& sc, const core::EngineConfig& ec, FringeTotals& fr, Propagator* prop,
+               std::vector<Snapshot>* snaps)
+      : sc_(sc), ec_(ec), fr_(fr), prop_(prop), snaps_(snaps) {}
+
+  void on_shot(const ShotRecord& rec) override {
+    const hal::ShotStatus& st = *rec.status;
+    const bool accepted = st.decision == hal::ShotDecision::Accepted;
+    const bool missing = st.decision == hal::ShotDecision::MissingReadout;
+    if (!accepted && !missing) {
+      ++fr_.rejected;
+      if (rec.truth != nullptr && st.branch != 0) {
+        const ChannelTruth& ct = rec.truth->ch[rejected_ref_channel(sc_, ec_, *rec.truth)];
+        if (st.branch != ct.branch || st.fringe != ct.n) ++fr_.detected_wrong;
+      }
+    }
+    if (accepted && prop_ != nullptr) {
+      const hal::TimeNs t_mid = st.t_trigger + sc_.two_T_ns() / 2 - sc_.t_start();
+      prop_->update_at(t_mid, st);
+      Snapshot s;
+      s.t_rx = (rec.truth != nullptr ? rec.truth->t_readout : st.t_trigger) - sc_.t_start();
+      s.t_mid = t_mid;
+      for (int i = 0; i < 4; ++i) for (int j = 0; j < 4; ++j) s.P[i][j] = prop_->P()[i][j];
+      snaps_->push_back(s);
+    }
+  }
+
+ private:
+  const Scenario& sc_;
+  const core::EngineConfig& ec_;
+  FringeTotals& fr_;
+  Propagator* prop_;
+  std::vector<Snapshot>* snaps_;
+};
+
+void simulate_run(const CaseConfig& c, const CampaignOptions& opt, std::uint64_t run, std::size_t nbins,
+                  hal::TimeNs bin_ns, Propagator& prop, std::vector<Snapshot>& snaps, RunRecord& rec) {
+  std::unique_ptr<Scenario> sc = make_scenario(c, run);
+  rec.bins.reset(bin_ns, nbins);
+  rec.fringes = FringeTotals{};
+  snaps.clear();
+  prop.reset();
+  ShotObserver obs(*sc, c.engine, rec.fringes, opt.predict ? &prop : nullptr, &snaps);
+  RunOptions ro;
+  ro.checkpoints_s = {};
+  ro.observer = &obs;
+  ro.sample_callbacks = false;
+  ro.bins = &rec.bins;
+  const RunResult r = run_scenario(*sc, c.engine, ro);
+  rec.refused = !r.engine_configured;
+  rec.classical = r.classical_samples;
+  rec.unmatched = r.fused_unmatched;
+  FringeTotals& f = rec.fringes;
+  f.shots = r.fringe.shots;
+  for (int d = 0; d < static_cast<int>(hal::ShotDecision::kCount); ++d) f.decisions[d] = r.fringe.decisions[d];
+  f.accepted = r.fringe.accepted;
+  f.undetected_wrong = r.fringe.wrong;
+  f.undetected_slips = r.fringe.slips;
+  f.undetected_wrong_branch = r.fringe.wrong_branch;
+  f.runs_with_undetected = r.fringe.wrong > 0 ? 1 : 0;
+  f.no_truth = r.fringe.no_truth;
+  f.max_abs_a_error = r.fringe.max_abs_a_error;
+  // rms over right fringes back to a sum (the runner's own count).
+  const std::uint64_t n_right = r.fringe.accepted - r.fringe.wrong;
+  f.n_right = n_right;
+  f.sum_sq_a_error_right = r.fringe.rms_a_error_right * r.fringe.rms_a_error_right * static_cast<double>(n_right);
+
+  rec.pred.assign(nbins * kPredFields, 0.0);
+  if (opt.predict) {
+    // Bin ends in order, each from the newest snapshot whose readout came
+    // before it (a sample at the readout's own time still has the old bias).
+    prop.reset();
+    std::size_t k = 0;
+    for (std::size_t b = 0; b < nbins; ++b) {
+      const hal::TimeNs tb = static_cast<hal::TimeNs>(b + 1) * bin_ns;
+      bool moved = false;
+      while (k < snaps.size() && snaps[k].t_rx < tb) {
+        ++k;
+        moved = true;
+      }
+      if (moved) prop.set_state(snaps[k - 1].t_mid, snaps[k - 1].P);
+      double out[kPredFields];
+      prop.sigmas_sq_at(tb, out);
+      for (int q = 0; q < kPredFields; ++q) rec.pred[b * kPredFields + q] = out[q];
+    }
+  }
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+
+std::unique_ptr<Scenario> make_scenario(const CaseConfig& c, std::uint64_t run) {
+  ScenarioConfig sc = c.scenario;
+  sc.run_index = run;
+  const ScenarioError e = validate(sc);
+  if (!e.ok) {
+    throw std::invalid_argument(std::string("case ") + c.name + ": " + e.field + " must be " + e.rule);
+  }
+  const hal::TimeNs period = to_ns(1.0 / sc.classical.rate_hz);
+  std::unique_ptr<TruthProfile> truth = std::make_unique<GaussMarkovTruth>(
+      sc.truth, sc.t_start_ns, derive_seed(sc.seed, run, Stream::Truth), period);
+  const std::uint64_t extra = derive_seed(sc.seed, run, Stream::TruthExtra);
+  switch (c.profile) {
+    case ProfileKind::GaussMarkov: break;
+    case ProfileKind::Vibration: truth = std::make_unique<VibrationTruth>(std::move(truth), c.vibration, extra); break;
+    case ProfileKind::Sled:
+      truth = std::make_unique<SledTruth>(std::move(truth), c.sled, sc.duration_s, extra);
+      break;
+  }
+  return std::make_unique<Scenario>(sc, std::move(truth));
+}
+
+}  // namespace qfusion::sim
+
+namespace qfusion::sim {
+
+double FringeTotals::rms_a_error_right() const {
+  return n_right > 0 ? dm::sqrt(sum_sq_a_error_right / static_cast<double>(n_right)) : 0.0;
+}
+
+double CampaignResult::rms_at(std::size_t b, int field) const {
+  if (b >= bins || reached[b] == 0) return 0.0;
+  return dm::sqrt(sum_at_sq[b * kAtFields + static_cast<std::size_t>(field)] / static_cast<double>(reached[b]));
+}
+
+double CampaignResult::rms_bin(std::size_t b, int q) const {
+  if (b >= bins || bin_count[b] == 0) return 0.0;
+  return dm::sqrt(sum_bin_sq[b * RunBins::kSumFields + static_cast<std::size_t>(q)] / static_cast<double>(bin_count[b]));
+}
+
+double CampaignResult::rms_pred(std::size_t b, int k) const {
+  if (b >= bins || reached[b] == 0) return 0.0;
+  return dm::sqrt(sum_pred_sq[b * kPredFields + static_cast<std::size_t>(k)] / static_cast<double>(reached[b]));
+}
+
+std::size_t CampaignResult::bin_at(double t) const {
+  if (bins == 0) return 0;
+  const double k = dm::round_half_away(t / bin_s);
+  if (k < 1.0 || k > static_cast<double>(bins)) return bins;
+  return static_cast<std::size_t>(k) - 1;
+}
+
+namespace {
+
+void add_fringes(FringeTotals& a, const FringeTotals& b) {
+  a.shots += b.shots;
+  for (int d = 0; d < static_cast<int>(hal::ShotDecision::kCount); ++d) a.decisions[d] += b.decisions[d];
+  a.accepted += b.accepted;
+  a.rejected += b.rejected;
+  a.undetected_wrong += b.undetected_wrong;
+  a.undetected_slips += b.undetected_slips;
+  a.undetected_wrong_branch += b.undetected_wrong_branch;
+  a.detected_wrong += b.detected_wrong;
+  a.runs_with_undetected += b.runs_with_undetected;
+  a.no_truth += b.no_truth;
+  if (b.max_abs_a_error > a.max_abs_a_error) a.max_abs_a_error = b.max_abs_a_error;
+  a.sum_sq_a_error_right += b.sum_sq_a_error_right;
+  a.n_right += b.n_right;
+}
+
+}  // namespace
+
+CampaignResult run_campaign(const CaseConfig& c, const CampaignOptions& opt) {
+  const ScenarioError se = validate(c.scenario);
+  if (!se.ok) throw std::invalid_argument("case " + c.name + ": " + se.field + " must be " + se.rule);
+  const core::ConfigError ce = core::validate(c.engine);
+  if (!ce.ok) throw std::invalid_argument("case " + c.name + ": engine." + ce.field + " must be " + ce.rule);
+  if (!(opt.bin_s >= 1e-3 && opt.bin_s <= c.scenario.duration_s)) {
+    throw std::invalid_argument("bin_s must be in [0.001 s, duration]");
+  }
+  const auto started = std::chrono::steady_clock::now();
+  CampaignResult res;
+  res.runs = opt.runs;
+  res.bin_s = opt.bin_s;
+  const hal::TimeNs bin_ns = to_ns(opt.bin_s);
+  const hal::TimeNs dur_ns = to_ns(c.scenario.duration_s);
+  res.bins = static_cast<std::size_t>(dur_ns / bin_ns);
+  const std::size_t nb = res.bins;
+  res.t_s.resize(nb);
+  for (std::size_t b = 0; b < nb; ++b) res.t_s[b] = static_cast<double>(static_cast<hal::TimeNs>(b + 1) * bin_ns) * 1e-9;
+  res.reached.assign(nb, 0);
+  res.sum_at_sq.assign(nb * kAtFields, 0.0);
+  res.sum_bin_sq.assign(nb * RunBins::kSumFields, 0.0);
+  res.bin_count.assign(nb, 0);
+  res.sum_pred_sq.assign(nb * kPredFields, 0.0);
+
+  unsigned threads = opt.threads != 0 ? opt.threads : std::thread::hardware_concurrency();
+  if (threads == 0) threads = 1;
+  if (opt.runs < threads) threads = static_cast<unsigned>(opt.runs > 0 ? opt.runs : 1);
+  // Finished runs waiting for their turn in the reduction: a window of slots.
+  const std::size_t window = 2 * static_cast<std::size_t>(threads) + 2;
+  std::vector<RunRecord> slots(window);
+
+  std::mutex m;
+  std::condition_variable cv;
+  std::atomic<std::uint64_t> next_run{0};
+  std::atomic<std::uint64_t> done{0};
+  std::uint64_t reduced = 0;  // guarded by m
+  bool abort = false;         // guarded by m
+  std::exception_ptr error;   // guarded by m
+
+  auto reduce = [&](const RunRecord& rec, std::uint64_t run) {
+    for (std::size_t b = 0; b < nb; ++b) {
+      if (rec.bins.reached[b] == 0) continue;
+      ++res.reached[b];
+      for (int f = 0; f < kAtFields; ++f) {
+        const double x = rec.bins.at[b * kAtFields + static_cast<std::size_t>(f)];
+        res.sum_at_sq[b * kAtFields + static_cast<std::size_t>(f)] += x * x;
+      }
+      for (int q = 0; q < RunBins::kSumFields; ++q) {
+        res.sum_bin_sq[b * RunBins::kSumFields + static_cast<std::size_t>(q)] +=
+            rec.bins.sum_sq[b * RunBins::kSumFields + static_cast<std::size_t>(q)];
+      }
+      res.bin_count[b] += rec.bins.count[b];
+      for (int k = 0; k < kPredFields; ++k) {
+        res.sum_pred_sq[b * kPredFields + static_cast<std::size_t>(k)] += rec.pred[b * kPredFields + static_cast<std::size_t>(k)];
+      }
+    }
+    add_fringes(res.fringes, rec.fringes);
+    res.classical_samples += rec.classical;
+    res.fused_unmatched += rec.unmatched;
+    if (rec.refused) ++res.engine_refused;
+    if (opt.on_run) opt.on_run(run, rec.bins);
+  };
+
+  auto worker = [&]() {
+    Propagator prop(c.engine);
+    std::vector<Snapshot> snaps;
+    snaps.reserve(static_cast<std::size_t>(c.scenario.duration_s / c.scenario.atom.shot_period_s) + 8);
+    for (;;) {
+      const std::uint64_t r = next_run.fetch_add(1);
+      if (r >= opt.runs) break;
+      {
+        std::unique_lock<std::mutex> lk(m);
+        cv.wait(lk, [&] { return abort || r < reduced + window; });
+        if (abort) break;
+      }
+      RunRecord& rec = slots[r % window];  // ours alone until it is marked ready
+      try {
+        simulate_run(c, opt, r, nb, bin_ns, prop, snaps, rec);
+      } catch (...) {
+        std::lock_guard<std::mutex> lk(m);
+        if (!error) error = std::current_exception();
+        abort = true;
+        cv.notify_all();
+        break;
+      }
+      ++done;
+      {
+        std::lock_guard<std::mutex> lk(m);
+        rec.ready = true;
+        while (!abort && reduced < opt.runs && slots[reduced % window].ready) {
+          RunRecord& head = slots[reduced % window];
+          reduce(head, reduced);
+          head.ready = false;
+          ++reduced;
+        }
+      }
+      cv.notify_all();
+    }
+  };
+
+  std::vector<std::thread> pool;
+  pool.reserve(threads);
+  for (unsigned i = 0; i < threads; ++i) pool.emplace_back(worker);
+  if (opt.on_progress) {
+    std::unique_lock<std::mutex> lk(m);
+    while (!abort && reduced < opt.runs) {
+      cv.wait_for(lk, std::chrono::milliseconds(250));
+      const std::uint64_t d = done.load();
+      lk.unlock();
+      opt.on_progress(d, opt.runs);
+      lk.lock();
+    }
+  }
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+  if (opt.on_progress) opt.on_progress(opt.runs, opt.runs);
+  res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return res;
+}
+
+// --- Studies -----------------------------------------------------------------
+
+const char* mode_str(core::Mode m) { return m == core::Mode::Paper ? "paper" : "qfusion"; }
+const char* noise_str(core::QuantumNoise n) {
+  switch (n) {
+    case core::QuantumNoise::Acceleration: return "accel";
+    case core::QuantumNoise::Projection: return "projection";
+    case core::QuantumNoise::Detection: return "detection";
+  }
+  return "unknown";
+}
+const char* sigma_str(core::SigmaChoice s) { return s == core::SigmaChoice::Paper ? "paper" : "formula"; }
+const char* dual_str(core::DualCombine d) { return d == core::DualCombine::Switch ? "switch" : "weighted"; }
+const char* profile_str(ProfileKind p) {
+  switch (p) {
+    case ProfileKind::GaussMarkov: return "gm";
+    case ProfileKind::Vibration: return "vibration";
+    case ProfileKind::Sled: return "sled";
+  }
+  return "unknown";
+}
+
+const std::vector<std::string>& study_names() {
+  static const std::vector<std::string> names = {"figs6-8", "fig9", "vibration", "sled", "scale-factor", "jitter"};
+  return names;
+}
+
+namespace {
+
+CaseConfig make_case(const std::string& name, const std::string& label, const ScenarioConfig& sc,
+                     const core::EngineConfig& base, ProfileKind profile) {
+  CaseConfig c;
+  c.name = name;
+  c.label = label;
+  c.scenario = sc;
+  c.engine = engine_config(sc, base);
+  c.profile = profile;
+  return c;
+}
+
+core::EngineConfig base_for(const std::string& mode) {
+  return mode == "paper" ? core::paper_config() : core::EngineConfig{};
+}
+
+}  // namespace
+
+StudyConfig make_study(const std::string& name, std::uint64_t seed, std::uint64_t runs, double duration_s) {
+  StudyConfig st;
+  st.name = name;
+  st.seed = seed;
+  st.runs = runs != 0 ? runs : (name == "figs6-8" ? 1000 : 200);
+  st.duration_s = duration_s > 0.0 ? duration_s : 1000.0;
+  ScenarioConfig sc{};
+  sc.seed = seed;
+  sc.duration_s = st.duration_s;
+  const std::string modes[] = {"paper", "qfusion"};
+  if (name == "figs6-8") {
+    st.title = "Figs 6-8: RMS over runs of the specific-force, velocity and position errors, classical vs fused";
+    for (const auto& m : modes) {
+      st.cases.push_back(make_case(m, m + ", accel noise (sigma_q formula), 1 sensor", sc, base_for(m),
+                                   ProfileKind::GaussMarkov));
+    }
+  } else if (name == "fig9") {
+    st.title = "Fig 9: two quadrature interferometers (phi0 = 0, pi/2): single sensor, switching rule, weighted fusion";
+    const core::QuantumNoise noises[] = {core::QuantumNoise::Acceleration, core::QuantumNoise::Projection,
+                                         core::QuantumNoise::Detection};
+    for (core::QuantumNoise n : noises) {
+      for (const auto& m : modes) {
+        for (const char* how : {"single", "switch", "weighted"}) {
+          ScenarioConfig s = sc;
+          s.atom.noise.model = n;
+          core::EngineConfig base = base_for(m);
+          const std::string h = how;
+          if (h == "single") {
+            s.atom.atom.channels = 1;
+          } else {
+            s.atom.atom.channels = 2;
+            base.dual = h == "switch" ? core::DualCombine::Switch : core::DualCombine::Weighted;
+          }
+          const std::string nm = std::string(noise_str(n)) + "-" + m + "-" + h;
+          st.cases.push_back(make_case(nm, m + ", " + noise_str(n) + " noise, " +
+                                               (h == "single" ? "1 sensor" : "2 sensors, " + h),
+                                       s, base, ProfileKind::GaussMarkov));
+        }
+      }
+    }
+  } else if (name == "vibration") {
+    st.title = "Platform vibration: 3 tones of 5-50 Hz (sum of amplitudes up to 5 m/s^2) on the GM profile";
+    for (const auto& m : modes) {
+      st.cases.push_back(make_case(m, m + ", GM + vibration", sc, base_for(m), ProfileKind::Vibration));
+    }
+  } else if (name == "sled") {
+    st.title = "Rocket sled: sustained +-50 m/s^2 plateaus, ramps at 100 m/s^3, on the GM profile";
+    for (const auto& m : modes) {
+      st.cases.push_back(make_case(m, m + ", sled + GM", sc, base_for(m), ProfileKind::Sled));
+    }
+  } else if (name == "scale-factor") {
+    st.title = "Classical scale-factor error of 100 ppm on the sled profile, with and without the filter's scale-factor state";
+    ScenarioConfig s = sc;
+    s.classical.scale_factor = 100e-6;
+    for (const auto& m : modes) {
+      st.cases.push_back(make_case(m, m + ", 100 ppm, no scale-factor state", s, base_for(m), ProfileKind::Sled));
+    }
+    core::EngineConfig sf = core::EngineConfig{};
+    sf.filter.estimate_scale_factor = true;
+    st.cases.push_back(make_case("qfusion-sf", "qfusion, 100 ppm, scale-factor state", s, sf, ProfileKind::Sled));
+  } else if (name == "jitter") {
+    st.title = "Classical timestamp jitter U(-1 ms, +1 ms) on the GM and sled profiles";
+    ScenarioConfig s = sc;
+    s.classical.timestamp_jitter_s = 1e-3;
+    for (ProfileKind p : {ProfileKind::GaussMarkov, ProfileKind::Sled}) {
+      for (const auto& m : modes) {
+        st.cases.push_back(make_case(m + "-" + profile_str(p), m + ", +-1 ms jitter, " + profile_str(p), s,
+                                     base_for(m), p));
+      }
+    }
+  } else {
+    throw std::invalid_argument("unknown study '" + name + "'");
+  }
+  return st;
+}
+
+StudyResult run_study(const StudyConfig& st, const CampaignOptions& opt) {
+  StudyResult res;
+  res.config = st;
+  res.threads = opt.threads != 0 ? opt.threads : std::thread::hardware_concurrency();
+  if (res.threads == 0) res.threads = 1;
+  const auto started = std::chrono::steady_clock::now();
+  const std::uint64_t total = st.runs * st.cases.size();
+  for (std::size_t i = 0; i < st.cases.size(); ++i) {
+    CampaignOptions o = opt;
+    o.runs = st.runs;
+    o.bin_s = st.bin_s;
+    o.checkpoints_s = st.checkpoints_s;
+    const std::uint64_t offset = st.runs * i;
+    if (opt.on_progress) {
+      o.on_progress = [&opt, offset, total](std::uint64_t done, std::uint64_t) { opt.on_progress(offset + done, total); };
+    }
+    if (opt.on_run) {
+      o.on_run = [&opt, offset](std::uint64_t run, const RunBins& b) { opt.on_run(offset + run, b); };
+    }
+    res.cases.push_back(run_campaign(st.cases[i], o));
+  }
+  res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return res;
+}
+
+}  // namespace qfusion::sim
