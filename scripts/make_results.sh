@@ -9,9 +9,10 @@
 #   scripts/make_results.sh --quick          10x fewer Monte Carlo runs (a smoke test; not for committing)
 #   scripts/make_results.sh --build-dir DIR  use an already configured build tree instead of the host preset
 #
-# Studies: draws (Figs 3/4, and a 100 ppm scale-factor variant), run (Fig 5,
-# both modes), montecarlo figs6-8, fig9, vibration, sled, scale-factor,
-# jitter (docs/montecarlo-schema.md), allan (6 h static). Large intermediate
+# Studies: draws (Figs 3/4, with a 100 ppm scale-factor variant and the
+# paper's sigma_q), run (Fig 5, both modes), montecarlo figs6-8, fig9,
+# vibration, sled, scale-factor, jitter (docs/montecarlo-schema.md), allan
+# (6 h static, both sigma_q choices). Large intermediate
 # files (full-rate CSVs, Monte Carlo CSVs) stay in BUILD/results/.
 set -euo pipefail
 
@@ -66,6 +67,7 @@ mkdir -p "$WORK" "$RES" "$FIGS"
 step "Figs 3/4: qfusion-sim draws (10,000 draws, U(+-10) and U(+-1000), with and without shot noise)"
 "$SIM" draws --quiet --json "$RES/draws.json"
 "$SIM" draws --quiet --scale-factor-ppm 100 --json "$RES/draws_scale_factor.json"
+"$SIM" draws --quiet --sigma paper --json "$RES/draws_sigma_paper.json"
 
 step "Fig 5: qfusion-sim run, paper and qfusion mode (seed 5, 1000 s)"
 "$SIM" run --quiet --mode paper --seed 5 --csv "$WORK/fig5_paper.csv"
@@ -105,8 +107,9 @@ mc scale-factor --bin 10
 step "stress: classical timestamp jitter +-1 ms"
 mc jitter --bin 10
 
-step "Allan deviation: qfusion-sim allan (6 h static run, both modes)"
+step "Allan deviation: qfusion-sim allan (6 h static run, both modes; sigma_q formula and paper)"
 "$SIM" allan --quiet --progress --json "$RES/allan.json"
+"$SIM" allan --quiet --progress --sigma paper --json "$RES/allan_sigma_paper.json"
 
 step "figures: scripts/plot_results.py"
 $PY scripts/plot_results.py --results "$RES" --out "$FIGS"

@@ -428,6 +428,24 @@ def section_stress(res):
     return lines
 
 
+def fit_on_analytic(c, lo, hi, slope, tau_ref):
+    """The read-off's line fit, on the analytic curve over [lo, hi]."""
+    pts = [(t, a) for t, a in zip(c['tau'], c.get('analytic_adev', [])) if lo * (1 - 1e-9) <= t <= hi * (1 + 1e-9)]
+    if not pts:
+        return None
+    return math.exp(sum(math.log(a) - slope * math.log(t / tau_ref) for t, a in pts) / len(pts))
+
+
+def white_fit(c):
+    r = c['readout']
+    return fit_on_analytic(c, r['white_tau_lo'], r['white_tau_hi'], -0.5, 1.0) if r['white_found'] else None
+
+
+def rrw_fit(c):
+    r = c['readout']
+    return fit_on_analytic(c, r['rrw_tau_lo'], r['rrw_tau_hi'], 0.5, 3.0) if r['rrw_found'] else None
+
+
 def section_allan(d):
     lines = ['## Allan deviation', '']
     if d is None:
@@ -456,15 +474,19 @@ def section_allan(d):
               'instability) = the minimum of the curve / 0.664 (the flicker floor σ = B√(2 ln 2/π)); **K** (rate '
               'random walk) = the +1/2 line at τ = 3 s.', '',
               table(['error', 'N [m/s/√s]', 'N [m/s/√h]', 'min ADEV [m/s²]', 'B [m/s²]', 'B [µg]', 'K [m/s²/√s]',
-                     'long-τ white [m/s²·√s]'], rows), '',
+                     'long-τ white [m/s/√s]'], rows), '',
               fig('allan.png', 'Allan deviation'), '',
-              'Expected for the classical sensor: N = σ_c/√f_s = %s m/s/√s (measured %s); the Gauss–Markov bias rises '
-              'as K√(τ/3) with K = σ_gm√(2/τ_c) = %s (measured %s) and peaks at 0.618 σ_gm = %s near 1.89 τ_c = '
-              '%.0f s; the constant bias is invisible to an Allan deviation. The classical sensor has no flicker '
-              'floor: its "bias instability" is the bottom of the bowl where white noise meets the Gauss–Markov rise '
-              '(read off as IEEE 1293 prescribes, but it is not a flicker level).' %
-              (e(ex['classical_vrw'], 3), e(cl['readout']['vrw'], 3), e(ex['classical_rrw'], 3),
+              'Expected for the classical sensor: N = σ_c/√f_s = %s m/s/√s, measured %s (the same −1/2 fit on the '
+              'analytic curve gives %s: the Gauss–Markov part already adds a little at the longest τ of the fit); the '
+              'Gauss–Markov bias rises as K√(τ/3) with K = σ_gm√(2/τ_c) = %s for τ ≪ τ_c, measured %s on the +1/2 '
+              'points between %.3g and %.3g s (the same fit on the analytic curve gives %s: the curve already bends '
+              'towards its peak there), and peaks at 0.618 σ_gm = %s near 1.89 τ_c = %.0f s, where 6 h of data leave '
+              'few degrees of freedom; the constant bias is invisible to an Allan deviation. The classical sensor has '
+              'no flicker floor: its "bias instability" is the bottom of the bowl where white noise meets the '
+              'Gauss–Markov rise (read off as IEEE 1293 prescribes, but it is not a flicker level).' %
+              (e(ex['classical_vrw'], 3), e(cl['readout']['vrw'], 3), e(white_fit(cl), 3), e(ex['classical_rrw'], 3),
                e(cl['readout']['rrw'], 3) if cl['readout']['rrw_found'] else 'n/a',
+               cl['readout']['rrw_tau_lo'], cl['readout']['rrw_tau_hi'], e(rrw_fit(cl), 3),
                e(ex['classical_gm_adev_peak'], 3), ex['classical_gm_tau_peak']), '']
     fq = d['modes'].get('qfusion')
     if fq:
@@ -473,16 +495,41 @@ def section_allan(d):
                   'b̂ moves only at the shots). Between about 1 s and 100 s it is *worse* than the classical sensor: '
                   'b̂ takes a step at every shot, and the filter tracks the Gauss–Markov bias with a time constant of '
                   'tens of seconds, so its estimation noise shows as a bump (max %s). Beyond that the fused error '
-                  'falls as τ^(−1/2) at the level of the shot residuals (%s m/s²·√s: σ_q and the classical window '
+                  'falls as τ^(−1/2) at the level of the shot residuals (%s m/s/√s: σ_q and the classical window '
                   'noise per 1 s shot), with no floor within the run: B ≤ %s m/s² (%.2f µg) at %g s, against %s for '
                   'the classical sensor. The quantum sensor removes drift, not white noise.' %
-                  (e(max(fq['fused']['adev'])), e(fr['vrw_long'], 3) if fr.get('long_white_found') else 'n/a',
+                  (e(max(a for a, t in zip(fq['fused']['adev'], fq['fused']['tau']) if t >= 2.0), 3),
+                   e(fr['vrw_long'], 3) if fr.get('long_white_found') else 'n/a',
                    e(fr['bias_instability'], 3), fr['bias_instability'] / G * 1e6, fr['tau_min'],
                    e(cl['readout']['bias_instability'], 3)), '']
     return lines
 
 
-def section_disagreements(d_draws):
+def sigma_effect(d_draws, d_draws_p, allan, allan_p):
+    """What the sigma_q choice changes, measured: the true error of a shot
+    and the shot residual level behind the fused navigation error."""
+    out = []
+    if d_draws and d_draws_p:
+        a = find_case(d_draws['ranges'][0], True, 'qfusion-converged')
+        b = find_case(d_draws_p['ranges'][0], True, 'qfusion-converged')
+        out.append('a_q − a std %s (formula) against %s (paper), a_q − a_c std %s against %s (draws, qfusion '
+                   'converged, ±%g)' % (e(a['true_error']['std'], 3), e(b['true_error']['std'], 3),
+                                       e(a['fusion_error']['std'], 3), e(b['fusion_error']['std'], 3),
+                                       d_draws['ranges'][0]['range']))
+    if allan and allan_p:
+        parts = []
+        for mode in ('paper', 'qfusion'):
+            ra = allan['modes'].get(mode, {}).get('fused', {}).get('readout', {})
+            rb = allan_p['modes'].get(mode, {}).get('fused', {}).get('readout', {})
+            if ra.get('long_white_found') and rb.get('long_white_found'):
+                parts.append('%s mode %s against %s' % (mode, e(ra['vrw_long'], 3), e(rb['vrw_long'], 3)))
+        if parts:
+            out.append('the fused output\'s long-τ white level, which sets the fused velocity error (m/s/√s, '
+                       'Allan): ' + ', '.join(parts))
+    return '; '.join(out)
+
+
+def section_disagreements(d_draws, d_draws_p=None, allan=None, allan_p=None):
     spread = ''
     if d_draws:
         r10, r1k = d_draws['ranges'][0], d_draws['ranges'][-1]
@@ -493,9 +540,10 @@ def section_disagreements(d_draws):
             '- **σ_s = 3.1e-4 m/s² (section 4, Fig. 6 caption).** With N = 10,000, λ = 780 nm, T = 1 ms the paper\'s '
             'own formula σ_s = 1/(k_eff T² √N) gives %.3e m/s², twice 3.1e-4 (which would need N ≈ 40,000). qfusion '
             'uses the formula by default and offers the paper\'s value (`--sigma paper`); the table in '
-            '[Set-up](#set-up-and-σ-choices) says which each result uses. The choice moves the fused navigation '
-            'errors by at most the ratio of the shot residuals (the classical window noise is the larger part of '
-            'them), not the conclusions.' % SIGMA_FORMULA,
+            '[Set-up](#set-up-and-σ-choices) says which each result uses. Halving σ_q halves the shot\'s own error '
+            'but the fused navigation error follows the shot residual a_c,window − a_q, of which the classical noise '
+            'is the larger part, so it changes far less: %s.' % (SIGMA_FORMULA, sigma_effect(d_draws, d_draws_p, allan, allan_p) or
+                                                                 'run scripts/make_results.sh for the numbers'),
             '- **The ±0.05 bound of Fig. 1.** "±0.05 m s⁻¹" has the wrong unit, and for λ = 780 nm and T = 1 ms the '
             'monotonic range is ±λ/(8T²) = ±%.4f m/s² (fringe period %.3f m/s²).' % (MONOTONIC, PERIOD),
             '- **The φ0 sign in eq. 3.1.** Eq. 3.1 adds φ0 in both branches; inverting eq. 2.2 subtracts it: '
@@ -552,7 +600,8 @@ def main():
     lines += section_fig9(st9)
     lines += section_stress(res)
     lines += section_allan(allan)
-    lines += section_disagreements(d_draws)
+    lines += section_disagreements(d_draws, load(res, 'draws_sigma_paper.json'), allan,
+                                   load(res, 'allan_sigma_paper.json'))
     with open(a.out, 'w') as f:
         f.write('\n'.join(lines).rstrip('\n') + '\n')
     print('results_md: wrote %s' % a.out, file=sys.stderr)
