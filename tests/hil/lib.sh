@@ -44,7 +44,7 @@ line_used_by() { gpioinfo "$1" | grep -E "^[[:space:]]+line[[:space:]]+$2:.*\"$3
 # background; waits until its socket is bound. Sets CANDUMP_PID.
 start_candump() {
   before=$(can_receivers "$1")
-  candump -L "$1" > "$2" 2>/dev/null &
+  candump -L -r 4194304 "$1" > "$2" 2>/dev/null &   # 4 MiB: a capture must not drop
   CANDUMP_PID=$!
   bg_add $CANDUMP_PID
   wait_for more_receivers "$1" "$before" || die "candump did not bind on $1"
