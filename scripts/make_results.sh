@@ -91,7 +91,8 @@ mc() {  # mc STUDY [extra options]
     extra=(--runs "$runs")
   fi
   "$SIM" montecarlo --study "$study" --out "$WORK/montecarlo_$study" --progress "$@" "${extra[@]}"
-  cp "$WORK/montecarlo_$study.json" "$RES/montecarlo_$study.json"
+  # The committed copy: curves thinned to ~250 bins, 6 significant digits.
+  $PY scripts/thin_mc_json.py "$WORK/montecarlo_$study.json" "$RES/montecarlo_$study.json"
 }
 
 step "Figs 6-8: qfusion-sim montecarlo --study figs6-8 (1000 runs x 1000 s per mode)"

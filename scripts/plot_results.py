@@ -433,7 +433,7 @@ def fig9_compare(res, out):
                 ax.set_title('classical only: %.3g %s (off scale)' % (np.mean(clv), 'm/s' if key == 'velocity' else 'm'),
                              fontsize=8)
         else:
-            ax.set_title('the paper: the pair halves the Fig 3 spread', fontsize=8)
+            ax.set_title('the paper claims the pair halves the Fig 3 spread', fontsize=8)
     axes[0].legend(fontsize=6.5, ncol=3, loc='upper left')
     fig.suptitle('Fig 9 study: one interferometer, the paper\'s switching rule and variance-weighted fusion of a quadrature '
                  'pair (%d runs × %g s)' % (st['runs'], st['duration_s']), fontsize=10)
@@ -488,11 +488,12 @@ def fig_stress(res, out):
         ax.bar(x + 0.1, np.maximum(det, 0.5), 0.2, color='tab:green', label='detected wrong (refused)')
         ax.bar(x + 0.3, np.maximum(rej, 0.5), 0.2, color='tab:gray', label='refused shots')
         ax.set_yscale('log')
-        ax.set_ylim(0.5, None)
+        top = max([1] + und + det + rej)
+        ax.set_ylim(0.5, top * 300)
         ax.set_xticks(x)
         ax.set_xticklabels([c['name'] for c in cases], rotation=20, fontsize=7.5)
         ax.set_ylabel('shots (of %d per case; 0 drawn at 0.5)' % cases[0]['fringes']['shots'])
-        ax.legend(fontsize=6.5, loc='best')
+        ax.legend(fontsize=6.5, loc='upper center', ncol=2)
         fig.suptitle('Stress study: %s, %d runs × %g s' % (title, st['runs'], st['duration_s']), fontsize=10)
         fig.tight_layout(rect=(0, 0, 1, 0.92))
         made.append(save(fig, out, 'stress_%s.png' % name))

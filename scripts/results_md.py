@@ -72,6 +72,8 @@ def fig(name, alt):
 
 
 def git_rev():
+    if os.environ.get('QFUSION_RESULTS_REV'):
+        return os.environ['QFUSION_RESULTS_REV']
     try:
         return subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], capture_output=True, text=True,
                               check=True).stdout.strip()
@@ -324,6 +326,22 @@ def section_figs68(st):
     lines += ['### The %g s table' % t_end, '',
               table(['RMS at %g s' % t_end, 'classical only', 'paper', 'qfusion', 'classical / paper',
                      'classical / qfusion'], rows), '']
+    notes = []
+    for c in (paper, qf):
+        if c is None:
+            continue
+        cp = cp_at(c, t_end)
+        rv = cp['fused']['velocity'] / cp['predicted']['velocity_sigma']
+        rp = cp['fused']['position'] / cp['predicted']['position_sigma']
+        notes.append('%s mode: Monte Carlo RMS / the filter\'s σ = %.2f (velocity), %.2f (position) at %g s' %
+                     (c['mode'], rv, rp, t_end))
+    lines += ['The fused velocity error is integrated shot-residual noise and grows as √t, the classical one as t '
+              '(its bias), so the ratio grows with time; docs/simulation.md expects about 20× for qfusion and '
+              '12–16× for the paper\'s method at 1000 s. Consistency: ' + '; '.join(notes) + '. In paper mode '
+              'the filter is optimistic: it treats its near-peak wrong branches (%d accepted wrong (s, n) over '
+              'the campaign) as ordinary σ_q shots, and its prior is the raw sample 2.3 ms from the window centre. '
+              'Early on qfusion\'s σ is conservative (the fresh-start bias σ of 1e-2 m/s²).' %
+              (paper['fringes']['undetected_wrong'] if paper else 0), '']
     # Checkpoints.
     rows = []
     for t in st['checkpoints_s']:
@@ -376,6 +394,14 @@ def section_figs68(st):
     return lines
 
 
+def det_gain(st, mode):
+    a = case_by_name(st, 'detection-%s-single' % mode)
+    b = case_by_name(st, 'detection-%s-weighted' % mode)
+    if not a or not b or not b['fringes'].get('rms_a_error_right'):
+        return 'n/a'
+    return '%.1f' % (a['fringes']['rms_a_error_right'] / b['fringes']['rms_a_error_right'])
+
+
 def section_fig9(st):
     lines = ['## Fig. 9: a quadrature pair', '', fig('fig9_signals.png', 'Fig 9 signals'), '']
     if st is None:
@@ -395,6 +421,31 @@ def section_fig9(st):
                      'p RMS %gs' % st['duration_s'], 'rms a_q−a (right)', 'undetected wrong', 'refused'], rows,
                     ['---'] * 5 + ['--:'] * 5), '',
               fig('fig9_compare.png', 'Fig 9 comparison'), '']
+    notes = []
+    for nz in ('accel', 'projection', 'detection'):
+        cs = {k: case_by_name(st, '%s-qfusion-%s' % (nz, k)) for k in ('single', 'switch', 'weighted')}
+        if not all(cs.values()):
+            continue
+        r = {k: c['fringes'].get('rms_a_error_right') for k, c in cs.items()}
+        v = {k: c['checkpoints'][-1]['fused']['velocity'] for k, c in cs.items()}
+        notes.append('%s noise: a_q error %s → %s (switch), %s (weighted), i.e. ÷%.2f and ÷%.2f; velocity at %g s '
+                     '%s → %s, %s' % (nz, e(r['single']), e(r['switch']), e(r['weighted']),
+                                      r['single'] / r['switch'], r['single'] / r['weighted'], st['duration_s'],
+                                      e(v['single']), e(v['switch']), e(v['weighted'])))
+    pw = {k: case_by_name(st, 'accel-paper-%s' % k) for k in ('single', 'switch', 'weighted')}
+    lines += ['The paper says the pair halves the Fig. 3 spread. What the pair reduces is the shot\'s own error '
+              'a_q − a (qfusion mode):', ''] + ['- ' + n for n in notes] + [
+              '',
+              'With acceleration or projection noise the phase noise of a shot is the same anywhere on the fringe, '
+              'so switching to the linear part gains nothing and weighting two independent shots gains √2; only '
+              'detection noise (on S, so growing as 1/|cos φ| near the peaks) rewards the switch: there the pair '
+              'gains a factor %s in qfusion mode and %s in paper mode (whose single sensor keeps the near-peak '
+              'shots that qfusion refuses), the paper\'s "half" or better. The Fig. 3 spread itself, a_q − a_c, is dominated by the classical '
+              'noise (σ 1.7e-3) and hardly moves. In paper mode the switch has a second benefit: it never resolves '
+              'a shot near a peak, so its wrong-branch picks vanish (accel noise: %s → %s undetected wrong).' %
+              (det_gain(st, 'qfusion'), det_gain(st, 'paper'),
+               pw['single']['fringes']['undetected_wrong'] if pw['single'] else 'n/a',
+               pw['switch']['fringes']['undetected_wrong'] if pw['switch'] else 'n/a'), '']
     return lines
 
 
@@ -404,7 +455,52 @@ STRESS = [('vibration', 'Platform vibration', 'sinusoids of 5–50 Hz, up to 5 m
           ('jitter', 'Classical timestamp jitter', '±1 ms uniform on every classical sample, Gaussian and sled profiles')]
 
 
+def paper_ratios(res, cases):
+    """'study/case' list -> the matching paper case's fused/classical velocity ratio."""
+    out = []
+    for sc in cases:
+        name, case = sc.split('/')
+        st = load(res, 'montecarlo_%s.json' % name)
+        c = case_by_name(st, case.replace('qfusion', 'paper')) if st else None
+        if c is None:
+            continue
+        cp = c['checkpoints'][-1]
+        out.append('`%s/%s` ends at %.1f× the classical-only velocity error' %
+                   (name, c['name'], cp['fused']['velocity'] / cp['classical']['velocity']))
+    return '; '.join(out)
+
+
+def stress_failed(c):
+    cp = c['checkpoints'][-1]
+    return cp['fused']['velocity'] > cp['classical']['velocity']
+
+
+def stress_verdicts(st):
+    out = []
+    for c in st['cases']:
+        cp = c['checkpoints'][-1]
+        cl, fu, pr = cp['classical']['velocity'], cp['fused']['velocity'], cp['predicted'].get('velocity_sigma')
+        f = c['fringes']
+        if fu < cl:
+            v = '%.1f× better than classical-only' % (cl / fu)
+        else:
+            v = '**%.1f× worse than classical-only**' % (fu / cl)
+        cons = ''
+        if pr:
+            ratio = fu / pr
+            if ratio < 1.25:
+                cons = '; consistent with its own σ (MC/σ = %.2f)' % ratio
+            elif ratio < 3.0:
+                cons = '; %.1f× its own σ' % ratio
+            else:
+                cons = '; **%.0f× above its own σ**' % ratio
+        out.append('- `%s`: fused velocity %s%s; %d undetected wrong (s, n) (%d slips) in %d shots, %d refused.' %
+                   (c['name'], v, cons, f['undetected_wrong'], f['undetected_slips'], f['shots'], f['rejected']))
+    return out + ['']
+
+
 def section_stress(res):
+    lock_out_cases = []
     lines = ['## Beyond the paper: where the method is stressed', '']
     for name, title, what in STRESS:
         st = load(res, 'montecarlo_%s.json' % name)
@@ -425,6 +521,43 @@ def section_stress(res):
                          'p σ (filter)', 'undetected wrong', 'slips', 'detected wrong'], rows,
                         ['---', '---'] + ['--:'] * 9), '',
                   fig('stress_%s.png' % name, title), '']
+        lines += stress_verdicts(st)
+        failed = [c for c in st['cases'] if c['mode'] == 'qfusion' and stress_failed(c)]
+        if failed:
+            lock_out_cases.extend('%s/%s' % (name, c['name']) for c in failed)
+    if lock_out_cases:
+        lock = [c for c in lock_out_cases if not c.startswith('scale-factor/')]
+        sf = [c for c in lock_out_cases if c.startswith('scale-factor/')]
+        lines += ['### Why qfusion fails where it fails', '']
+        if lock:
+            lines += ['**False lock** (%s). The qfusion fused error exceeds the classical-only one and the filter\'s '
+                      'own σ by one to two orders of magnitude. The mechanism, from single runs of these cases: the '
+                      'prior (window prediction − b̂) carries an error its variance does not contain: vibration above '
+                      'what linear interpolation of 200 Hz samples can follow, or jerk × timestamp error on the sled '
+                      '(100 m/s³ × 1 ms = 0.1 m/s²). Usually the residual check refuses such a shot. But near a fringe '
+                      'peak the other branch\'s candidate can land anywhere, and now and then it lands within 5σ of '
+                      'the wrong prior; the P(wrong) gate, which trusts the prior σ (~1.5e-3 m/s²), passes it, and the '
+                      'filter moves b̂ by a large part of the prior error. From then on every *right* candidate is '
+                      'several hundredths of a m/s² from the prior and fails the residual check: in a typical bad run '
+                      '~90 %% of the shots are refused as residual, and most of the few accepted are wrong ones that '
+                      'agree with the wrong bias. b̂ stays off by ~0.04 m/s², the velocity error grows as 0.04·t, and '
+                      'the filter, having accepted only shots that agreed with it, reports a small σ. The paper\'s '
+                      'method has no gate to lock it out: it accepts every shot, wrong ones and slips included, and '
+                      'its bias estimate averages their errors instead of locking onto one, so it fails less badly '
+                      '(%s).' % (', '.join('`%s`' % c for c in lock), paper_ratios(res, lock)), '']
+        if sf:
+            lines += ['**Unmodelled scale factor** (%s). Not a false lock: in single runs about 60 %% of the shots '
+                      'are accepted and only a handful of them wrong, yet the fused velocity error ends near the same '
+                      'few m/s in every run. A 100 ppm error is a "bias" s·a of ±5e-3 m/s² on the sled plateaus '
+                      'that switches with every ramp, about 3.5 σ of the prior; the filter models a bias that wanders '
+                      'over 2000 s, follows these switches late, refuses the shots just after them as residual (about '
+                      'a third of all shots) and leaves a structured error that integrates into the velocity. With '
+                      'the scale-factor state (`qfusion-sf`) the prior knows a·σ_s, the error is estimated, and the '
+                      'fused solution is consistent with its σ.' % ', '.join('`%s`' % c for c in sf), '']
+        lines += ['What would fix the false lock (the core\'s business, not done here): put the unmodelled prior '
+                  'error into var_prior (the classical signal\'s power above the interpolation bandwidth, '
+                  '|jerk|·σ_jitter), and re-acquire after a run of residual refusals (inflate P_b, as a GNSS receiver '
+                  'does when it loses lock).', '']
     return lines
 
 
