@@ -75,6 +75,8 @@ class Runner final : public hal::OutputSink {
     res_.engine_configured = engine_.configured();
     next_cp_ns_ = cp_ns_.empty() ? kNever : cp_ns_[0];
     if (bins_ != nullptr && bins_->bins > 0 && bins_->bin_ns > 0) next_bin_ns_ = bins_->bin_ns;
+    next_mark_ns_ = next_cp_ns_ < next_bin_ns_ ? next_cp_ns_ : next_bin_ns_;
+    t_start_ = sc.t_start();
   }
 
   RunResult run() {
@@ -128,38 +130,48 @@ class Runner final : public hal::OutputSink {
   // sample, so the truth is the sample being fed (cur_).
   void on_fused(const hal::FusedOutput& out) override {
     ++res_.fused_outputs;
-    if (cur_ == nullptr || cur_->t_stamp != out.t || cur_->seq != out.seq) {
+    const ClassicalTruth* tr = cur_;
+    if (tr == nullptr || tr->t_stamp != out.t || tr->seq != out.seq) {
       ++res_.fused_unmatched;
       return;
     }
-    const ClassicalTruth& tr = *cur_;
-    last_c_[kAccel] = tr.accel - tr.a;
-    last_c_[kVelocity] = cur_v_c_ - tr.v;
-    last_c_[kPosition] = cur_p_c_ - tr.p;
-    last_f_[kAccel] = out.accel - tr.a;
-    last_f_[kVelocity] = out.velocity - tr.v;
-    last_f_[kPosition] = out.position - tr.p;
-    const hal::TimeNs r = tr.t - sc_.t_start();
+    const double ca = tr->accel - tr->a, cv = cur_v_c_ - tr->v, cp = cur_p_c_ - tr->p;
+    const double fa = out.accel - tr->a, fv = out.velocity - tr->v, fp = out.position - tr->p;
+    last_c_[kAccel] = ca;
+    last_c_[kVelocity] = cv;
+    last_c_[kPosition] = cp;
+    last_f_[kAccel] = fa;
+    last_f_[kVelocity] = fv;
+    last_f_[kPosition] = fp;
+    const hal::TimeNs r = tr->t - t_start_;
     if (r > 0) {
-      for (int q = 0; q < kQuantities; ++q) {
-        sum_c_[q] += last_c_[q] * last_c_[q];
-        sum_f_[q] += last_f_[q] * last_f_[q];
-      }
+      sum_c_[kAccel] += ca * ca;
+      sum_c_[kVelocity] += cv * cv;
+      sum_c_[kPosition] += cp * cp;
+      sum_f_[kAccel] += fa * fa;
+      sum_f_[kVelocity] += fv * fv;
+      sum_f_[kPosition] += fp * fp;
       ++count_;
     }
-    if (r >= next_cp_ns_) {
-      while (next_cp_ < cp_ns_.size() && r >= cp_ns_[next_cp_]) record_checkpoint();
-      next_cp_ns_ = next_cp_ < cp_ns_.size() ? cp_ns_[next_cp_] : kNever;
-    }
-    if (r >= next_bin_ns_) record_bins(r, out, tr);
+    if (r >= next_mark_ns_) marks(r, out, *tr);
     if (sample_observer_ != nullptr) {
       SampleRecord rec{};
-      rec.truth = &tr;
+      rec.truth = tr;
       rec.classical_v = cur_v_c_;
       rec.classical_p = cur_p_c_;
       rec.fused = &out;
       sample_observer_->on_sample(rec);
     }
+  }
+
+  // A checkpoint or a bin end reached (rare: once per bin).
+  void marks(hal::TimeNs r, const hal::FusedOutput& out, const ClassicalTruth& tr) {
+    if (r >= next_cp_ns_) {
+      while (next_cp_ < cp_ns_.size() && r >= cp_ns_[next_cp_]) record_checkpoint();
+      next_cp_ns_ = next_cp_ < cp_ns_.size() ? cp_ns_[next_cp_] : kNever;
+    }
+    if (r >= next_bin_ns_) record_bins(r, out, tr);
+    next_mark_ns_ = next_cp_ns_ < next_bin_ns_ ? next_cp_ns_ : next_bin_ns_;
   }
 
   void on_shot(const hal::ShotStatus& st) override {
@@ -255,6 +267,8 @@ class Runner final : public hal::OutputSink {
   hal::TimeNs next_cp_ns_ = kNever;
   std::size_t next_bin_ = 0;
   hal::TimeNs next_bin_ns_ = kNever;
+  hal::TimeNs next_mark_ns_ = kNever;  // min(next_cp_ns_, next_bin_ns_)
+  hal::TimeNs t_start_ = 0;
   double bin_cum_[RunBins::kSumFields] = {};
   std::uint64_t bin_count_ = 0;
   double sum_c_[kQuantities] = {};

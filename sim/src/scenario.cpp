@@ -225,13 +225,11 @@ void Scenario::fill_block() {
   // from the first unscheduled one; the window nodes are noted for below.
   auto seq = static_cast<std::uint32_t>(sched_classical_ - nc);
   const double bias_before = classical_.bias();  // bias at the last sample of the previous block
-  classical_.prepare(nc);
   std::size_t ci = 0;
   std::size_t nn = 0;
   for (std::size_t i = 0; i < np; ++i) {
     const TruthPoint& tp = pt_truth_[i];
     if (pt_node_[i] < 0) {
-      const ClassicalSensor::Reading r = classical_.take(tp.a);
       ClassicalTruth& ct = block_[ci++];
       ct.t = tp.t;
       ct.t_stamp = tp.t;
@@ -240,15 +238,21 @@ void Scenario::fill_block() {
       ct.jerk = tp.jerk;
       ct.v = tp.v;
       ct.p = tp.p;
-      ct.bias = r.bias;
-      ct.accel = r.accel;
-      ct.status = r.status;
     } else {
       node_pt_[nn] = static_cast<std::uint16_t>(i);
       node_ci_[nn] = static_cast<std::uint16_t>(ci);
       ++nn;
     }
   }
+  classical_.prepare(ci);
+  ClassicalTruth* blk = block_.data();
+  classical_.take_block(
+      ci, [blk](std::size_t k) { return blk[k].a; },
+      [blk](std::size_t k, const ClassicalSensor::Reading& r) {
+        blk[k].bias = r.bias;
+        blk[k].accel = r.accel;
+        blk[k].status = r.status;
+      });
   if (jitter_ns_ > 0.0) {
     for (std::size_t k = 0; k < ci; ++k) {
       const double u = 2.0 * jitter_rng_.uniform() - 1.0;

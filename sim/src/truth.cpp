@@ -140,43 +140,47 @@ void GaussMarkovTruth::step_with(hal::TimeNs dt, double z1, double z2) {
   s_.t += dt;
 }
 
+void GaussMarkovTruth::refill() {
+  // Unused deviates move to the front; the rest is drawn anew, so the
+  // deviates are consumed in exactly the order they were drawn.
+  const std::size_t rem = zlen_ - zpos_;
+  for (std::size_t k = 0; k < rem; ++k) z_[k] = z_[zpos_ + k];
+  rng_.gaussians(z_ + rem, kZ - rem);
+  zpos_ = 0;
+  zlen_ = kZ;
+}
+
 const TruthPoint& GaussMarkovTruth::step_to(hal::TimeNs t) {
   const hal::TimeNs dt = t - s_.t;
   if (dt == 0) return s_;
   if (dt < 0) throw std::invalid_argument("GaussMarkovTruth: time went backwards");
-  const double z1 = rng_.gaussian();
-  const double z2 = rng_.gaussian();
+  if (zpos_ + 2 > zlen_) refill();
+  const double z1 = z_[zpos_], z2 = z_[zpos_ + 1];
+  zpos_ += 2;
   step_with(dt, z1, z2);
   return s_;
 }
 
-// The same as step_to over every time, with the deviates drawn in batches:
-// each step with dt > 0 takes two, in order, so the sequence is the same.
+// The same as step_to over every time: each step with dt > 0 takes the next
+// two deviates of the buffer.
 void GaussMarkovTruth::advance(std::span<const hal::TimeNs> times, std::span<TruthPoint> out) {
   if (out.size() < times.size()) throw std::invalid_argument("GaussMarkovTruth: output span too small");
-  std::size_t i = 0;
-  while (i < times.size()) {
-    // The next chunk: at most kBatch steps that move time.
-    std::size_t end = i;
-    std::size_t steps = 0;
-    hal::TimeNs t = s_.t;
-    while (end < times.size() && steps < kBatch) {
-      if (times[end] < t) throw std::invalid_argument("GaussMarkovTruth: time went backwards");
-      if (times[end] != t) ++steps;
-      t = times[end++];
-    }
-    rng_.gaussians(z_, 2 * steps);
-    // The nominal step on local copies (the stores to out[] could otherwise
-    // alias the coefficients and force reloads); the same arithmetic as
-    // step_nominal().
-    const NominalStep n = nom_;
-    TruthPoint st = s_;
-    std::size_t k = 0;
-    for (; i < end; ++i) {
-      const hal::TimeNs dt = times[i] - st.t;
+  // The nominal step on local copies (the stores to out[] could otherwise
+  // alias the coefficients and force reloads); the same arithmetic as
+  // step_nominal().
+  const NominalStep n = nom_;
+  TruthPoint st = s_;
+  for (std::size_t i = 0; i < times.size(); ++i) {
+    const hal::TimeNs dt = times[i] - st.t;
+    if (dt != 0) {
+      if (dt < 0) {
+        s_ = st;
+        throw std::invalid_argument("GaussMarkovTruth: time went backwards");
+      }
+      if (zpos_ + 2 > zlen_) refill();
+      const double z1 = z_[zpos_], z2 = z_[zpos_ + 1];
+      zpos_ += 2;
       if (dt == n.dt) {
-        const double z1 = z_[k], z2 = z_[k + 1];
-        k += 2;
         const double a0 = st.a;
         const double j0 = st.jerk;
         const double a1 = n.p00 * a0 + n.p01 * j0 + n.l11 * z1;
@@ -186,16 +190,15 @@ void GaussMarkovTruth::advance(std::span<const hal::TimeNs> times, std::span<Tru
         st.a = a1;
         st.jerk = j1;
         st.t += n.dt;
-      } else if (dt != 0) {
+      } else {
         s_ = st;
-        step_with(dt, z_[k], z_[k + 1]);
-        k += 2;
+        step_with(dt, z1, z2);
         st = s_;
       }
-      out[i] = st;
     }
-    s_ = st;
+    out[i] = st;
   }
+  s_ = st;
 }
 
 // --- SineTruth ---------------------------------------------------------------

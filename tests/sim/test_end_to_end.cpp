@@ -40,6 +40,7 @@
 //   method the same corners give ~9, so its bound is 5.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -153,6 +154,10 @@ TEST_CASE("qfusion mode, other sensor set-ups: no wrong fringe accepted", "[sim]
     CHECK(r.fringe.wrong == 0u);
     CHECK(r.fringe.accepted >= 150u);
     const sim::CheckpointErrors& cp = r.checkpoints.back();
-    CHECK(cp.fused[sim::kVelocity].rms < cp.classical[sim::kVelocity].rms);
+    // Per seed the classical error is not bounded below (b0 + b_gm(0) can be
+    // near zero, see the header), so the fused RMS over (0, 200 s] is checked
+    // against the larger of the classical one and 0.1 m/s, 5x the expected
+    // fused sigma_z sqrt(t) ~ 1.5e-3 * sqrt(200) = 0.02 m/s.
+    CHECK(cp.fused[sim::kVelocity].rms < std::max(cp.classical[sim::kVelocity].rms, 0.1));
   }
 }

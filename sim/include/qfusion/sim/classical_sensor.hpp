@@ -85,6 +85,24 @@ class ClassicalSensor {
     started_ = true;
     return reading(a, zn_[kn_++]);
   }
+  // take() for n samples at once: a[k * stride] in, out[k * stride] written
+  // through `put(out_k, reading)`; the sensor state stays in registers.
+  template <class In, class Put>
+  void take_block(std::size_t n, In in, Put put) {
+    double b = b_gm_;
+    std::size_t kb = kb_, kn = kn_;
+    bool started = started_;
+    const double bc = b_const_, phi = gm_phi_, su = gm_step_uniform_;
+    for (std::size_t k = 0; k < n; ++k) {
+      if (started) b = phi * b + su * zb_[kb++];
+      started = true;
+      put(k, reading_at(in(k), zn_[kn++], bc + b));
+    }
+    b_gm_ = b;
+    kb_ = kb;
+    kn_ = kn;
+    started_ = started;
+  }
 
   double const_bias() const { return b_const_; }
   double gm_bias() const { return b_gm_; }
@@ -95,8 +113,8 @@ class ClassicalSensor {
 
  private:
   // The reading at the current bias for true a and white-noise deviate z.
-  Reading reading(double a, double z) const {
-    const double bias = b_const_ + b_gm_;
+  Reading reading(double a, double z) const { return reading_at(a, z, b_const_ + b_gm_); }
+  Reading reading_at(double a, double z, double bias) const {
     double y = (1.0 + cfg_.scale_factor) * a + bias + cfg_.white_sigma * z;
     if (cfg_.quantisation > 0.0) y = cfg_.quantisation * core::dm::round_half_away(y / cfg_.quantisation);
     std::uint8_t status = 0;

@@ -4,13 +4,13 @@
 // Clang, on x86-64, aarch64 or armhf:
 //   - xoshiro256++ (Blackman & Vigna 2019), its state filled by splitmix64;
 //   - uniform doubles from the top 53 bits;
-//   - Gaussians by a 256-layer ziggurat (Marsaglia & Tsang 2000, in the
-//     64-bit form of Doornik's ZIGNOR: layer from the low 8 bits, a signed
-//     uniform from the top 52), its tables computed once at start-up with
+//   - Gaussians by a 256-layer ziggurat (Marsaglia & Tsang 2000, with one
+//     64-bit word per try: layer from the low 8 bits, the sign from bit 8, a
+//     52-bit uniform from the top), its tables computed once at start-up with
 //     qfusion::core::dm, whose exp/log/sqrt give the same bits everywhere
 //     (libm's are not bit-reproducible, and the std:: distributions are
 //     implementation-defined, so neither is used). About 99 % of the draws
-//     take one 64-bit word, a multiply and a compare; the wedges use
+//     take one 64-bit word, an integer compare and a multiply; the wedges use
 //     dm::exp and the tail beyond r = 3.654 Marsaglia's exponential method
 //     with dm::log. Marsaglia's polar method stays available (gaussian_polar).
 //
@@ -30,12 +30,20 @@ namespace qfusion::sim {
 // Tables of the 256-layer normal ziggurat: x[0] = v / f(r) (the base strip's
 // pseudo-width), x[1] = r, x[i+1] = f^{-1}(f(x[i]) + v / x[i]), x[256] = 0,
 // f[i] = exp(-x[i]^2 / 2); every layer has area v.
+//
+// A draw takes one 64-bit word w: layer i = w & 0xFF, sign = bit 8, and the
+// magnitude uniform u = j 2^-52 with j = w >> 12. The point x = u x[i] is
+// inside the layer's core (accepted at once) when j < k[i] =
+// floor(2^52 x[i+1] / x[i]): one integer compare, then x = j * xs[i | sign]
+// with xs = +-x[i] 2^-52 (exact scaling, so x is the same double as u x[i]).
 struct ZigguratTables {
   static constexpr int kLayers = 256;
   static constexpr double kR = 3.6541528853610088;    // start of the tail
   static constexpr double kV = 0.00492867323399;       // area of each layer
   double x[kLayers + 1];
   double f[kLayers + 1];
+  std::uint64_t k[2 * kLayers];  // acceptance thresholds, indexed by (sign << 8) | layer
+  double xs[2 * kLayers];        // +-x[layer] 2^-52, the same index
 };
 // Computed on first use (thread-safe), identical on every platform.
 const ZigguratTables& ziggurat_tables();
@@ -137,13 +145,11 @@ class Xoshiro256pp {
   double gaussian(const ZigguratTables& zt) {
     for (;;) {
       const std::uint64_t bits = next();
-      const auto i = static_cast<unsigned>(bits & 0xFFu);
-      // Signed uniform on [-1, 1) from the top 52 bits (exact).
-      const double u = static_cast<double>(static_cast<std::int64_t>(bits >> 12)) * 0x1.0p-51 - 1.0;
-      const double x = u * zt.x[i];
-      if (__builtin_fabs(x) < zt.x[i + 1]) return x;
+      const auto idx = static_cast<unsigned>(bits & 0x1FFu);
+      const std::uint64_t j = bits >> 12;
+      if (j < zt.k[idx]) return static_cast<double>(static_cast<std::int64_t>(j)) * zt.xs[idx];
       double r = 0.0;
-      if (gaussian_slow(zt, i, u, x, r)) return r;  // else rejected: draw again
+      if (gaussian_slow(zt, idx, j, r)) return r;  // else rejected: draw again
     }
   }
 
@@ -162,16 +168,15 @@ class Xoshiro256pp {
       s0 ^= s3;
       s2 ^= t;
       s3 = rotl(s3, 45);
-      const auto i = static_cast<unsigned>(bits & 0xFFu);
-      const double u = static_cast<double>(static_cast<std::int64_t>(bits >> 12)) * 0x1.0p-51 - 1.0;
-      const double x = u * zt.x[i];
-      if (__builtin_fabs(x) < zt.x[i + 1]) {
-        out[k++] = x;
+      const auto idx = static_cast<unsigned>(bits & 0x1FFu);
+      const std::uint64_t j = bits >> 12;
+      if (j < zt.k[idx]) {
+        out[k++] = static_cast<double>(static_cast<std::int64_t>(j)) * zt.xs[idx];
         continue;
       }
       s_[0] = s0, s_[1] = s1, s_[2] = s2, s_[3] = s3;
       double r = 0.0;
-      if (gaussian_slow(zt, i, u, x, r)) out[k++] = r;
+      if (gaussian_slow(zt, idx, j, r)) out[k++] = r;
       s0 = s_[0], s1 = s_[1], s2 = s_[2], s3 = s_[3];
     }
     s_[0] = s0, s_[1] = s1, s_[2] = s2, s_[3] = s3;
@@ -207,9 +212,9 @@ class Xoshiro256pp {
     static const ZigguratTables& t = ziggurat_tables();
     return t;
   }
-  // The rare paths of gaussian(): the tail (i == 0) and the wedge test;
-  // false when the point is rejected.
-  bool gaussian_slow(const ZigguratTables& zt, unsigned i, double u, double x, double& out);
+  // The rare paths of gaussian() for a point outside the layer's core: the
+  // tail (layer 0) and the wedge test; false when the point is rejected.
+  bool gaussian_slow(const ZigguratTables& zt, unsigned idx, std::uint64_t j, double& out);
 
   static constexpr std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
 

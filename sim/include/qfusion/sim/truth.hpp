@@ -135,9 +135,10 @@ class GaussMarkovTruth final : public TruthProfile {
     double h = 0.0, h_2 = 0.0, h2_12 = 0.0;             // h, h/2, h^2/12
     double pa0 = 0.0, pa1 = 0.0, pj0 = 0.0, pj1 = 0.0;  // 7h^2/20, 3h^2/20, h^3/20, -h^3/30
   };
-  static constexpr std::size_t kBatch = 256;  // steps per batch of deviates
+  static constexpr std::size_t kZ = 512;  // deviates drawn per batch (two per step)
   void step_nominal(double z1, double z2);
   void step_with(hal::TimeNs dt, double z1, double z2);
+  void refill();
 
   GaussMarkovTruthConfig cfg_{};
   double omega_ = 0.0;
@@ -149,7 +150,9 @@ class GaussMarkovTruth final : public TruthProfile {
   std::array<CacheEntry, 4> cache_{};
   std::size_t cache_next_ = 1;
   NominalStep nom_{};
-  double z_[2 * kBatch] = {};
+  double z_[kZ] = {};  // deviates drawn ahead, consumed in order from zpos_
+  std::size_t zpos_ = 0;
+  std::size_t zlen_ = 0;
 };
 
 // ---------------------------------------------------------------------------
