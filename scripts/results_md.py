@@ -116,7 +116,7 @@ def case_sigma_q(c):
     return 1.0 / (SCALE * math.sqrt(sc.get('atoms', 1e4)))
 
 
-def section_setup(d_draws, st68, allan):
+def section_setup(d_draws, st68, allan, res=None):
     lines = ['## Set-up and σ choices', '',
              'The paper\'s sensors throughout: λ = 780 nm, T = 1 ms (one fringe = λ/(2T²) = %.4f m/s²), N = 10,000 '
              'atoms at 1 Hz; classical at 200 Hz with white noise σ_c = 1.4e-3 m/s² per sample, a constant bias '
@@ -128,14 +128,30 @@ def section_setup(d_draws, st68, allan):
              % SIGMA_FORMULA, '']
     rows = []
     if d_draws:
-        rows.append(['Figs 3/4 (draws)', d_draws['config']['sigma_choice'], e(d_draws['config']['sigma_q'], 3)])
-    if st68:
-        for c in st68['cases']:
-            rows.append(['Figs 6–8, %s' % c['name'], c.get('sigma', 'n/a'), e(case_sigma_q(c), 3)])
-    if allan:
-        rows.append(['Allan deviation', allan['config']['sigma_choice'], '—'])
+        rows.append(['Figs 3/4 (draws.json)', d_draws['config']['sigma_choice'], e(d_draws['config']['sigma_q'], 3)])
+    if res and load(res, 'draws_sigma_paper.json'):
+        dp = load(res, 'draws_sigma_paper.json')
+        rows.append(['Figs 3/4, σ variant (draws_sigma_paper.json)', dp['config']['sigma_choice'],
+                     e(dp['config']['sigma_q'], 3)])
+    if res and os.path.exists(os.path.join(res, 'fig5_shots.csv')):
+        rows.append(['Fig 5 (qfusion-sim run defaults)', 'formula', e(SIGMA_FORMULA, 3)])
+    for name, label in (('figs6-8', 'Figs 6–8'), ('fig9', 'Fig 9'), ('vibration', 'vibration'), ('sled', 'sled'),
+                        ('scale-factor', 'scale factor'), ('jitter', 'jitter')):
+        st = st68 if name == 'figs6-8' else (load(res, 'montecarlo_%s.json' % name) if res else None)
+        if not st:
+            continue
+        choices = sorted({c.get('sigma', 'n/a') for c in st['cases']})
+        sig = sorted({e(case_sigma_q(c), 3) for c in st['cases'] if case_sigma_q(c) is not None})
+        rows.append(['%s (montecarlo_%s.json)' % (label, name), ', '.join(choices),
+                     ', '.join(sig) + (' (accel-noise cases)' if name == 'fig9' else '')])
+    for fname, label in (('allan.json', 'Allan deviation'), ('allan_sigma_paper.json', 'Allan, σ variant')):
+        a = load(res, fname) if res else None
+        if a:
+            ch = a['config']['sigma_choice']
+            rows.append(['%s (%s)' % (label, fname), ch, e(3.1e-4 if ch == 'paper' else SIGMA_FORMULA, 3)])
     if rows:
-        lines += ['Which σ_q each result uses:', '', table(['result', 'σ_q choice', 'σ_q [m/s²]'], rows,
+        lines += ['Which σ_q each result uses (projection and detection noise have no σ_q: their noise is '
+                  'binomial, or σ = 0.01 on S/N):', '', table(['result', 'σ_q choice', 'σ_q [m/s²]'], rows,
                                                               ['---', '---', '--:']), '']
     return lines
 
@@ -725,7 +741,7 @@ def main():
              '- [Allan deviation](#allan-deviation)',
              '- [Where the reproduction disagrees with the paper](#where-the-reproduction-disagrees-with-the-paper)',
              '']
-    lines += section_setup(d_draws, st68, allan)
+    lines += section_setup(d_draws, st68, allan, res)
     lines += section_fig1()
     lines += section_draws(d_draws, d_sf)
     lines += section_fig5(res)
