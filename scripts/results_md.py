@@ -403,8 +403,9 @@ def section_figs68(st):
               '### Fringe decisions', '', table(FRINGE_HEADER, [fringe_row(c) for c in st['cases']]), '']
     info = st.get('run_info')
     if info:
-        lines += ['Speed of this run (not deterministic; measured by the benchmark script elsewhere): %s threads, '
-                  '%s s wall, %s runs/s, %s classical steps/s, peak RSS %s kB.' %
+        lines += ['Speed of this run, as make_results.sh ran it (not deterministic, and on a shared machine; the '
+                  'speed target is measured by `scripts/bench_montecarlo.sh`): %s threads, %s s wall, %s runs/s, '
+                  '%s classical steps/s, peak RSS %s kB.' %
                   (info.get('threads'), e(info.get('wall_s')), e(info.get('runs_per_s')),
                    e(info.get('classical_steps_per_s')), info.get('peak_rss_kb')), '']
     return lines
