@@ -144,7 +144,16 @@ int LiveLoop::run() {
     for (int i = 0; i < n; ++i) {
       switch (evs[i].data.u64) {
         case kTagCan: can_ready = true; break;
-        case kTagGpio: gpio_ready = true; break;
+        case kTagGpio:
+          gpio_ready = true;
+          if (evs[i].events & (EPOLLERR | EPOLLHUP)) {
+            // The chip went away (e.g. driver unbound): stop watching the fd
+            // instead of spinning on a level-triggered hang-up.
+            epoll_ctl(ep_, EPOLL_CTL_DEL, gpio_.fd(), nullptr);
+            gpio_lost_ = true;
+            rec_.text("error: GPIO line event fd hung up; no more triggers");
+          }
+          break;
         case kTagTimer: {
           std::uint64_t exp = 0;
           while (::read(timer_, &exp, sizeof exp) == static_cast<ssize_t>(sizeof exp)) on_tick();
@@ -282,6 +291,7 @@ std::uint16_t LiveLoop::env_health() {
   if (watchdog_flag_) h |= hf::kWatchdog;
   watchdog_flag_ = false;
   if (!engine_->configured()) h |= hf::kEngineUnconfigured;
+  if (gpio_lost_) h |= hf::kGpioOverflow;  // edges are being lost for good
   return h;
 }
 
@@ -353,6 +363,7 @@ std::string LiveLoop::stats_text() const {
   for (int r = 1; r < protocol::kRejectCount; ++r)
     o << "decode_reject_" << protocol::to_string(static_cast<protocol::Reject>(r)) << " " << dc.rejected[r] << "\n";
   o << "decode_classical_gaps " << dc.classical_gaps << "\ndecode_readout_gaps " << dc.readout_gaps << "\n";
+  o << "gpio_lost " << gpio_lost_ << "\n";
   o << "gpio_events " << gpio_.counters().events << "\ngpio_full_reads " << gpio_.counters().full_reads << "\n";
   o << "trigger_edges " << tc.edges << "\ntrigger_accepted " << tc.accepted << "\ntrigger_glitches " << tc.glitches
     << "\ntrigger_missing " << tc.missing << "\ntrigger_backwards " << tc.backwards << "\ntrigger_falling "

@@ -116,6 +116,7 @@ class LiveLoop final : public hal::OutputSink {
   std::int64_t last_input_ = 0;
   std::int64_t cpu_start_ns_ = 0;
   bool watchdog_flag_ = false;
+  bool gpio_lost_ = false;
   std::uint64_t wakeups_ = 0;
   std::uint64_t ticks_ = 0;
   std::uint64_t user_stamps_ = 0, kernel_stamps_ = 0, hw_stamps_ = 0;
