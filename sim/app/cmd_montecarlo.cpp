@@ -184,7 +184,7 @@ int run_montecarlo(const McArgs& a) {
         w->put(',');
         w->put(run);
         w->put(',');
-        w->put(static_cast<double>(static_cast<hal::TimeNs>(k + 1) * b.bin_ns) * 1e-9);
+        w->put(static_cast<double>(static_cast<hal::TimeNs>(k + 1) * b.bin_ns) / 1e9);
         const int fields[] = {RunBins::kClassicalA, RunBins::kClassicalV, RunBins::kClassicalP, RunBins::kFusedA,
                               RunBins::kFusedV,     RunBins::kFusedP,     RunBins::kBiasError};
         for (int f : fields) {

@@ -415,7 +415,7 @@ CampaignResult run_campaign(const CaseConfig& c, const CampaignOptions& opt) {
   res.bins = static_cast<std::size_t>(dur_ns / bin_ns);
   const std::size_t nb = res.bins;
   res.t_s.resize(nb);
-  for (std::size_t b = 0; b < nb; ++b) res.t_s[b] = static_cast<double>(static_cast<hal::TimeNs>(b + 1) * bin_ns) * 1e-9;
+  for (std::size_t b = 0; b < nb; ++b) res.t_s[b] = static_cast<double>(static_cast<hal::TimeNs>(b + 1) * bin_ns) / 1e9;  // the double nearest the decimal time
   res.reached.assign(nb, 0);
   res.sum_at_sq.assign(nb * kAtFields, 0.0);
   res.sum_bin_sq.assign(nb * RunBins::kSumFields, 0.0);
