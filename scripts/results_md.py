@@ -258,7 +258,7 @@ def section_draws(d, d_sf):
         lines += ['What *would* make it grow is an error of a_c that scales with a. With a classical scale-factor '
                   'error of %g ppm (`--scale-factor-ppm`), the paper\'s method at ±%g has fusion-error std %s (±%g: %s) '
                   'and %s wrong (s, n) (%d slips): the prior is off by up to %g m/s², a quarter of a fringe, so near '
-                  'the peaks the wrong branch wins. Growth of the Fig. 4 spread therefore points to a scale-factor '
+                  'the peaks the wrong branch wins. A growing Fig. 4 spread would thus be explained by a scale-factor '
                   '(or otherwise a-proportional) classical error in the paper\'s simulation, which its text mentions '
                   '("b(t) may also include the accelerometer scale-factor error") but does not quantify. qfusion\'s '
                   'gate is no defence against a prior error its variance does not contain: fresh-start accepts %d '
