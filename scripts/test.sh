@@ -10,8 +10,8 @@
 #   scripts/test.sh                 all three presets
 #   scripts/test.sh host clang      only these presets
 #
-# The last line is "N passed, N failed", summed over the presets that ran (a
-# preset that does not configure or build counts as one failure).
+# The last line is "N passed, N failed[, N skipped]", summed over the presets
+# that ran (a preset that does not configure or build counts as one failure).
 set -euo pipefail
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -24,6 +24,7 @@ fi
 
 total_passed=0
 total_failed=0
+total_skipped=0
 summary=()
 start_all=$SECONDS
 
@@ -37,7 +38,11 @@ finish() {
   for line in "${summary[@]}"; do
     echo "  $line"
   done
-  echo "${total_passed} passed, ${total_failed} failed"
+  if [[ $total_skipped -gt 0 ]]; then
+    echo "${total_passed} passed, ${total_failed} failed, ${total_skipped} skipped"
+  else
+    echo "${total_passed} passed, ${total_failed} failed"
+  fi
   exit "$rc"
 }
 
@@ -86,13 +91,19 @@ for preset in "${PRESETS[@]}"; do
 
   # ctest's closing line: "100% tests passed, 0 tests failed out of 57".
   line=$(grep -E '[0-9]+% tests passed, [0-9]+ tests? failed out of [0-9]+' "$log" | tail -n 1 || true)
+  # ctest counts skipped tests (listed under "did not run") as not failed.
+  skipped=$(awk '/The following tests did not run:/ { f = 1; next }
+                 f && /^\t/ { c++; next }
+                 f { f = 0 }
+                 END { print c + 0 }' "$log")
   if [[ -n "$line" ]]; then
     failed=$(sed -E 's/.* ([0-9]+) tests? failed out of ([0-9]+).*/\1/' <<<"$line")
     total=$(sed -E 's/.* ([0-9]+) tests? failed out of ([0-9]+).*/\2/' <<<"$line")
-    passed=$((total - failed))
+    passed=$((total - failed - skipped))
   else
     passed=0
     failed=0
+    skipped=0
   fi
   # A failing ctest without a countable failure (no tests found, a crash of
   # ctest itself) still counts as one.
@@ -101,13 +112,16 @@ for preset in "${PRESETS[@]}"; do
   fi
   total_passed=$((total_passed + passed))
   total_failed=$((total_failed + failed))
+  total_skipped=$((total_skipped + skipped))
   dt=$((SECONDS - t0))
+  counts="$passed passed, $failed failed"
+  [[ $skipped -eq 0 ]] || counts+=", $skipped skipped"
   if [[ $rc -ne 0 ]]; then
-    summary+=("$preset: FAILED: $passed passed, $failed failed (${dt} s)")
+    summary+=("$preset: FAILED: $counts (${dt} s)")
     echo "test.sh: FAILED: preset '$preset': ctest exited with status $rc ($failed failed)" >&2
     finish 1
   fi
-  summary+=("$preset: ok: $passed passed, $failed failed (${dt} s)")
+  summary+=("$preset: ok: $counts (${dt} s)")
 done
 
 finish 0
