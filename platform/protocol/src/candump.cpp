@@ -1,6 +1,8 @@
 // candump log reader / writer (can-utils formats, see candump.hpp).
 #include "qfusion/protocol/candump.hpp"
 
+#include "line_log_reader.hpp"
+
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -315,29 +317,12 @@ CandumpParseResult parse_candump_line(std::string_view line, CandumpRecord& out)
 
 CandumpLog read_candump(std::istream& in) {
   CandumpLog log;
-  std::string line;
-  std::size_t n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    CandumpRecord rec;
-    const CandumpParseResult r = parse_candump_line(line, rec);
-    if (r.ok) {
-      log.records.push_back(rec);
-    } else if (!r.skip) {
-      log.errors.push_back("line " + std::to_string(n) + ": " + r.error);
-    }
-  }
+  detail::read_log_lines<CandumpRecord>(in, parse_candump_line, log.records, log.errors);
   return log;
 }
 
 bool read_candump_file(const std::string& path, CandumpLog& out, std::string& error) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    error = "cannot open candump log '" + path + "'";
-    return false;
-  }
-  out = read_candump(in);
-  return true;
+  return detail::read_log_file(path, "candump log", read_candump, out, error);
 }
 
 }  // namespace qfusion::protocol

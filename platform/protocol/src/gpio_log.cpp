@@ -1,6 +1,8 @@
 // GPIO edge log reader / writer (format in gpio_log.hpp).
 #include "qfusion/protocol/gpio_log.hpp"
 
+#include "line_log_reader.hpp"
+
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -151,29 +153,12 @@ EdgeParseResult parse_edge_line(std::string_view line, GpioEdge& out) {
 
 EdgeLog read_edge_log(std::istream& in) {
   EdgeLog log;
-  std::string line;
-  std::size_t n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    GpioEdge e;
-    const EdgeParseResult r = parse_edge_line(line, e);
-    if (r.ok) {
-      log.edges.push_back(e);
-    } else if (!r.skip) {
-      log.errors.push_back("line " + std::to_string(n) + ": " + r.error);
-    }
-  }
+  detail::read_log_lines<GpioEdge>(in, parse_edge_line, log.edges, log.errors);
   return log;
 }
 
 bool read_edge_log_file(const std::string& path, EdgeLog& out, std::string& error) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    error = "cannot open GPIO edge log '" + path + "'";
-    return false;
-  }
-  out = read_edge_log(in);
-  return true;
+  return detail::read_log_file(path, "GPIO edge log", read_edge_log, out, error);
 }
 
 }  // namespace qfusion::protocol
