@@ -10,6 +10,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(QFUSION_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(QFUSION_BUILD_BENCH "Build the Google Benchmark targets" OFF)
 option(QFUSION_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(QFUSION_FUZZ "Build the libFuzzer targets (clang only; tests/fuzz)" OFF)
 
 # No fused multiply-add anywhere: headers of core/ are inlined into sim/ and
 # tests/, and their results must match the core's own bits on every target.
@@ -29,3 +30,11 @@ if(QFUSION_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+if(QFUSION_FUZZ AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/CMakeLists.txt)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
+endif()
+
+# Installation layout and cpack -G DEB (issue 5).
+include(cmake/packaging.cmake OPTIONAL)
