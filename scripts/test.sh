@@ -1,14 +1,24 @@
 #!/usr/bin/env bash
 # The qfusion test command: installs what is missing, then configures, builds
-# and runs the test suite for each preset (host = GCC Release, asan = GCC with
-# ASan/LSan/UBSan, clang = Clang Release). Stops at the first preset that fails.
+# and runs the test suite for each preset:
+#   host    GCC Release (+ the HIL tests and the package checks)
+#   asan    GCC with ASan/LSan/UBSan
+#   clang   Clang Release
+#   aarch64 cross build for 64-bit ARM; tests run under qemu-aarch64, including
+#           the bit-identical replay against the host build (so host goes first)
+#   armhf   cross build for 32-bit ARMv7 hard-float, tests under qemu-arm
+#   fuzz    Clang + libFuzzer + ASan/UBSan: each fuzz target for a bounded time
+#           (QFUSION_FUZZ_SECONDS, default 30) plus its regression inputs
+# Stops at the first preset that fails. "PRESET:build" only configures and
+# builds it.
 #
 # The HIL tests (ctest label "hil": Debian 12's kernel under QEMU with vcan and
 # gpio-sim, tests/hil, about 1-2 minutes) run once, in the host preset; the
 # other presets exclude the label. QFUSION_HIL=0 leaves them out (a loud skip).
 #
-#   scripts/test.sh                 all three presets
+#   scripts/test.sh                 all presets above, in that order
 #   scripts/test.sh host clang      only these presets
+#   scripts/test.sh host armhf:build
 #
 # The last line is "N passed, N failed[, N skipped]", summed over the presets
 # that ran (a preset that does not configure or build counts as one failure).
@@ -19,7 +29,7 @@ ROOT=$(pwd)
 
 PRESETS=("$@")
 if [[ ${#PRESETS[@]} -eq 0 ]]; then
-  PRESETS=(host asan clang)
+  PRESETS=(host asan clang aarch64 armhf fuzz)
 fi
 
 total_passed=0
@@ -63,14 +73,23 @@ if ! bash "$ROOT/scripts/bootstrap.sh"; then
   finish 1
 fi
 
-for preset in "${PRESETS[@]}"; do
+for spec in "${PRESETS[@]}"; do
+  preset=${spec%%:*}
+  build_only=0
+  [[ "$spec" == *:build ]] && build_only=1
   t0=$SECONDS
   echo
   echo "==== [$(now)] preset $preset: configure ===="
   cmake --preset "$preset" || fail_step "$preset" configure $?
+  t_conf=$((SECONDS - t0))
 
   echo "==== [$(now)] preset $preset: build ===="
   cmake --build --preset "$preset" || fail_step "$preset" build $?
+  t_build=$((SECONDS - t0 - t_conf))
+  if [[ $build_only -eq 1 ]]; then
+    summary+=("$preset: built (tests not run: build only) (configure ${t_conf} s, build ${t_build} s)")
+    continue
+  fi
 
   echo "==== [$(now)] preset $preset: test ===="
   log="$ROOT/build/$preset/ctest-summary.log"
@@ -114,6 +133,7 @@ for preset in "${PRESETS[@]}"; do
   total_failed=$((total_failed + failed))
   total_skipped=$((total_skipped + skipped))
   dt=$((SECONDS - t0))
+  t_test=$((dt - t_conf - t_build))
   counts="$passed passed, $failed failed"
   [[ $skipped -eq 0 ]] || counts+=", $skipped skipped"
   if [[ $rc -ne 0 ]]; then
@@ -121,7 +141,7 @@ for preset in "${PRESETS[@]}"; do
     echo "test.sh: FAILED: preset '$preset': ctest exited with status $rc ($failed failed)" >&2
     finish 1
   fi
-  summary+=("$preset: ok: $counts (${dt} s)")
+  summary+=("$preset: ok: $counts (${dt} s: configure ${t_conf}, build ${t_build}, test ${t_test})")
 done
 
 finish 0
