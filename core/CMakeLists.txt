@@ -11,6 +11,7 @@ set(QFUSION_CORE_SOURCES
   src/config.cpp
   src/counters.cpp
   src/engine.cpp
+  src/checkpoint.cpp
 )
 
 function(qfusion_core_library target)

@@ -17,6 +17,7 @@ qfusion_add_test(qfusion_core_tests
     test_config.cpp
     test_engine.cpp
     test_determinism.cpp
+    test_checkpoint.cpp
   LIBS qfusion::core qfusion_test_support
   LABELS core)
 
@@ -28,3 +29,11 @@ qfusion_add_test(qfusion_alloc_tests
     ${CMAKE_CURRENT_SOURCE_DIR}/../support/counting_allocator.cpp
   LIBS qfusion_core_nomalloc qfusion_test_support
   LABELS core alloc)
+
+# The checkpoint code's allocation test (own binary, same reason).
+qfusion_add_test(qfusion_checkpoint_alloc_tests
+  SOURCES
+    test_checkpoint_alloc.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/../support/counting_allocator.cpp
+  LIBS qfusion_core_nomalloc qfusion_test_support
+  LABELS core alloc checkpoint)

@@ -13,6 +13,7 @@
 
 #include "qfusion/core/atom_model.hpp"
 #include "qfusion/core/bias_filter.hpp"
+#include "qfusion/core/checkpoint.hpp"
 #include "qfusion/core/classical_window.hpp"
 #include "qfusion/core/config.hpp"
 #include "qfusion/core/counters.hpp"
@@ -50,6 +51,21 @@ class Engine {
 
   // Restores a checkpointed filter state (bias, scale factor, covariance).
   void restore_filter(const BiasFilter::Vec& x, const BiasFilter::Mat& P);
+
+  // Checkpoints (core/checkpoint.hpp). snapshot() fills everything except
+  // wall_ns and sequence, which are the platform's.
+  void snapshot(EngineSnapshot& out) const;
+  // Same time base (a test, a replay): continues exactly as the engine the
+  // snapshot came from, provided no shot was pending when it was taken.
+  // Both return false and change nothing when the snapshot does not match
+  // this engine's configuration (check_compatible) or it is unconfigured.
+  bool restore(const EngineSnapshot& s);
+  // After a restart, on a new time base: the estimates, covariance and last
+  // fringe are restored, the covariance is propagated over outage_s with the
+  // filter's own process model (the caller caps outage_s); the filter time
+  // base, the streams and the navigation start afresh, and quantum aiding is
+  // reported missing until a new shot is accepted.
+  bool resume(const EngineSnapshot& s, double outage_s);
 
  private:
   struct PendingShot {

@@ -25,6 +25,16 @@ class Nav1D {
   double velocity() const { return v_; }
   double position() const { return p_; }
   bool started() const { return started_; }
+  hal::TimeNs last_t() const { return t_; }
+  double last_accel() const { return a_; }
+  // Checkpoint restore: the exact integrator state of another instance.
+  void set_state(bool started, hal::TimeNs t, double a, double v, double p) {
+    started_ = started;
+    t_ = t;
+    a_ = a;
+    v_ = v;
+    p_ = p;
+  }
 
  private:
   bool started_ = false;
