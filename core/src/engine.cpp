@@ -12,6 +12,12 @@ TimeNs to_ns(double seconds) { return static_cast<TimeNs>(dm::round_half_away(se
 
 double abs_d(double x) { return x < 0.0 ? -x : x; }
 
+// Input times beyond +-2^62 ns (146 years) are refused like out-of-order
+// ones, so the difference of two accepted times, or one plus a configured
+// window (<= 1e6 s), always fits in int64 (docs/fuzzing.md, finding 1).
+constexpr TimeNs kMaxAbsTime = (TimeNs{1} << 62) - 1;
+bool time_ok(TimeNs t) { return t >= -kMaxAbsTime && t <= kMaxAbsTime; }
+
 // The paper's switching rule for a quadrature pair: the sensor on the linear
 // part of its fringe has |S| < N sqrt(2)/2.
 constexpr double kSwitchThreshold = 0.70710678118654752440;
@@ -53,7 +59,7 @@ void Engine::on_classical(const hal::ClassicalSample& s) {
     return;
   }
   ++counters_.classical_received;
-  if (have_classical_ && s.t <= last_classical_t_) {
+  if (!time_ok(s.t) || (have_classical_ && s.t <= last_classical_t_)) {
     ++counters_.classical_dropped_time;  // no valid place in time: drop
     return;
   }
@@ -135,7 +141,7 @@ void Engine::on_trigger(const hal::ShotTrigger& trig) {
     return;
   }
   ++counters_.triggers_received;
-  if (have_trigger_ && trig.t <= last_trigger_t_) {
+  if (!time_ok(trig.t) || (have_trigger_ && trig.t <= last_trigger_t_)) {
     ++counters_.triggers_dropped_time;
     return;
   }
@@ -170,6 +176,10 @@ void Engine::on_readout(const hal::ShotReadout& r) {
     return;
   }
   ++counters_.readouts_received;
+  if (!time_ok(r.t_rx)) {
+    ++counters_.readouts_no_trigger;  // no accepted trigger is that far away
+    return;
+  }
   if (r.channel >= cfg_.atom.channels) {
     ++counters_.readouts_bad_channel;
     return;

@@ -18,6 +18,7 @@ qfusion_add_test(qfusion_core_tests
     test_engine.cpp
     test_determinism.cpp
     test_checkpoint.cpp
+    test_fuzz_regressions.cpp
   LIBS qfusion::core qfusion_test_support
   LABELS core)
 

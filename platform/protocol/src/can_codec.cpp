@@ -353,6 +353,12 @@ bool decode_status(const CanFrame frames[Encoder::kStatusFrames], const FrameIds
     if ((frames[i].data[0] & 0x03u) != static_cast<unsigned>(i)) return false;
     if ((frames[i].data[0] >> 2) != (frames[0].data[0] >> 2)) return false;
   }
+  // Codes the encoder never sends (docs/can-protocol.md ranges): fringe
+  // -2^23, a decision >= kCount, branch code 2 (docs/fuzzing.md, finding 2).
+  const std::uint8_t* m0 = frames[0].data;
+  if (get_i24(m0 + 1) == kNa24) return false;
+  if ((m0[4] & 0x0Fu) >= static_cast<unsigned>(hal::ShotDecision::kCount)) return false;
+  if (((m0[4] >> 4) & 0x03u) == 2u) return false;
   out = StatusReadback{};
   out.counter = static_cast<std::uint8_t>(frames[0].data[0] >> 2);
   const std::uint8_t* d0 = frames[0].data;

@@ -251,7 +251,8 @@ struct StatusReadback {
 };
 
 // Decodes one complete set: frames[0..3] must be m0..m3 with the same counter
-// and valid CRCs. False otherwise.
+// and valid CRCs, and m0 within its ranges (fringe +-8388607, a defined
+// decision, branch -1/0/+1). False otherwise.
 bool decode_status(const CanFrame frames[Encoder::kStatusFrames], const FrameIds& ids, StatusReadback& out);
 
 // Reassembles status sets from a frame stream (candump capture): push every
