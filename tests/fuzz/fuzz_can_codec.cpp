@@ -1,0 +1,192 @@
+// Fuzz target: the CAN frame decoders (can_codec.hpp).
+//
+// Input: a sequence of 18-byte records, each one frame
+//   [0]      selector: bits 0-2 pick the id (0 classical, 1 readout 0,
+//            2 readout 1, 3 fused, 4 status, 5-7 the raw id below);
+//            bit 3: reseal (replace byte 7 by the right CRC so the
+//            decoders get past the CRC check); bit 4 (first record):
+//            extended ids; bit 5: status framing (byte 0 = the next
+//            mux/counter of a well-formed status sequence, before resealing)
+//   [1..4]   raw id (LE), [5] DLC (any value), [6..13] data,
+//   [14..17] latest trigger seq (LE) handed to Decoder::decode.
+// Every frame goes through the stateful Decoder, decode_fused and the
+// StatusAssembler; every four consecutive frames through decode_status.
+//
+// Promises checked (can_codec.hpp):
+//   * a frame is accepted only with the input id, DLC 8 and a valid CRC;
+//   * decoded values are in their documented range (NaN only for the
+//     "not available" codes);
+//   * round trip: for an accepted input frame, Encoder(decoded event) gives
+//     back the same frame bit for bit; for fused and status frames, the
+//     re-encoded frame equals the received one in every meaningful bit;
+//   * counters: frames = accepted + rejected.
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+#include "fuzz_check.hpp"
+#include "qfusion/protocol/can_codec.hpp"
+
+namespace {
+
+using namespace qfusion;
+using protocol::CanFrame;
+using protocol::Encoder;
+using protocol::FrameIds;
+
+constexpr std::size_t kRecord = 18;
+
+std::uint32_t le32(const std::uint8_t* p) {
+  return static_cast<std::uint32_t>(p[0]) | (static_cast<std::uint32_t>(p[1]) << 8) |
+         (static_cast<std::uint32_t>(p[2]) << 16) | (static_cast<std::uint32_t>(p[3]) << 24);
+}
+
+bool same_frame(const CanFrame& a, const CanFrame& b) {
+  return a.id == b.id && a.dlc == b.dlc && std::memcmp(a.data, b.data, 8) == 0;
+}
+
+FrameIds make_ids(bool extended) {
+  FrameIds ids{};
+  if (extended) {
+    ids.classical = 0x18FF0100u | protocol::kCanEffFlag;
+    ids.readout[0] = 0x18FF0110u | protocol::kCanEffFlag;
+    ids.readout[1] = 0x18FF0111u | protocol::kCanEffFlag;
+    ids.fused = 0x18FF0200u | protocol::kCanEffFlag;
+    ids.status = 0x18FF0210u | protocol::kCanEffFlag;
+  }
+  return ids;
+}
+
+void check_input_round_trip(const FrameIds& ids, const CanFrame& f, const hal::InputEvent& ev) {
+  Encoder enc(ids);
+  if (ev.kind == hal::InputEvent::Kind::Classical) {
+    const double a = ev.classical.accel;
+    QF_FUZZ_CHECK(a != a || (a >= -2000.0 && a <= 2000.0), "classical accel out of range");
+    QF_FUZZ_CHECK((ev.classical.seq & 0xFFFFu) == (f.data[4] | (f.data[5] << 8)), "classical seq != counter");
+    QF_FUZZ_CHECK(same_frame(enc.classical(ev.classical), f), "classical encode(decode(x)) != x");
+  } else {
+    QF_FUZZ_CHECK(ev.kind == hal::InputEvent::Kind::Readout, "decoded event of an unexpected kind");
+    const hal::ShotReadout& r = ev.readout;
+    QF_FUZZ_CHECK(r.channel < 2 && f.id == ids.readout[r.channel], "readout channel does not match the id");
+    QF_FUZZ_CHECK((r.seq & 0xFFu) == f.data[5], "readout seq != shot counter mod 256");
+    QF_FUZZ_CHECK(r.signal != r.signal || (r.signal > -2.0 && r.signal < 2.0), "readout signal out of range");
+    QF_FUZZ_CHECK(r.atoms >= 0.0 && r.atoms <= 65535.0, "readout atoms out of range");
+    QF_FUZZ_CHECK(same_frame(enc.readout(r), f), "readout encode(decode(x)) != x");
+  }
+}
+
+void check_fused(const FrameIds& ids, const CanFrame& f) {
+  hal::FusedOutput o;
+  if (!protocol::decode_fused(f, ids, o)) return;
+  QF_FUZZ_CHECK(f.id == ids.fused && f.dlc == 8, "decode_fused accepted a wrong id or DLC");
+  QF_FUZZ_CHECK(o.seq < 16, "fused counter above 4 bits");
+  Encoder enc(ids);
+  for (std::uint32_t i = 0; i < o.seq; ++i) (void)enc.fused(hal::FusedOutput{});  // step the rolling counter
+  CanFrame back = enc.fused(o);
+  // Flag bits the encoder does not carry are reserved: not meaningful.
+  hal::FusedOutput all_flags;
+  all_flags.flags = 0xFFFF;
+  const std::uint8_t carried = Encoder(ids).fused(all_flags).data[6];
+  CanFrame want = f;
+  want.data[6] &= carried;
+  want.data[7] = protocol::frame_crc(want.id, want.data);
+  QF_FUZZ_CHECK(same_frame(back, want), "fused encode(decode(x)) != x in its meaningful bits");
+}
+
+void check_status(const FrameIds& ids, const CanFrame frames[4]) {
+  protocol::StatusReadback rb;
+  if (!protocol::decode_status(frames, ids, rb)) return;
+  QF_FUZZ_CHECK(rb.counter < 64, "status counter above 6 bits");
+  QF_FUZZ_CHECK(rb.p_wrong >= 0.0 && rb.p_wrong <= 1.0, "status p_wrong out of [0, 1]");
+  QF_FUZZ_CHECK(rb.margin >= 0.0 && rb.margin <= 127.5, "status margin out of range");
+  QF_FUZZ_CHECK(rb.bias_sigma >= 0.0 && rb.bias_sigma < 0.017, "status bias sigma out of range");
+  QF_FUZZ_CHECK(rb.branch >= -1 && rb.branch <= 1, "status branch out of range");
+  QF_FUZZ_CHECK(static_cast<int>(rb.decision) < static_cast<int>(hal::ShotDecision::kCount), "status decision undefined");
+  QF_FUZZ_CHECK(rb.fringe >= -8388607 && rb.fringe <= 8388607, "status fringe out of range");
+
+  // Rebuild the encoder's inputs from the readback and re-encode.
+  hal::ShotStatus st;
+  st.decision = rb.decision;
+  st.branch = rb.branch;
+  st.channel_mask = rb.channel_mask;
+  st.fringe = rb.fringe;
+  st.p_wrong = rb.p_wrong;
+  st.margin = rb.margin;
+  st.bias = rb.bias;
+  st.bias_sigma = rb.bias_sigma;
+  st.scale_factor = rb.scale_factor;
+  core::EngineCounters c;
+  c.classical_held_nonfinite = rb.classical_faults;
+  c.shots[static_cast<int>(hal::ShotDecision::RejectedAmbiguous)] = rb.shots_rejected;
+  c.trigger_glitches = rb.trigger_faults;
+  c.readouts_no_trigger = rb.readout_faults;
+  Encoder enc(ids);
+  CanFrame back[4];
+  for (std::uint32_t i = 0; i < rb.counter; ++i) (void)enc.status(hal::ShotStatus{}, core::EngineCounters{}, 0, back);
+  (void)enc.status(st, c, rb.health_flags, back);
+
+  // Every bit of an accepted set is meaningful: the re-encoded set is identical.
+  for (int i = 0; i < 4; ++i) QF_FUZZ_CHECK(same_frame(back[i], frames[i]), "status encode(decode(x)) != x");
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size < kRecord) return 0;
+  const FrameIds ids = make_ids((data[0] & 0x10u) != 0);
+  protocol::Decoder dec(ids);
+  protocol::StatusAssembler assembler(ids);
+  CanFrame window[4]{};
+  std::size_t n = 0;
+  hal::TimeNs t = 0;
+  std::uint32_t status_frames = 0;
+
+  for (std::size_t off = 0; off + kRecord <= size; off += kRecord, ++n) {
+    const std::uint8_t* r = data + off;
+    CanFrame f{};
+    switch (r[0] & 0x07u) {
+      case 0: f.id = ids.classical; break;
+      case 1: f.id = ids.readout[0]; break;
+      case 2: f.id = ids.readout[1]; break;
+      case 3: f.id = ids.fused; break;
+      case 4: f.id = ids.status; break;
+      default: f.id = le32(r + 1); break;
+    }
+    f.dlc = r[5];
+    std::memcpy(f.data, r + 6, 8);
+    if (r[0] & 0x20u) {
+      f.data[0] = static_cast<std::uint8_t>((((status_frames / 4) & 0x3Fu) << 2) | (status_frames & 3u));
+      ++status_frames;
+    }
+    if (r[0] & 0x08u) f.data[7] = protocol::frame_crc(f.id, f.data);
+    const std::uint32_t latest_trigger = le32(r + 14);
+
+    hal::InputEvent ev;
+    ev.kind = hal::InputEvent::Kind::Trigger;  // a decoder never writes this kind
+    ev.trigger.seq = 0xDEADBEEFu;
+    t += 1000;
+    const protocol::Reject why = dec.decode(f, t, hal::TimeSource::Kernel, latest_trigger, ev);
+    QF_FUZZ_CHECK(static_cast<int>(why) < protocol::kRejectCount, "reject reason out of range");
+    QF_FUZZ_CHECK(protocol::to_string(why)[0] != '\0', "reject reason without a name");
+    if (why == protocol::Reject::None) {
+      QF_FUZZ_CHECK(f.dlc == 8 && protocol::frame_crc(f.id, f.data) == f.data[7], "accepted a bad DLC or CRC");
+      QF_FUZZ_CHECK(f.id == ids.classical || f.id == ids.readout[0] || f.id == ids.readout[1],
+                    "accepted a frame on a non-input id");
+      check_input_round_trip(ids, f, ev);
+    } else {
+      QF_FUZZ_CHECK(ev.kind == hal::InputEvent::Kind::Trigger && ev.trigger.seq == 0xDEADBEEFu,
+                    "rejected frame modified the output event");
+    }
+    const protocol::DecodeCounters& c = dec.counters();
+    QF_FUZZ_CHECK(c.frames == n + 1 && c.frames == c.accepted + c.rejected_total(), "decode counters do not add up");
+    QF_FUZZ_CHECK(c.rejected[0] == 0, "rejected counted under 'none'");
+
+    check_fused(ids, f);
+    protocol::StatusReadback rb;
+    (void)assembler.push(f, rb);
+    for (int i = 0; i < 3; ++i) window[i] = window[i + 1];
+    window[3] = f;
+    if (n >= 3) check_status(ids, window);
+  }
+  return 0;
+}
