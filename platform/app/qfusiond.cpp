@@ -2,6 +2,8 @@
 //
 //   qfusiond --config FILE [--backend linux|sim] [--record DIR] [--duration S]
 //            [--stats FILE] [--pacing X] [--print shots|none|all] [--version]
+//            [--user NAME] [--allow-root]
+//   qfusiond --check-checkpoint FILE [--config FILE]
 //
 // linux: SocketCAN + libgpiod + epoll real-time loop (platform/linux,
 //        docs/linux-backend.md), outputs as CAN frames.
@@ -11,8 +13,12 @@
 //        time (sim.pacing = 1), faster, or as fast as possible (0); outputs
 //        printed and, with --record, recorded like a live session.
 // SIGINT / SIGTERM stop either backend cleanly (pending shots are flushed,
-// the recording is closed). Exit codes: 0 ok, 1 run-time failure, 2 bad
-// arguments or configuration.
+// the recording is closed, a last checkpoint is written). With a state
+// directory the engine resumes from DIR/checkpoint (docs/checkpoints.md).
+// Before any device or file is opened the process drops every capability it
+// does not need and may switch user (docs/linux-backend.md, "Least
+// privilege"). Exit codes: 0 ok, 1 run-time failure (or --check-checkpoint:
+// not a valid checkpoint), 2 bad arguments or configuration.
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/signalfd.h>
@@ -33,8 +39,12 @@
 #include "qfusion/config/daemon_config.hpp"
 #include "qfusion/config/sim_scenario.hpp"
 #include "qfusion/core/engine.hpp"
+#include "qfusion/linux/checkpoint_file.hpp"
+#include "qfusion/linux/checkpointer.hpp"
 #include "qfusion/linux/clock_map.hpp"
 #include "qfusion/linux/live_loop.hpp"
+#include "qfusion/linux/path_policy.hpp"
+#include "qfusion/linux/privileges.hpp"
 #include "qfusion/protocol/event_assembler.hpp"
 #include "qfusion/protocol/output_stage.hpp"
 #include "qfusion/protocol/recording.hpp"
@@ -93,7 +103,7 @@ class SimBackend final : public hal::OutputSink {
   SimBackend(const config::DaemonConfig& cfg, Print print)
       : cfg_(cfg), print_(print), asm_(cfg.can.ids, cfg.trigger()), out_(cfg.can.ids), enc_(cfg.can.ids) {}
 
-  int run(const std::string& stats_path, int sig_fd) {
+  int run(const std::string& stats_path, int sig_fd, lb::Checkpointer* ckpt) {
     sim::ScenarioConfig sc;
     std::string serr;
     if (!config::scenario_config(cfg_, sc, serr)) {
@@ -108,6 +118,7 @@ class SimBackend final : public hal::OutputSink {
       std::fprintf(stderr, "qfusiond: %s = %g: %s\n", config::engine_key(e.field).c_str(), e.value, e.rule);
       return kExitUsage;
     }
+    if (ckpt != nullptr) std::fprintf(stderr, "qfusiond: %s\n", ckpt->resume(engine).c_str());
     if (cfg_.recording.enabled) {
       const std::string d = cfg_.recording.dir;
       std::string err;
@@ -142,6 +153,7 @@ class SimBackend final : public hal::OutputSink {
         while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
         }
       }
+      if (ckpt != nullptr && ((n & 63) == 0 || pacing > 0)) ckpt->poll(engine, lb::mono_now());
       if ((++n & 63) == 0 || pacing > 0) {
         signalfd_siginfo si{};
         if (::read(sig_fd, &si, sizeof si) == static_cast<ssize_t>(sizeof si)) {
@@ -153,6 +165,7 @@ class SimBackend final : public hal::OutputSink {
       feed(ev, t);
     }
     engine.flush();
+    if (ckpt != nullptr) ckpt->finish(engine);
     if (recording_) {
       std::string err;
       if (!writer_.close(err)) std::fprintf(stderr, "qfusiond: recording: %s\n", err.c_str());
@@ -250,12 +263,16 @@ class SimBackend final : public hal::OutputSink {
   hal::TimeNs last_t_ = 0;
 };
 
-int run_linux(const config::DaemonConfig& cfg, const std::string& stats_path) {
+int run_linux(const config::DaemonConfig& cfg, const std::string& stats_path, lb::Checkpointer* ckpt) {
   lb::LiveLoop loop(live_config(cfg), cfg.engine);
   std::string err;
   if (!loop.setup(err)) {
     std::fprintf(stderr, "qfusiond: %s\n", err.c_str());
     return kExitRuntime;
+  }
+  if (ckpt != nullptr) {
+    std::fprintf(stderr, "qfusiond: %s\n", ckpt->resume(loop.engine()).c_str());
+    loop.attach_checkpointer(ckpt);
   }
   const int rc = loop.run();
   const std::string stats = loop.stats_text();
@@ -269,13 +286,57 @@ int run_linux(const config::DaemonConfig& cfg, const std::string& stats_path) {
   return rc;
 }
 
+// qfusiond --check-checkpoint FILE: the contents, and whether it would be resumed.
+int check_checkpoint(const std::string& path, const config::DaemonConfig* cfg, double max_age_s) {
+  const lb::LoadedCheckpoint l = lb::read_checkpoint_file(path);
+  if (l.result != lb::LoadedCheckpoint::Result::Ok) {
+    std::printf("valid no\nreason %s\n", l.error.c_str());
+    return kExitRuntime;
+  }
+  std::printf("%s", lb::describe(l.snap).c_str());
+  const double age = static_cast<double>(lb::wall_now_ns() - l.snap.wall_ns) * 1e-9;
+  std::printf("age_s %.3f\n", age);
+  if (cfg == nullptr) {
+    std::printf("valid yes\ncompatible unchecked (no --config)\n");
+    return 0;
+  }
+  const lb::ResumeDecision d = lb::decide_resume(l, path, cfg->engine, lb::wall_now_ns(), max_age_s);
+  std::printf("valid %s\n%s\n", d.resume ? "yes" : "no", d.message.c_str());
+  return d.resume ? 0 : kExitRuntime;
+}
+
+std::string env(const char* name) {
+  const char* v = std::getenv(name);
+  return v ? v : "";
+}
+
+std::string first_entry(const std::string& list) { return list.substr(0, list.find(':')); }
+
+// The write policy of docs/linux-backend.md "Least privilege": every path
+// qfusiond writes must resolve inside a state or log directory.
+bool check_write_paths(const config::DaemonConfig& cfg, const std::string& state_dir, const std::string& stats_path,
+                       std::string& note, std::string& error) {
+  lb::WritePolicy policy;
+  if (!policy.add_root("paths.state_dir", cfg.paths.state_dir, error) ||
+      !policy.add_root("paths.log_dir", cfg.paths.log_dir, error) ||
+      !policy.add_root_list("$STATE_DIRECTORY", env("STATE_DIRECTORY"), error) ||
+      !policy.add_root_list("$LOGS_DIRECTORY", env("LOGS_DIRECTORY"), error))
+    return false;
+  if (cfg.recording.enabled && !policy.check("recording.dir (or --record)", cfg.recording.dir, error)) return false;
+  if (!stats_path.empty() && !policy.check("--stats", stats_path, error)) return false;
+  if (!state_dir.empty() && !policy.check("the checkpoint", lb::checkpoint_path(state_dir), error)) return false;
+  note = "writes: " + policy.describe();
+  return true;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"qfusiond: classical + atom-interferometer accelerometer fusion daemon"};
   std::string config_path, backend, record_dir, stats_path, print = "shots";
   double duration = -1.0, pacing = -1.0;
-  bool version = false;
+  bool version = false, allow_root = false;
+  std::string user, check_path;
   app.add_option("--config", config_path, "TOML configuration (platform/examples/qfusiond.toml documents every key)");
   app.add_option("--backend", backend, "linux or sim (default: the config's backend, sim without hardware)")
       ->check(CLI::IsMember({"linux", "sim"}));
@@ -286,6 +347,11 @@ int main(int argc, char** argv) {
   app.add_option("--print", print, "sim: what to print: shots, all (every fused output), none")
       ->check(CLI::IsMember({"shots", "all", "none"}));
   app.add_flag("--version", version, "Print the version and exit");
+  app.add_option("--user", user, "Started as root: switch to this user, keeping only the needed capabilities");
+  app.add_flag("--allow-root", allow_root, "Allow the linux backend to stay uid 0 (capabilities are still dropped)");
+  app.add_option("--check-checkpoint", check_path,
+                 "Print a checkpoint file and whether it would be resumed (with --config: compatibility, age); "
+                 "exit 0 if so, 1 if not");
   CLI11_PARSE(app, argc, argv);
   if (version) {
     std::printf("qfusiond %s\n", QFUSION_VERSION);
@@ -311,10 +377,60 @@ int main(int argc, char** argv) {
     if (duration > 0) cfg.sim.duration_s = duration;
   }
   if (pacing >= 0) cfg.sim.pacing = pacing;
+  if (!check_path.empty())
+    return check_checkpoint(check_path, config_path.empty() ? nullptr : &cfg, cfg.paths.checkpoint_max_age_s);
 
-  // SIGINT / SIGTERM go to a signalfd (blocked before any thread starts).
+  // Least privilege, before any device or file is opened.
+  const bool linux_backend = cfg.backend == config::Backend::Linux;
+  const std::string state_dir = cfg.paths.state_dir.empty() ? first_entry(env("STATE_DIRECTORY")) : cfg.paths.state_dir;
+  std::string note, err;
+  if (!check_write_paths(cfg, state_dir, stats_path, note, err)) {
+    std::fprintf(stderr, "qfusiond: refused: %s\n", err.c_str());
+    return kExitUsage;
+  }
+  const bool root = ::geteuid() == 0;
+  if (root && user.empty() && linux_backend && !allow_root) {
+    std::fprintf(stderr,
+                 "qfusiond: refusing to run the linux backend as root: use --user NAME (or systemd's User=), "
+                 "or --allow-root for a development run\n");
+    return kExitUsage;
+  }
+  // mlockall without CAP_IPC_LOCK needs RLIMIT_MEMLOCK: raised here while
+  // CAP_SYS_RESOURCE may still be held (systemd: LimitMEMLOCK=infinity).
+  if (linux_backend && cfg.realtime.mlockall) {
+    const rlimit unlimited{RLIM_INFINITY, RLIM_INFINITY};
+    ::setrlimit(RLIMIT_MEMLOCK, &unlimited);  // fails harmlessly when unprivileged
+  }
+  lb::PrivilegeRequest preq;
+  preq.keep = lb::required_capabilities(linux_backend, cfg.realtime.sched_fifo_priority);
+  preq.user = user;
+  lb::PrivilegeReport prep;
+  if (!lb::drop_privileges(preq, prep, err)) {
+    std::fprintf(stderr, "qfusiond: cannot drop privileges: %s\n", err.c_str());
+    return kExitRuntime;
+  }
+  std::fprintf(stderr, "qfusiond: %s\n", prep.summary().c_str());
+  if (prep.uid == 0)
+    std::fprintf(stderr, "qfusiond: note: running as uid 0 (without capabilities); use --user NAME in production\n");
+  std::fprintf(stderr, "qfusiond: %s\n", note.c_str());
+
+  // SIGINT / SIGTERM go to a signalfd (blocked before any thread starts:
+  // the checkpoint writer is one).
   lb::block_shutdown_signals();
-  if (cfg.backend == config::Backend::Linux) return run_linux(cfg, stats_path);
+  std::unique_ptr<lb::Checkpointer> ckpt;
+  if (!state_dir.empty()) {
+    ckpt = std::make_unique<lb::Checkpointer>();
+    lb::CheckpointerConfig cc;
+    cc.dir = state_dir;
+    cc.period_s = cfg.paths.checkpoint_period_s;
+    cc.max_age_s = cfg.paths.checkpoint_max_age_s;
+    if (!ckpt->start(cc, err)) {
+      std::fprintf(stderr, "qfusiond: %s\n", err.c_str());
+      return kExitRuntime;
+    }
+  }
+
+  if (cfg.backend == config::Backend::Linux) return run_linux(cfg, stats_path, ckpt.get());
 
   sigset_t set;
   sigemptyset(&set);
@@ -326,7 +442,7 @@ int main(int argc, char** argv) {
     return kExitRuntime;
   }
   SimBackend sim(cfg, print == "all" ? Print::All : print == "none" ? Print::None : Print::Shots);
-  const int rc = sim.run(stats_path, sfd);
+  const int rc = sim.run(stats_path, sfd, ckpt.get());
   ::close(sfd);
   return rc;
 }

@@ -55,7 +55,8 @@ start_candump() {
 start_qfusiond() {
   cfg=$1; stats=$2; shift 2
   before=$(can_receivers "$HIL_CAN_IF")
-  qfusiond --config "$cfg" --backend linux --stats "$stats" "$@" 2> "$HIL_TMP/qfusiond.err" &
+  # The VM runs everything as root: --allow-root (capabilities are still dropped).
+  qfusiond --config "$cfg" --backend linux --allow-root --stats "$stats" "$@" 2> "$HIL_TMP/qfusiond.err" &
   QF_PID=$!
   bg_add $QF_PID
   wait_for more_receivers "$HIL_CAN_IF" "$before" || die "qfusiond did not bind its CAN socket"

@@ -468,6 +468,8 @@ ConfigResult parse_config(std::string_view text, DaemonConfig& out, std::string_
     Reader r = top.sub("paths");
     r.string("state_dir", c.paths.state_dir, 4096, true, "a directory path (empty: no checkpoints)");
     r.string("log_dir", c.paths.log_dir, 4096, true, "a directory path (empty: stderr)");
+    r.number("checkpoint_period_s", c.paths.checkpoint_period_s, 0.01, 86400.0, "0.01 .. 86400 s");
+    r.number("checkpoint_max_age_s", c.paths.checkpoint_max_age_s, 1.0, 1e9, "1 .. 1e9 s");
     r.finish();
   }
   {

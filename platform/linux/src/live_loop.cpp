@@ -173,11 +173,14 @@ int LiveLoop::run() {
     // Edges first: within one wakeup the assembler orders by time anyway.
     if (gpio_ready) on_gpio_ready();
     if (can_ready) on_can_ready();
-    release(mono_now() - cfg_.hold_ns);
+    const std::int64_t now = mono_now();
+    release(now - cfg_.hold_ns);
+    if (ckpt_ != nullptr) ckpt_->poll(*engine_, now);
   }
   // Clean shutdown: everything buffered, then the engine's pending shots.
   release(INT64_MAX);
   engine_->flush();
+  if (ckpt_ != nullptr) ckpt_->finish(*engine_);
   rec_.text("stopped after %.3f s", static_cast<double>(mono_now() - t_start_) * 1e-9);
   rec_.stop();
   return 0;

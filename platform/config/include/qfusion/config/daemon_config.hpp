@@ -56,8 +56,10 @@ struct RealtimeSettings {
 };
 
 struct PathSettings {
-  std::string state_dir;          // estimator checkpoints; empty: none
+  std::string state_dir;          // estimator checkpoints (empty: $STATE_DIRECTORY, else none)
   std::string log_dir;            // text log; empty: stderr
+  double checkpoint_period_s = 10.0;     // checkpoint every this long (and at clean shutdown)
+  double checkpoint_max_age_s = 86400.0; // an older checkpoint is refused at start
 };
 
 struct RecordingSettings {

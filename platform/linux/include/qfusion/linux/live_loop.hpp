@@ -24,6 +24,7 @@
 #include "qfusion/hal/interfaces.hpp"
 #include "qfusion/linux/bus_state.hpp"
 #include "qfusion/linux/can_socket.hpp"
+#include "qfusion/linux/checkpointer.hpp"
 #include "qfusion/linux/clock_map.hpp"
 #include "qfusion/linux/gpio_trigger.hpp"
 #include "qfusion/linux/recorder.hpp"
@@ -71,6 +72,11 @@ class LiveLoop final : public hal::OutputSink {
   // Runs until a signal or the configured duration. Returns 0 on a clean stop.
   int run();
 
+  // Periodic checkpoints from the loop (poll each wakeup, a last one at a
+  // clean stop); attach after setup(), resume through engine() before run().
+  void attach_checkpointer(Checkpointer* c) { ckpt_ = c; }
+  core::Engine& engine() { return *engine_; }
+
   // Stats as "key value" lines (also printed at exit).
   std::string stats_text() const;
   const RtReport& rt_report() const { return rt_; }
@@ -104,6 +110,8 @@ class LiveLoop final : public hal::OutputSink {
   std::unique_ptr<protocol::EventAssembler> asm_;
   std::unique_ptr<protocol::OutputStage> out_;
   std::unique_ptr<core::Engine> engine_;
+
+  Checkpointer* ckpt_ = nullptr;
 
   int ep_ = -1, timer_ = -1, sig_ = -1;
   bool stop_ = false;
