@@ -235,7 +235,7 @@ TEST_CASE("the start-up decision: resume, or refuse with the reason", "[checkpoi
                        "0.005 configured") != std::string::npos);
 }
 
-TEST_CASE("the writer thread checkpoints once per period and at finish; a restart resumes", "[checkpoint][file]") {
+TEST_CASE("the writer thread checkpoints once per period and at finish, and a restart resumes", "[checkpoint][file]") {
   TempDir d;
   core::EngineConfig cfg;
   NullSink sink;
