@@ -112,6 +112,8 @@ cpu = 1
 mlockall = false
 [paths]
 state_dir = "/var/lib/qfusion"
+checkpoint_period_s = 2.5
+checkpoint_max_age_s = 600
 [recording]
 enabled = true
 dir = "/tmp/rec"
@@ -145,6 +147,8 @@ pacing = 0
   CHECK(c.realtime.cpu == 1);
   CHECK_FALSE(c.realtime.mlockall);
   CHECK(c.paths.state_dir == "/var/lib/qfusion");
+  CHECK(c.paths.checkpoint_period_s == 2.5);
+  CHECK(c.paths.checkpoint_max_age_s == 600.0);
   CHECK(c.recording.enabled);
   CHECK(c.recording.dir == "/tmp/rec");
   CHECK(c.sim.seed == 99);
@@ -242,6 +246,9 @@ TEST_CASE("every platform key is validated under its dotted name") {
   expect_error("[realtime]\nprefault_stack_kb = 1e6\n", "realtime.prefault_stack_kb");
   expect_error("[paths]\nstate_dir = 3\n", "paths.state_dir");
   expect_error("[paths]\nlog_dir = false\n", "paths.log_dir");
+  expect_error("[paths]\ncheckpoint_period_s = 0\n", "paths.checkpoint_period_s", "0.01 .. 86400 s");
+  expect_error("[paths]\ncheckpoint_period_s = \"10\"\n", "paths.checkpoint_period_s");
+  expect_error("[paths]\ncheckpoint_max_age_s = 0.5\n", "paths.checkpoint_max_age_s", "1 .. 1e9 s");
   expect_error("[recording]\nenabled = 1\n", "recording.enabled");
   expect_error("[recording]\ndir = \"\"\n", "recording.dir");
   expect_error("[recording]\noutputs = \"x\"\n", "recording.outputs");
