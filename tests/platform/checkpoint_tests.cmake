@@ -7,7 +7,9 @@ if(TARGET qfusion_linux)
     LABELS "platform;checkpoint")
 endif()
 
-if(TARGET qfusiond)
+# The kill test exercises the host kernel's process and file semantics: it
+# runs in the native presets (host, asan, clang), not under qemu-user.
+if(TARGET qfusiond AND NOT CMAKE_CROSSCOMPILING)
   add_test(NAME checkpoint_kill_test
            COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/checkpoint_kill_test.sh $<TARGET_FILE:qfusiond>
                    ${CMAKE_CURRENT_BINARY_DIR}/kill_test 100 20261212)

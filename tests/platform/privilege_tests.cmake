@@ -14,7 +14,9 @@ if(TARGET qfusion_linux)
   target_link_libraries(privilege_probe PRIVATE qfusion::linux qfusion::warnings)
 endif()
 
-if(TARGET qfusiond AND TARGET privilege_probe)
+# Real processes and /proc: native presets only (under qemu-user it would
+# test the emulator's capset / prctl, not the kernel's).
+if(TARGET qfusiond AND TARGET privilege_probe AND NOT CMAKE_CROSSCOMPILING)
   add_test(NAME privilege_drop_test
            COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/privilege_test.sh $<TARGET_FILE:qfusiond>
                    $<TARGET_FILE:privilege_probe> ${CMAKE_CURRENT_BINARY_DIR}/privilege_test)
