@@ -14,6 +14,13 @@ void BiasFilter::reset() {
   P_(2, 2) = cfg_.estimate_scale_factor ? cfg_.scale_factor_sigma0 * cfg_.scale_factor_sigma0 : 0.0;
 }
 
+void BiasFilter::reinflate(double shift) {
+  if (dm::is_finite(shift)) x_(0) += shift;
+  P_(0, 0) += cfg_.const_bias_sigma0 * cfg_.const_bias_sigma0;
+  if (cfg_.estimate_scale_factor) P_(2, 2) += cfg_.scale_factor_sigma0 * cfg_.scale_factor_sigma0;
+  condition();
+}
+
 void BiasFilter::predict(double dt_s) {
   if (!(dt_s > 0.0)) return;
   // Exact discretisation: Phi = diag(1, e^{-dt/tau}, 1), and the Gauss-Markov

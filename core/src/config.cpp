@@ -67,6 +67,9 @@ ConfigError validate(const EngineConfig& c) {
   k.require(cl.max_gap_s * cl.rate_hz > 1.0, cl.max_gap_s, "classical.max_gap_s",
             "longer than one sample period (1 / classical.rate_hz)");
   k.in_closed(cl.prediction_sigma, 0.0, 1.0, "classical.prediction_sigma", "0 .. 1 m/s^2");
+  k.in_closed(cl.max_jump, 0.0, 1e6, "classical.max_jump", "0 (off) .. 1e6 m/s^2");
+  k.require(cl.stuck_samples >= 0 && cl.stuck_samples <= 1000000, cl.stuck_samples, "classical.stuck_samples",
+            "0 (off) .. 1e6");
 
   const auto& f = c.filter;
   k.in_open_closed(f.const_bias_sigma0, 0.0, 100.0, "filter.const_bias_sigma0", "> 0 and <= 100 m/s^2");
@@ -82,6 +85,9 @@ ConfigError validate(const EngineConfig& c) {
   k.in_closed(r.min_slope, 0.0, 0.99, "resolver.min_slope", "0 .. 0.99");
   k.require(r.paper_search_halfwidth >= 1 && r.paper_search_halfwidth <= 4,
             r.paper_search_halfwidth, "resolver.paper_search_halfwidth", "1 .. 4");
+  k.require(r.reacquire_after == 0 || (r.reacquire_after >= 3 && r.reacquire_after <= 32), r.reacquire_after,
+            "resolver.reacquire_after", "0 (off) or 3 .. 32");
+  k.in_open_closed(r.reacquire_range, 0.0, 100.0, "resolver.reacquire_range", "> 0 and <= 100 m/s^2");
 
   const auto& t = c.timing;
   k.in_open_closed(t.readout_timeout_s, 0.0, 60.0, "timing.readout_timeout_s", "> 0 and <= 60 s");

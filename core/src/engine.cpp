@@ -40,6 +40,7 @@ Engine::Engine(const EngineConfig& cfg, hal::OutputSink& sink) : cfg_(cfg), sink
   max_latency_ns_ = to_ns(cfg_.timing.max_readout_latency_s);
   aiding_timeout_ns_ = to_ns(cfg_.timing.aiding_timeout_s);
   classical_var_ = cfg_.classical.white_sigma * cfg_.classical.white_sigma;
+  jump_span_ns_ = to_ns(static_cast<double>(kStepConfirm + 2) / cfg_.classical.rate_hz);
   refresh_output_sigma();
 }
 
@@ -78,6 +79,7 @@ void Engine::on_classical(const hal::ClassicalSample& s) {
 
   double accel = s.accel;
   bool valid = true;
+  bool spike_held = false;
   if (!dm::is_finite(accel)) {
     ++counters_.classical_held_nonfinite;
     accel = last_classical_accel_;
@@ -89,12 +91,47 @@ void Engine::on_classical(const hal::ClassicalSample& s) {
     valid = false;
     flags |= hal::fused_flags::kHeld;
   } else {
-    ++counters_.classical_accepted;
+    const Suspect suspect = classify_classical(s);
+    spike_held = suspect == Suspect::Spike;
+    switch (suspect) {
+      case Suspect::None: ++counters_.classical_accepted; break;
+      case Suspect::Step:
+        ++counters_.classical_accepted;
+        ++counters_.classical_steps;
+        flags |= hal::fused_flags::kClassicalSuspect;
+        // A level change faster than the platform can move is the sensor's:
+        // it moves the bias by the step, known to about the initial sigma.
+        if (cfg_.mode == Mode::QFusion) {
+          filter_.reinflate(accel - last_classical_accel_);
+          ++counters_.fringe_reacquisitions;
+          reacquiring_ = true;
+          refresh_output_sigma();
+        }
+        break;
+      case Suspect::Spike:
+        ++counters_.classical_held_spike;
+        accel = last_classical_accel_;
+        valid = false;
+        flags |= hal::fused_flags::kHeld | hal::fused_flags::kClassicalSuspect;
+        break;
+      case Suspect::Stuck:
+        ++counters_.classical_held_stuck;  // the value is the last one anyway
+        valid = false;                     // but it may not resolve a fringe
+        flags |= hal::fused_flags::kClassicalSuspect;
+        break;
+    }
   }
+  last_raw_accel_ = s.accel;
   if (s.status & hal::classical_status::kSaturated) {
     ++counters_.classical_saturated;
     valid = false;  // a clipped reading must not resolve a fringe
     flags |= hal::fused_flags::kClassicalSaturated;
+  }
+  // The jump test compares with the last clean reading (a held spike keeps it).
+  jump_ref_ok_ = valid || spike_held;
+  if (valid) {
+    jump_ref_t_ = s.t;
+    jump_ref_seq_ = s.seq;
   }
 
   have_classical_ = true;
@@ -129,8 +166,44 @@ void Engine::on_classical(const hal::ClassicalSample& s) {
     flags |= hal::fused_flags::kNoQuantumAiding;
   }
   if (cfg_.filter.estimate_scale_factor) flags |= hal::fused_flags::kScaleFactorEstimated;
+  if (reacquiring_) flags |= hal::fused_flags::kReacquiring;
   out.flags = flags;
   sink_.on_fused(out);
+}
+
+Engine::Suspect Engine::classify_classical(const hal::ClassicalSample& s) {
+  // A clipped reading is flagged as such (below); its level says nothing.
+  if (!have_classical_ || (s.status & hal::classical_status::kSaturated)) {
+    jump_run_ = 0;
+    same_run_ = 0;
+    return Suspect::None;
+  }
+  const int stuck_n = cfg_.classical.stuck_samples;
+  if (stuck_n > 0) {
+    same_run_ = s.accel == last_raw_accel_ ? same_run_ + 1 : 0;
+    if (same_run_ + 1 >= stuck_n) return Suspect::Stuck;
+  }
+  const double mj = cfg_.classical.max_jump;
+  // Long after the last clean reading, or after one that was not clean
+  // (saturated, stuck, held), the signal may have moved anywhere: no jump
+  // test. Within a few sample periods (by time stamp and by sample counter:
+  // either may lie) it cannot move by max_jump.
+  const std::uint32_t since = s.seq - jump_ref_seq_;
+  if (!(mj > 0.0) || !jump_ref_ok_ || s.t - jump_ref_t_ > jump_span_ns_ ||
+      since > static_cast<std::uint32_t>(kStepConfirm + 2)) {
+    jump_run_ = 0;
+    return Suspect::None;
+  }
+  if (!(abs_d(s.accel - last_classical_accel_) > mj)) {
+    jump_run_ = 0;
+    return Suspect::None;
+  }
+  // Away from the last good level: a spike, unless it holds (a step).
+  jump_run_ = jump_run_ > 0 && abs_d(s.accel - jump_level_) <= mj ? jump_run_ + 1 : 1;
+  jump_level_ = s.accel;
+  if (jump_run_ < kStepConfirm) return Suspect::Spike;
+  jump_run_ = 0;
+  return Suspect::Step;
 }
 
 // ------------------------------------------------------------------ shots
@@ -298,8 +371,15 @@ Resolution Engine::resolve_channel(const PendingShot& p, int ch, const Prior& pr
   // fractional atom number, or a signal far outside [-1, 1], is not a fringe
   // reading and may not reach the resolver.
   const bool atoms_ok = rd.atoms == 0.0 || rd.atoms >= 1.0;
-  if (!dm::is_finite(rd.signal) || !dm::is_finite(rd.atoms) || !atoms_ok ||
-      abs_d(rd.signal) > 1.5) {
+  // A signal beyond the fringe (|S - offset| > C by more than 5 sigma of the
+  // signal noise) cannot come from the model: a wrong offset or contrast.
+  const AtomModel& m = models_[ch];
+  const double n_atoms = rd.atoms > 0.0 ? rd.atoms : cfg_.atom.atoms_nominal;
+  const double sig_noise = cfg_.quantum.model == QuantumNoise::Detection ? cfg_.quantum.detection_sigma
+                                                                           : 1.0 / dm::sqrt(n_atoms);
+  const double beyond = abs_d(rd.signal - m.offset()) - m.contrast();
+  if (!dm::is_finite(rd.signal) || !dm::is_finite(rd.atoms) || !atoms_ok || abs_d(rd.signal) > 1.5 ||
+      beyond > 5.0 * sig_noise) {
     Resolution bad;
     bad.decision = ShotDecision::RejectedBadReadout;
     return bad;
@@ -385,6 +465,20 @@ void Engine::process_shot(PendingShot& p) {
   } else {
     res = resolve_channels(p, prior, used_mask);
   }
+  // Two or more refusals in a row: the prior is suspect, so a shot that
+  // happens to fit it is not trusted either, until the search re-acquires or
+  // kVindicate shots in a row fit it (the refusals were noise after all).
+  bool suspect = res.decision == ShotDecision::Accepted && cfg_.mode == Mode::QFusion &&
+                 cfg_.resolver.reacquire_after > 0 && refusal_streak_ >= 2 && !reacquiring_;
+  if (suspect && ++suspect_fits_ >= kVindicate) {
+    suspect = false;
+    refusal_streak_ = 0;
+  }
+  if (suspect) {
+    res.decision = ShotDecision::RejectedResidual;
+    used_mask = 0;
+    ++counters_.shots_suspect_prior;
+  }
 
   double innovation = 0.0;
   if (res.decision == ShotDecision::Accepted) {
@@ -404,11 +498,107 @@ void Engine::process_shot(PendingShot& p) {
     }
   }
   ++counters_.shots[static_cast<int>(res.decision)];
+  if (!suspect) track_refusals(p, prior, res);
   refresh_output_sigma();
   publish_shot(p, prior, res, used_mask, innovation);
   remember_closed(p.trigger.seq, false);
   p.used = false;
   --pending_count_;
+}
+
+void Engine::track_refusals(const PendingShot& p, const Prior& prior, const Resolution& res) {
+  if (res.decision == ShotDecision::Accepted) {
+    refusal_streak_ = 0;
+    suspect_fits_ = 0;
+    reacquiring_ = false;
+    return;
+  }
+  const int k = cfg_.resolver.reacquire_after;
+  if (k <= 0 || cfg_.mode != Mode::QFusion || !prior.ok) return;
+  if (res.decision != ShotDecision::RejectedResidual && res.decision != ShotDecision::RejectedInnovation) return;
+  suspect_fits_ = 0;
+  // The channel on the steepest part of its fringe stands for the shot.
+  int ch = -1;
+  double best_x = 2.0;
+  for (int c = 0; c < cfg_.atom.channels; ++c) {
+    if (!(p.readout_mask & (1u << c))) continue;
+    const double x = abs_d(models_[c].normalised(p.readouts[c].signal));
+    if (ch < 0 || x < best_x) {
+      ch = c;
+      best_x = x;
+    }
+  }
+  if (ch < 0) return;
+  RefusedShot& r = streak_[static_cast<std::size_t>(refusal_streak_)];
+  r.a_c_raw = prior.a_c_raw;
+  r.var_c = prior.var_c;
+  r.signal = p.readouts[ch].signal;
+  r.atoms = p.readouts[ch].atoms;
+  r.channel = ch;
+  if (++refusal_streak_ < k) return;
+  double bias = 0.0;
+  if (!search_bias(bias)) {
+    // No unique fit yet: slide the window (drop the oldest) and keep looking.
+    for (int i = 1; i < k; ++i) streak_[static_cast<std::size_t>(i - 1)] = streak_[static_cast<std::size_t>(i)];
+    refusal_streak_ = k - 1;
+    return;
+  }
+  refusal_streak_ = 0;
+  filter_.reinflate(bias - filter_.bias());
+  ++counters_.fringe_reacquisitions;
+  reacquiring_ = true;
+}
+
+bool Engine::search_bias(double& bias_out) const {
+  // Hypotheses: the bias under which the first refused shot sits exactly on
+  // one of its candidates; each is scored by how well the others fit any of
+  // theirs (chi^2 of the nearest-candidate distances).
+  const double g = 1.0 + filter_.scale_factor();
+  const double b0 = filter_.bias();
+  const double range = cfg_.resolver.reacquire_range;
+  const RefusedShot& s0 = streak_[0];
+  const AtomModel& m0 = models_[s0.channel];
+  const double th0 = m0.theta(s0.signal);
+  const auto width = static_cast<std::int32_t>(range / m0.fringe_period()) + 2;
+  double best = 1e300, second = 1e300, best_b = b0;
+  for (int br = 1; br >= -1; br -= 2) {
+    const auto nc = static_cast<std::int32_t>(dm::round_half_away(m0.fringe_float((s0.a_c_raw - b0) / g, th0, br)));
+    for (std::int32_t n = nc - width; n <= nc + width; ++n) {
+      const double b = s0.a_c_raw - g * m0.accel(th0, br, n);
+      if (!(abs_d(b - b0) <= range)) continue;
+      double chi2 = 0.0;
+      for (int k = 1; k < refusal_streak_; ++k) {
+        const RefusedShot& s = streak_[static_cast<std::size_t>(k)];
+        const AtomModel& m = models_[s.channel];
+        const double a = (s.a_c_raw - b) / g;
+        const double th = m.theta(s.signal);
+        double d_min = 1e300;
+        for (int bk = 1; bk >= -1; bk -= 2) {
+          const auto nk = static_cast<std::int32_t>(dm::round_half_away(m.fringe_float(a, th, bk)));
+          for (std::int32_t dn = -1; dn <= 1; ++dn) {
+            const double d = abs_d(m.accel(th, bk, nk + dn) - a);
+            if (d < d_min) d_min = d;
+          }
+        }
+        const double var = s.var_c / (g * g) + resolvers_[s.channel].measurement_variance(s.signal, s.atoms);
+        chi2 += d_min * d_min / var;
+      }
+      if (chi2 < best) {
+        second = best;
+        best = chi2;
+        best_b = b;
+      } else if (chi2 < second) {
+        second = chi2;
+      }
+    }
+  }
+  // A fit within ~2 sigma per shot, and the runner-up less likely by the
+  // resolver's own bound: exp(-(second - best) / 2) <= max_p_wrong.
+  const double shots = static_cast<double>(refusal_streak_ - 1);
+  const double margin = -2.0 * dm::log(cfg_.resolver.max_p_wrong);
+  if (!(best <= 4.0 * shots) || !(second - best >= margin)) return false;
+  bias_out = best_b;
+  return true;
 }
 
 void Engine::close_missing(PendingShot& p) {

@@ -32,6 +32,10 @@ class BiasFilter {
 
   void reset();
   void predict(double dt_s);
+  // Fringe re-acquisition: adds the initial constant-bias variance (and the
+  // initial scale-factor variance when it is estimated) to P; P stays PSD.
+  // shift: added to the constant bias first (a detected offset).
+  void reinflate(double shift = 0.0);
   // gate_sigma <= 0 disables the innovation gate.
   Update update(double z, double a_ref, double r, double gate_sigma);
 

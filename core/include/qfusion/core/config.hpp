@@ -57,6 +57,15 @@ struct ClassicalConfig {
   double range = 2000.0;            // |a_c| above this is rejected [m/s^2]
   double max_gap_s = 0.1;           // larger gaps are counted and flagged; shots across them are rejected
   double prediction_sigma = 2e-5;   // m/s^2, interpolation error of the window prediction
+  // Spike test: a reading more than this from the previous good one is held
+  // (a spike) unless the new level persists for 5 samples (a step: the
+  // bias moves by it). 0 = off; set it above the platform's largest
+  // sample-to-sample change.
+  double max_jump = 0.0;            // m/s^2
+  // Stuck test: this many bit-identical readings in a row mark the sensor
+  // stuck (not used for shots) until the reading changes. 0 = off; needs
+  // white noise above the quantisation step.
+  int stuck_samples = 0;
 };
 
 struct FilterConfig {
@@ -74,6 +83,17 @@ struct ResolverConfig {
   double residual_sigma = 5.0;      // post-fit residual check, in sigma of the prior
   double min_slope = 0.05;          // |cos(phi)| below this: shot near a fringe peak
   int paper_search_halfwidth = 1;   // paper mode: n_hat-1 .. n_hat+1 for each branch
+  // Fringe re-acquisition (qfusion mode): after this many consecutive
+  // residual / innovation-gate refusals the engine searches the bias
+  // offsets within reacquire_range of its estimate for the one under which
+  // all of those shots fit a fringe; a unique fit (chi^2 margin over the
+  // runner-up >= 2 ln(1 / max_p_wrong)) moves the bias there and re-inflates
+  // the covariance. While two or more refusals are pending, shots that fit
+  // the (suspect) prior are refused too. 0 = off, else 3 .. 32.
+  int reacquire_after = 8;
+  // Half-width of the bias search [m/s^2]; below half a fringe period
+  // (0.195 m/s^2 for the paper's sensor) no whole-fringe alias is in range.
+  double reacquire_range = 0.15;
 };
 
 struct TimingConfig {

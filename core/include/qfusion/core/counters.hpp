@@ -8,15 +8,18 @@
 namespace qfusion::core {
 
 struct EngineCounters {
-  // Classical samples. received = accepted + held + dropped_*.
+  // Classical samples. received = accepted + held_* + dropped_time.
   std::uint64_t classical_received = 0;
   std::uint64_t classical_accepted = 0;
   std::uint64_t classical_held_nonfinite = 0;   // NaN/inf: previous value held
   std::uint64_t classical_held_range = 0;       // |a| > range: previous value held
+  std::uint64_t classical_held_spike = 0;       // jump above classical.max_jump: previous value held
+  std::uint64_t classical_held_stuck = 0;       // classical.stuck_samples identical readings: not used for shots
   std::uint64_t classical_dropped_time = 0;     // time not after the previous sample
   std::uint64_t classical_saturated = 0;        // sensor flag (also counted as accepted)
   std::uint64_t classical_seq_gaps = 0;         // missing sample counters
   std::uint64_t classical_time_gaps = 0;        // gap above classical.max_gap_s
+  std::uint64_t classical_steps = 0;            // a jump that persisted: accepted as a new level
 
   // Triggers. received = accepted + glitches + dropped_time + overflow.
   std::uint64_t triggers_received = 0;
@@ -37,6 +40,12 @@ struct EngineCounters {
   std::uint64_t shots[static_cast<int>(hal::ShotDecision::kCount)] = {};
 
   std::uint64_t events_unconfigured = 0;        // inputs ignored: invalid config
+
+  // Fringe tracking re-initialised (resolver.reacquire_after).
+  std::uint64_t fringe_reacquisitions = 0;
+  // Shots that fitted a suspect prior (during a refusal streak): counted as
+  // RejectedResidual too.
+  std::uint64_t shots_suspect_prior = 0;
 
   std::uint64_t shots_total() const {
     std::uint64_t s = 0;

@@ -105,6 +105,11 @@ class Engine {
                     std::uint8_t used_mask, double innovation);
   PendingShot* oldest_pending();
   void refresh_output_sigma();
+  // Fault tests on a finite, in-range classical reading (docs/faults.md).
+  enum class Suspect : std::uint8_t { None, Spike, Step, Stuck };
+  Suspect classify_classical(const hal::ClassicalSample& s);
+  void track_refusals(const PendingShot& p, const Prior& prior, const Resolution& res);
+  bool search_bias(double& bias_out) const;
 
   EngineConfig cfg_;
   hal::OutputSink& sink_;
@@ -151,6 +156,32 @@ class Engine {
   double out_bias_var_rate_ = 0.0;
   double out_inv_gain_ = 1.0;  // 1 / (1 + s)
   double classical_var_ = 0.0;
+
+  // Classical fault tests: the pending jump (spike or step) and the run of
+  // identical readings.
+  static constexpr int kStepConfirm = 5;  // samples a new level must persist (spikes are shorter)
+  int jump_run_ = 0;
+  double jump_level_ = 0.0;
+  double last_raw_accel_ = 0.0;
+  bool jump_ref_ok_ = false;   // the previous reading is a clean reference
+  hal::TimeNs jump_ref_t_ = 0;  // time and counter of the last clean reading
+  std::uint32_t jump_ref_seq_ = 0;
+  hal::TimeNs jump_span_ns_ = 0;  // kStepConfirm + 2 sample periods: longest gap the jump test spans
+  int same_run_ = 0;
+  // Fringe re-acquisition: the current run of refused shots.
+  struct RefusedShot {
+    double a_c_raw = 0.0;  // classical window prediction (uncorrected)
+    double var_c = 0.0;
+    double signal = 0.0;
+    double atoms = 0.0;
+    int channel = 0;
+  };
+  static constexpr int kMaxStreak = 32;
+  std::array<RefusedShot, kMaxStreak> streak_{};
+  int refusal_streak_ = 0;
+  static constexpr int kVindicate = 3;  // fits in a row that clear a suspect prior
+  int suspect_fits_ = 0;
+  bool reacquiring_ = false;
 };
 
 }  // namespace qfusion::core
