@@ -14,6 +14,9 @@ add_library(qfusion_sim STATIC
   src/profiles.cpp
   src/montecarlo.cpp
   src/montecarlo_io.cpp
+  src/faults.cpp
+  src/faults_spec.cpp
+  src/faults_campaign.cpp
 )
 add_library(qfusion::sim ALIAS qfusion_sim)
 target_include_directories(qfusion_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -22,5 +25,5 @@ target_link_libraries(qfusion_sim PUBLIC qfusion::core PRIVATE qfusion::warnings
 
 find_package(CLI11 CONFIG REQUIRED)
 add_executable(qfusion-sim app/main.cpp app/report.cpp app/csv_writer.cpp
-  app/cmd_draws.cpp app/cmd_allan.cpp app/cmd_montecarlo.cpp)
+  app/cmd_draws.cpp app/cmd_allan.cpp app/cmd_montecarlo.cpp app/cmd_faults.cpp)
 target_link_libraries(qfusion-sim PRIVATE qfusion::sim CLI11::CLI11 qfusion::warnings)

@@ -5,6 +5,7 @@
 //                               against the truth (docs/simulation.md).
 //   qfusion-sim draws [options] the Figs 3/4 single-shot draw study (cmd_draws.cpp).
 //   qfusion-sim allan [options] the static Allan deviation study (cmd_allan.cpp).
+//   qfusion-sim faults [options] the fault campaign (cmd_faults.cpp, docs/faults.md).
 //
 // Exit codes: 0 ok, 1 run-time failure (e.g. a write error), 2 bad arguments
 // or configuration.
@@ -19,6 +20,7 @@
 #include <optional>
 #include <string>
 
+#include "cmd_faults.hpp"
 #include "cmd_montecarlo.hpp"
 #include "cmd_results.hpp"
 #include "csv_writer.hpp"
@@ -227,6 +229,7 @@ int main(int argc, char** argv) {
   const sim::app::Subcommand draws = sim::app::add_draws_command(app);
   const sim::app::Subcommand allan = sim::app::add_allan_command(app);
   const sim::app::MontecarloCommand montecarlo = sim::app::add_montecarlo_command(app);
+  const sim::app::Subcommand faults = sim::app::add_faults_command(app);
 
   try {
     app.parse(argc, argv);
@@ -239,6 +242,7 @@ int main(int argc, char** argv) {
     if (draws.cmd->parsed()) return draws.run();
     if (allan.cmd->parsed()) return allan.run();
     if (montecarlo.cmd->parsed()) return montecarlo.run();
+    if (faults.cmd->parsed()) return faults.run();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "qfusion-sim: %s\n", e.what());
     return kExitRuntime;

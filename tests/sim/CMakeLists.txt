@@ -17,3 +17,8 @@ qfusion_add_test(sim_montecarlo_tests
   SOURCES test_montecarlo.cpp test_profiles.cpp
   LIBS qfusion::sim
   LABELS sim integration)
+
+qfusion_add_test(sim_fault_tests
+  SOURCES test_faults.cpp
+  LIBS qfusion::sim
+  LABELS sim integration)
