@@ -115,6 +115,35 @@ struct Reader {
 
 bool flag_ok(std::uint8_t f) { return f <= 1u; }
 
+// Bounds no engine state reaches (docs/fuzzing.md, finding 3): a finite but
+// huge bias overflowed the resolver's fringe number, a scale factor near -1
+// divides by 1 + s, times beyond the engine's input range (+-2^62 ns)
+// overflow its differences, a non-PSD covariance gives NaN sigmas.
+constexpr double kMaxBias = 2000.0;     // the classical frame's range [m/s^2]
+constexpr double kMaxScale = 0.5;
+constexpr double kMaxNavA = 1e4;        // |a_c - b| / (1 + s) <= 4000 / 0.5 [m/s^2]
+constexpr double kMaxNavV = 1e15;       // kMaxNavA over 2^63 ns is 9.2e13 m/s
+constexpr double kMaxNavP = 1e30;       // and 4.3e23 m
+constexpr std::int64_t kMaxAbsTime = (std::int64_t{1} << 62) - 1;
+
+bool within(double v, double bound) { return v >= -bound && v <= bound; }
+bool time_ok(std::int64_t t) { return t >= -kMaxAbsTime && t <= kMaxAbsTime; }
+
+// Positive semi-definite up to 1e-9 of the largest variance: P + eps I has
+// an LDL^T factorisation with positive pivots (P symmetric, diagonal >= 0).
+bool psd(const double* P) {
+  const double m = P[0] > P[4] ? (P[0] > P[8] ? P[0] : P[8]) : (P[4] > P[8] ? P[4] : P[8]);
+  if (m == 0.0) return P[1] == 0.0 && P[2] == 0.0 && P[5] == 0.0;
+  const double eps = 1e-9 * m;
+  const double d0 = P[0] + eps;
+  const double l10 = P[3] / d0, l20 = P[6] / d0;
+  const double d1 = P[4] + eps - l10 * l10 * d0;
+  if (!(d1 > 0.0)) return false;
+  const double l21 = (P[7] - l20 * l10 * d0) / d1;
+  const double d2 = P[8] + eps - l20 * l20 * d0 - l21 * l21 * d1;
+  return d2 > 0.0;
+}
+
 // A checkpoint whose CRC matches can still hold values no engine produces
 // (a bug, or a crafted file): those are refused, never restored.
 bool values_ok(const EngineSnapshot& s) {
@@ -134,6 +163,20 @@ bool values_ok(const EngineSnapshot& s) {
                          s.nav_a, s.nav_v, s.nav_p};
   for (double v : nums) {
     if (!dm::is_finite(v)) return false;
+  }
+  if (!within(s.x[0], kMaxBias) || !within(s.x[1], kMaxBias) || !within(s.x[2], kMaxScale)) return false;
+  if (!(s.P[0] <= kMaxBias * kMaxBias && s.P[4] <= kMaxBias * kMaxBias && s.P[8] <= kMaxScale * kMaxScale)) {
+    return false;
+  }
+  if (!psd(s.P)) return false;
+  if (!within(s.last_classical_accel, kMaxBias) || !within(s.nav_a, kMaxNavA) || !within(s.nav_v, kMaxNavV) ||
+      !within(s.nav_p, kMaxNavP)) {
+    return false;
+  }
+  const std::int64_t times[] = {s.engine_t_ns, s.filter_t_ns, s.last_accepted_t_ns, s.last_classical_t_ns,
+                                s.last_trigger_t_ns, s.nav_t_ns};
+  for (std::int64_t t : times) {
+    if (!time_ok(t)) return false;
   }
   const std::uint8_t flags[] = {s.identity.estimate_scale_factor, s.filter_started, s.have_accepted_shot,
                                 s.have_classical, s.have_trigger, s.nav_started};

@@ -1,12 +1,13 @@
-// Regression tests for what the fuzz_engine target found (docs/fuzzing.md).
-// The inputs are also replayed by the fuzz preset from
-// tests/fuzz/regressions/fuzz_engine/.
+// Regression tests for what the fuzz_engine and fuzz_checkpoint targets found
+// (docs/fuzzing.md). The inputs are also replayed by the fuzz preset from
+// tests/fuzz/regressions/<target>/.
 #include <catch2/catch.hpp>
 
 #include <cstdint>
 #include <limits>
 
 #include "engine_helpers.hpp"
+#include "qfusion/core/checkpoint.hpp"
 #include "qfusion/core/engine.hpp"
 #include "recording_sink.hpp"
 
@@ -81,4 +82,72 @@ TEST_CASE("fuzz regression: classical samples and readouts beyond +-2^62 ns are 
   e.on_readout(r);
   CHECK(e.counters().readouts_received == 2);
   CHECK(e.counters().readouts_no_trigger == 2);
+}
+
+// Finding 3 (fuzz_checkpoint): a checkpoint with a valid CRC but values no
+// engine produces was restored: a finite but huge bias (3.2e178) overflowed
+// the resolver's int fringe number, a trigger time of -2^63 + 1 overflowed
+// on_trigger's difference, a non-PSD covariance broke the filter invariant.
+namespace {
+
+core::EngineSnapshot plausible_snapshot() {
+  core::EngineSnapshot s;
+  s.identity = core::identity_of(core::EngineConfig{});
+  s.config_hash = core::identity_hash(s.identity);
+  s.engine_t_ns = 5'000'000'000;
+  s.x[0] = 2e-3;
+  s.x[1] = 1e-3;
+  // A converged filter: b_c and b_gm almost perfectly anti-correlated (only
+  // their sum is observed), so P is PSD and nearly singular.
+  const double v = 1e-6, c = -0.999999 * 1e-6;
+  const double P[9] = {v, c, 0.0, c, v, 0.0, 0.0, 0.0, 1e-8};
+  for (int i = 0; i < 9; ++i) s.P[i] = P[i];
+  return s;
+}
+
+core::CheckpointStatus round_trip(const core::EngineSnapshot& s) {
+  std::uint8_t buf[core::kCheckpointSize];
+  REQUIRE(core::encode_checkpoint(s, buf, sizeof buf));
+  core::EngineSnapshot out;
+  return core::decode_checkpoint(buf, sizeof buf, out);
+}
+
+}  // namespace
+
+TEST_CASE("fuzz regression: checkpoints with impossible magnitudes, times or covariance are refused",
+          "[checkpoint][fuzz]") {
+  const core::EngineSnapshot good = plausible_snapshot();
+  REQUIRE(round_trip(good) == core::CheckpointStatus::Ok);
+
+  core::EngineSnapshot s = good;
+  s.x[0] = 3.241809038188276e+178;
+  CHECK(round_trip(s) == core::CheckpointStatus::BadValue);
+  s = good;
+  s.x[2] = -1.0;  // 1 + s = 0
+  CHECK(round_trip(s) == core::CheckpointStatus::BadValue);
+  s = good;
+  s.P[0] = 1e7;  // a bias sigma above the classical range
+  CHECK(round_trip(s) == core::CheckpointStatus::BadValue);
+  s = good;
+  s.have_trigger = 1;
+  s.last_trigger_t_ns = kMin + 1;
+  CHECK(round_trip(s) == core::CheckpointStatus::BadValue);
+  s = good;
+  s.nav_v = 1e300;
+  CHECK(round_trip(s) == core::CheckpointStatus::BadValue);
+  s = good;
+  const double not_psd[9] = {1e-4, 2e-4, 0.0, 2e-4, 1e-4, 0.0, 0.0, 0.0, 1e-6};  // eigenvalue -1e-4
+  for (int i = 0; i < 9; ++i) s.P[i] = not_psd[i];
+  CHECK(round_trip(s) == core::CheckpointStatus::BadValue);
+  s = good;
+  s.P[1] = s.P[3] = 1e-6;  // a zero diagonal with a non-zero correlation
+  s.P[0] = 0.0;
+  CHECK(round_trip(s) == core::CheckpointStatus::BadValue);
+
+  // The all-zero covariance (a fresh snapshot type) and the edges stay valid.
+  s = good;
+  for (double& p : s.P) p = 0.0;
+  s.last_classical_t_ns = kEdge;
+  s.nav_t_ns = -kEdge;
+  CHECK(round_trip(s) == core::CheckpointStatus::Ok);
 }
