@@ -33,10 +33,10 @@ SIM="$BUILD/sim/qfusion-sim"
 OUT=build/faults
 mkdir -p "$OUT"
 
-COMMON=(--seeds "$SEEDS" --duration "$DURATION" --threads "$THREADS" --markdown --progress)
+COMMON=(--threads "$THREADS" --markdown --progress)
 
 set +e
-"$SIM" faults "${COMMON[@]}" --csv "$OUT/campaign.csv" >"$OUT/campaign.md"
+"$SIM" faults "${COMMON[@]}" --seeds "$SEEDS" --duration "$DURATION" --csv "$OUT/campaign.csv" >"$OUT/campaign.md"
 RC=$?
 set -e
 

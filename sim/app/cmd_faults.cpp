@@ -58,8 +58,13 @@ double process_cpu_s() {
          1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
 }
 
-void print_table(std::FILE* f, const CampaignResult& r, bool md) {
-  const char* hdr[] = {"fault", "detections", "rejected", "wrong", "slips", "nan", "peak |dv| m/s", "peak ratio",
+// A row's label: the spec as given on the command line, else the fault names.
+std::string label(const CampaignRow& row, const std::vector<std::string>& given, std::size_t i) {
+  return i < given.size() && !given[i].empty() ? given[i] : row.name;
+}
+
+void print_table(std::FILE* f, const CampaignResult& r, bool md, const std::vector<std::string>& given) {
+  const char* hdr[] = {"fault", "detections", "rejected", "wrong", "slips", "nan", "peak dv m/s", "peak ratio",
                        "final ratio", "recovery s"};
   if (md) {
     std::fprintf(f, "|");
@@ -69,16 +74,18 @@ void print_table(std::FILE* f, const CampaignResult& r, bool md) {
     std::fprintf(f, "%-24s %10s %9s %6s %6s %4s %13s %10s %11s %10s\n", hdr[0], hdr[1], hdr[2], hdr[3], hdr[4],
                  hdr[5], hdr[6], hdr[7], hdr[8], hdr[9]);
   }
-  for (const CampaignRow& row : r.rows) {
+  for (std::size_t i = 0; i < r.rows.size(); ++i) {
+    const CampaignRow& row = r.rows[i];
+    const std::string name = label(row, given, i);
     const std::string rec = fmt_rec(row.recovery_s) + (row.transient ? "" : " (step)");
     if (md) {
-      std::fprintf(f, "| %s | %llu | %llu | %llu | %llu | %llu | %.4g | %.3g | %.3g | %s |\n", row.name.c_str(),
+      std::fprintf(f, "| `%s` | %llu | %llu | %llu | %llu | %llu | %.4g | %.3g | %.3g | %s |\n", name.c_str(),
                    static_cast<unsigned long long>(row.detections), static_cast<unsigned long long>(row.rejected),
                    static_cast<unsigned long long>(row.wrong), static_cast<unsigned long long>(row.slips),
                    static_cast<unsigned long long>(row.nonfinite), row.peak_dv, row.peak_ratio, row.final_ratio,
                    rec.c_str());
     } else {
-      std::fprintf(f, "%-24s %10llu %9llu %6llu %6llu %4llu %13.4g %10.3g %11.3g %10s\n", row.name.c_str(),
+      std::fprintf(f, "%-24s %10llu %9llu %6llu %6llu %4llu %13.4g %10.3g %11.3g %10s\n", name.c_str(),
                    static_cast<unsigned long long>(row.detections), static_cast<unsigned long long>(row.rejected),
                    static_cast<unsigned long long>(row.wrong), static_cast<unsigned long long>(row.slips),
                    static_cast<unsigned long long>(row.nonfinite), row.peak_dv, row.peak_ratio, row.final_ratio,
@@ -119,6 +126,7 @@ int run_faults(const FaultArgs& a) {
   cfg.engine.filter.estimate_scale_factor = a.estimate_scale_factor;
   cfg.threads = a.threads;
   for (std::uint64_t s = 0; s < a.seeds; ++s) cfg.seeds.push_back(a.seed_base + s);
+  std::vector<std::string> given;  // row labels for explicit specs
   if (a.faults.empty()) {
     cfg.rows = default_campaign_rows(a.t0);
   } else {
@@ -134,6 +142,7 @@ int run_faults(const FaultArgs& a) {
           all.push_back(f);
         } else {
           cfg.rows.push_back({f});
+          given.push_back(p.faults.size() == 1 ? spec : std::string());
         }
       }
     }
@@ -161,15 +170,15 @@ int run_faults(const FaultArgs& a) {
   const double cpu0 = process_cpu_s();
   const bool show = a.progress;
   const CampaignResult r = run_campaign(cfg, [show](std::size_t done, std::size_t total) {
-    if (!show) return;
-    std::fprintf(stderr, "\rqfusion-sim faults: %zu / %zu runs", done, total);
-    if (done == total) std::fprintf(stderr, "\n");
+    // One line per 5 % (the runs finish out of order; done only grows).
+    if (!show || (done * 20 / total == (done - 1) * 20 / total && done != total)) return;
+    std::fprintf(stderr, "qfusion-sim faults: %zu / %zu runs\n", done, total);
     std::fflush(stderr);
   });
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double cpu = process_cpu_s() - cpu0;
 
-  print_table(stdout, r, a.markdown);
+  print_table(stdout, r, a.markdown, given);
   bool recovered = true;
   for (const CampaignRow& row : r.rows) {
     if (row.transient && !(row.recovery_s <= kRecoveryGoalS)) recovered = false;

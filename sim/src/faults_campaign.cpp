@@ -57,11 +57,13 @@ class FaultScorer final : public hal::OutputSink {
     }
     const ClassicalTruth* tr = inj_.truth_of(out.seq);
     if (tr == nullptr) return;
-    last_e_ = out.velocity - tr->v;
+    // e(k s) is the error of the last output at or before k s: grid times
+    // in an outage keep the value from before it.
     const hal::TimeNs r = tr->t - sc_.t_start();
-    while (next_grid_ < res_.v_error.size() && r >= static_cast<hal::TimeNs>(next_grid_) * 1'000'000'000) {
-      res_.v_error[next_grid_++] = last_e_;
-    }
+    auto grid_ns = [this]() { return static_cast<hal::TimeNs>(next_grid_) * 1'000'000'000; };
+    while (next_grid_ < res_.v_error.size() && grid_ns() < r) res_.v_error[next_grid_++] = last_e_;
+    last_e_ = out.velocity - tr->v;
+    if (next_grid_ < res_.v_error.size() && grid_ns() == r) res_.v_error[next_grid_++] = last_e_;
   }
 
   void on_shot(const hal::ShotStatus& st) override {

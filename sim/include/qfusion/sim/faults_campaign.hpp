@@ -45,7 +45,7 @@ struct FaultRunResult {
   std::uint64_t fused_outputs = 0;
   std::uint64_t injected = 0;     // events the faults touched
   core::EngineCounters counters{};
-  std::vector<double> v_error;    // e(k s), k = 0 .. floor(D)
+  std::vector<double> v_error;    // e(k s), k = 0 .. floor(D): the last output at or before k s
 };
 
 FaultRunResult run_faulted(const ScenarioConfig& scenario, const core::EngineConfig& engine,
