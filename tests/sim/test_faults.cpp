@@ -21,7 +21,6 @@ using sim::FaultKind;
 namespace {
 
 constexpr double kDuration = 600.0;
-constexpr double kT0 = 200.0;
 
 sim::ScenarioConfig scenario(std::uint64_t seed, double duration = kDuration) {
   sim::ScenarioConfig sc{};
@@ -153,7 +152,6 @@ TEST_CASE("each fault has its defined reaction and recovers", "[faults][reaction
   REQUIRE(free.wrong == 0);
   REQUIRE(free.nonfinite == 0);
   const core::EngineCounters& f0 = free.counters;
-  auto shots = [](const core::EngineCounters& c, ShotDecision d) { return c.shot_count(d); };
 
   struct Case {
     const char* spec;
@@ -223,7 +221,6 @@ TEST_CASE("each fault has its defined reaction and recovers", "[faults][reaction
     // Goal: back within 2x of the fault-free growth envelope within 60 s.
     if (p.faults[0].kind != FaultKind::ClassicalScaleStep) CHECK(recovery(r, free, t_end) <= 60.0);
   }
-  (void)shots;
 }
 
 TEST_CASE("faults combine: all at once stay sane and each one acts", "[faults][combine]") {
