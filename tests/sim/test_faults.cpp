@@ -51,6 +51,9 @@ void check_sane(const sim::FaultRunResult& r) {
   CHECK(r.wrong == 0);
   CHECK(r.counters.shots_total() == r.shots);
   CHECK(r.injected > 0);
+  const core::EngineCounters& c = r.counters;
+  CHECK(c.classical_received == c.classical_accepted + c.classical_held_nonfinite + c.classical_held_range +
+                                    c.classical_held_spike + c.classical_held_stuck + c.classical_dropped_time);
 }
 
 }  // namespace
