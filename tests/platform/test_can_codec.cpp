@@ -379,7 +379,7 @@ TEST_CASE("fused frame round trip") {
     hal::FusedOutput o;
     o.accel = u(rng);
     o.accel_sigma = us(rng);
-    o.flags = static_cast<std::uint16_t>(i & 0x3F);
+    o.flags = static_cast<std::uint16_t>(i & 0xFF);
     o.seq = static_cast<std::uint32_t>(i);
     o.bias = 1.0;  // not on the wire
     const CanFrame f = enc.fused(o);
@@ -405,9 +405,9 @@ TEST_CASE("fused frame round trip") {
   CHECK(std::isnan(back.accel));
   CHECK(back.accel_sigma == 4095e-6);
   o.accel = 1.0;
-  o.flags = 0xFFFF;  // only the defined bits 0-5 go out
+  o.flags = 0xFFFF;  // only the defined bits 0-7 go out
   REQUIRE(decode_fused(enc.fused(o), kIds, back));
-  CHECK(back.flags == 0x3F);
+  CHECK(back.flags == 0xFF);
   CanFrame bad = enc.fused(o);
   bad.data[2] ^= 1;
   CHECK_FALSE(decode_fused(bad, kIds, back));

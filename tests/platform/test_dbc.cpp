@@ -304,15 +304,17 @@ TEST_CASE("DBC decodes the encoder's output frames") {
   std::uniform_real_distribution<double> ua(-2100.0, 2100.0), usig(0.0, 5e-3);
   const Message& mf = d.messages.at(ids.fused);
   const char* flag_names[] = {"FlagBiasConverged", "FlagNoQuantumAiding", "FlagClassicalSaturated",
-                              "FlagClassicalGap",  "FlagHeld",            "FlagScaleFactorEstimated"};
+                              "FlagClassicalGap",  "FlagHeld",            "FlagScaleFactorEstimated",
+                              "FlagReacquiring",   "FlagClassicalSuspect"};
   const std::uint16_t flag_bits[] = {hal::fused_flags::kBiasConverged,   hal::fused_flags::kNoQuantumAiding,
                                      hal::fused_flags::kClassicalSaturated, hal::fused_flags::kClassicalGap,
-                                     hal::fused_flags::kHeld,             hal::fused_flags::kScaleFactorEstimated};
+                                     hal::fused_flags::kHeld,             hal::fused_flags::kScaleFactorEstimated,
+                                     hal::fused_flags::kReacquiring,      hal::fused_flags::kClassicalSuspect};
   for (int i = 0; i < 2000; ++i) {
     hal::FusedOutput o;
     o.accel = ua(rng);
     o.accel_sigma = usig(rng);
-    o.flags = static_cast<std::uint16_t>(rng() & 0x3F);
+    o.flags = static_cast<std::uint16_t>(rng() & 0xFF);
     const CanFrame f = enc.fused(o);
     hal::FusedOutput back;
     REQUIRE(decode_fused(f, ids, back));
@@ -320,7 +322,7 @@ TEST_CASE("DBC decodes the encoder's output frames") {
     CHECK(close(v.at("FusedAccel"), back.accel, 1e-9));
     CHECK(close(v.at("FusedAccelSigma"), back.accel_sigma, 1e-12));
     CHECK(v.at("FusedCounter") == static_cast<double>(back.seq));
-    for (int k = 0; k < 6; ++k) CHECK(v.at(flag_names[k]) == ((o.flags & flag_bits[k]) ? 1.0 : 0.0));
+    for (int k = 0; k < 8; ++k) CHECK(v.at(flag_names[k]) == ((o.flags & flag_bits[k]) ? 1.0 : 0.0));
   }
 
   const Message& ms = d.messages.at(ids.status);

@@ -60,7 +60,7 @@ bool frame_ok(const CanFrame& f, std::uint32_t id) {
 }
 
 constexpr std::uint8_t kClassicalStatusMask = 0x07;
-constexpr std::uint8_t kFusedFlagsMask = 0x3F;
+constexpr std::uint8_t kFusedFlagsMask = 0xFF;  // hal::fused_flags bits 0-7
 
 }  // namespace
 

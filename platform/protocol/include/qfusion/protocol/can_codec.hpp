@@ -43,7 +43,7 @@
 //     bytes 0-3  Accel        int32  LSB 1e-6 m/s^2, saturating to +-(2^31-1); INT32_MIN = NaN
 //     bytes 4-5  bits 0-11    AccelSigma uint12 LSB 1e-6 m/s^2, saturating at 4095 (>= 4.095e-3)
 //                bits 12-15   Counter    uint4  rolling frame counter (Encoder, +1 per frame)
-//     byte  6    Flags        hal::fused_flags bits 0-5, bits 6-7 reserved
+//     byte  6    Flags        hal::fused_flags bits 0-7
 //     byte  7    CRC
 //   Status, id FrameIds::status (default 0x210), one set of kStatusFrames
 //   frames per shot, multiplexed on byte 0 bits 0-1 (DBC "M", m0..m3), sent
