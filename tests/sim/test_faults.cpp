@@ -253,6 +253,32 @@ TEST_CASE("faults combine: all at once stay sane and each one acts", "[faults][c
   check_sane(r);
 }
 
+// Faults at the edges of their ranges (every sample, forever, absurd sizes):
+// the engine must still end every run with finite outputs and every shot
+// decided. Wrong fringes are allowed here (a 49 % scale step or 99 ms of
+// trigger jitter can fool any single-shot test; docs/faults.md, Limits).
+TEST_CASE("extreme faults never produce NaN or inf and never hang", "[faults][extreme]") {
+  const char* specs[] = {
+      "time.backwards@t=100,dur=100,size=10000", "trigger.spurious@t=100,rate=100,dur=100",
+      "readout.late@t=100,size=100,rate=1",       "bus.off@t=100,dur=inf",
+      "classical.spike@t=100,size=1e6,rate=1",     "classical.saturation@t=100,size=1e-6,dur=inf",
+      "classical.loss@t=100,rate=1,dur=100",       "readout.range@size=1e6,rate=1,dur=inf",
+      "atom.collapse@size=1e-9,dur=inf",           "classical.bias_step@size=1e6",
+      "classical.scale_step@size=0.49",            "classical.reorder@rate=1,dur=inf",
+      "classical.duplicate@rate=1,dur=inf",        "trigger.jitter@size=0.099,dur=inf",
+      "readout.nan@rate=1,dur=inf;trigger.missing@t=50,rate=1,dur=20;atom.contrast_loss@size=0.01,dur=inf",
+  };
+  for (const char* spec : specs) {
+    INFO(spec);
+    const sim::FaultRunResult r = run(spec, 2, 300.0);
+    REQUIRE(r.configured);
+    CHECK(r.nonfinite == 0);
+    CHECK(r.counters.shots_total() == r.shots);
+    CHECK(r.v_error.size() == 301);
+    for (double e : r.v_error) REQUIRE(std::isfinite(e));
+  }
+}
+
 TEST_CASE("the campaign is deterministic and independent of the thread count", "[faults][campaign]") {
   sim::CampaignConfig cfg{};
   cfg.scenario = scenario(1, 400.0);
