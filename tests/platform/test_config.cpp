@@ -155,6 +155,19 @@ pacing = 0
   CHECK(c.sim.pacing == 0.0);
 }
 
+TEST_CASE("the fault-test and re-acquisition keys are read") {
+  config::DaemonConfig c;
+  const auto r = config::parse_config(
+      "[engine.classical]\nmax_jump = 0.15\nstuck_samples = 20\n"
+      "[engine.resolver]\nreacquire_after = 0\nreacquire_range = 0.1\n",
+      c);
+  REQUIRE(r.ok);
+  CHECK(c.engine.classical.max_jump == 0.15);
+  CHECK(c.engine.classical.stuck_samples == 20);
+  CHECK(c.engine.resolver.reacquire_after == 0);
+  CHECK(c.engine.resolver.reacquire_range == 0.1);
+}
+
 TEST_CASE("backend auto follows can.interface") {
   DaemonConfig c;
   REQUIRE(parse("backend = \"auto\"\n", c).ok);
@@ -197,6 +210,10 @@ TEST_CASE("every engine key is validated under its dotted name") {
   expect_error("[engine.resolver]\nmin_slope = 1\n", "engine.resolver.min_slope");
   expect_error("[engine.resolver]\npaper_search_halfwidth = 9\n", "engine.resolver.paper_search_halfwidth");
   expect_error("[engine.resolver]\npaper_search_halfwidth = 1.5\n", "engine.resolver.paper_search_halfwidth", "integer");
+  expect_error("[engine.classical]\nmax_jump = -1\n", "engine.classical.max_jump");
+  expect_error("[engine.classical]\nstuck_samples = -2\n", "engine.classical.stuck_samples");
+  expect_error("[engine.resolver]\nreacquire_after = 2\n", "engine.resolver.reacquire_after");
+  expect_error("[engine.resolver]\nreacquire_range = 0\n", "engine.resolver.reacquire_range");
   expect_error("[engine.timing]\nreadout_timeout_s = 0\n", "engine.timing.readout_timeout_s");
   expect_error("[engine.timing]\nmin_trigger_period_s = -1\n", "engine.timing.min_trigger_period_s");
   expect_error("[engine.timing]\nmax_readout_latency_s = 0.001\n", "engine.timing.max_readout_latency_s");

@@ -250,6 +250,8 @@ void read_engine(Reader& r, core::EngineConfig& e) {
     c.number("range", e.classical.range, 0.0, 2000.0, "> 0 and <= 2000 m/s^2 (the classical CAN frame's range)", true);
     c.number("max_gap_s", e.classical.max_gap_s, -kInf, kInf, "a finite number [s]");
     c.number("prediction_sigma", e.classical.prediction_sigma, -kInf, kInf, "a finite number [m/s^2]");
+    c.number("max_jump", e.classical.max_jump, -kInf, kInf, "a finite number [m/s^2]");
+    c.integer("stuck_samples", e.classical.stuck_samples, -1000000000, 1000000000, "an integer");
     c.finish();
   }
   {
@@ -269,6 +271,8 @@ void read_engine(Reader& r, core::EngineConfig& e) {
     s.number("residual_sigma", e.resolver.residual_sigma, -kInf, kInf, "a finite number");
     s.number("min_slope", e.resolver.min_slope, -kInf, kInf, "a finite number");
     s.integer("paper_search_halfwidth", e.resolver.paper_search_halfwidth, -1000, 1000, "an integer");
+    s.integer("reacquire_after", e.resolver.reacquire_after, -1000, 1000, "an integer");
+    s.number("reacquire_range", e.resolver.reacquire_range, -kInf, kInf, "a finite number [m/s^2]");
     s.finish();
   }
   {
