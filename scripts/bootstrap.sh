@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages qfusion needs to build, test, run and
-# benchmark -- only the ones that are missing. Idempotent: on a machine that
+# benchmark, cross-build for arm64 / armhf (multiarch) and package -- only the
+# ones that are missing. Idempotent: on a machine that
 # has everything it only checks, and never touches the network.
 #
 #   scripts/bootstrap.sh            install what is missing
@@ -34,7 +35,28 @@ PACKAGES=(
   libelf1              # out-of-tree gpio-sim / irq-sim build (with gcc-12, make)
   gcc-12
   make
+  # qfusiond's least-privilege code (pkg-config libcap); the fuzz preset
+  libcap-dev           # libcap 2.66 (host)
+  libclang-rt-14-dev   # libFuzzer runtime for clang 14 (-fsanitize=fuzzer)
+  # Cross builds (presets aarch64, armhf; toolchains/) and their tests
+  crossbuild-essential-arm64   # aarch64-linux-gnu-g++ 12
+  crossbuild-essential-armhf   # arm-linux-gnueabihf-g++ 12
+  qemu-user                    # qemu-aarch64 / qemu-arm: CMAKE_CROSSCOMPILING_EMULATOR
+  # Packaging (cpack -G DEB, tests/package)
+  dpkg-dev             # dpkg-architecture, dpkg-shlibdeps for cpack
+  systemd              # systemd-analyze verify, systemd-sysusers (nothing is started)
 )
+
+# Target libraries of the cross builds, from Debian multiarch (the
+# architectures are added with dpkg --add-architecture first). libc6 and
+# libstdc++6 of the target also give qemu-user the matching dynamic loader.
+FOREIGN_ARCHES=(arm64 armhf)
+FOREIGN_PACKAGES=(libc6 libstdc++6 libgpiod-dev libcap-dev libtomlplusplus-dev)
+for arch in "${FOREIGN_ARCHES[@]}"; do
+  for pkg in "${FOREIGN_PACKAGES[@]}"; do
+    PACKAGES+=("$pkg:$arch")
+  done
+done
 
 check_only=0
 case "${1:-}" in
@@ -51,19 +73,41 @@ if ! command -v dpkg-query >/dev/null 2>&1 || ! command -v apt-get >/dev/null 2>
   exit 1
 fi
 
+HOST_ARCH=$(dpkg --print-architecture)
+
+# Installed? A plain name means the host's architecture (libcap-dev:arm64
+# must not satisfy libcap-dev), or "all" for architecture-independent ones.
+installed() {
+  local pkg=$1 want
+  if [[ "$pkg" == *:* ]]; then
+    want="installed ${pkg##*:}"
+    pkg=${pkg%%:*}
+  else
+    want="installed $HOST_ARCH|installed all"
+  fi
+  dpkg-query -W -f='${db:Status-Status} ${Architecture}\n' "$pkg" 2>/dev/null | grep -qxE "$want"
+}
+
+missing_arches=()
+for arch in "${FOREIGN_ARCHES[@]}"; do
+  if [[ "$arch" != "$HOST_ARCH" ]] && ! dpkg --print-foreign-architectures | grep -qx "$arch"; then
+    missing_arches+=("$arch")
+  fi
+done
+
 missing=()
 for pkg in "${PACKAGES[@]}"; do
-  status=$(dpkg-query -W -f='${db:Status-Status}' "$pkg" 2>/dev/null || true)
-  if [[ "$status" != "installed" ]]; then
+  if ! installed "$pkg"; then
     missing+=("$pkg")
   fi
 done
 
-if [[ ${#missing[@]} -eq 0 ]]; then
+if [[ ${#missing[@]} -eq 0 && ${#missing_arches[@]} -eq 0 ]]; then
   log "all ${#PACKAGES[@]} packages present"
   exit 0
 fi
 
+[[ ${#missing_arches[@]} -eq 0 ]] || log "architectures not enabled: ${missing_arches[*]}"
 log "missing: ${missing[*]}"
 if [[ $check_only -eq 1 ]]; then
   exit 1
@@ -82,6 +126,10 @@ if [[ $(id -u) -ne 0 ]]; then
 fi
 
 export DEBIAN_FRONTEND=noninteractive
+for arch in "${missing_arches[@]}"; do
+  log "dpkg --add-architecture $arch"
+  "${SUDO[@]}" dpkg --add-architecture "$arch"
+done
 log "apt-get update"
 "${SUDO[@]}" env DEBIAN_FRONTEND=noninteractive apt-get update -q
 log "installing: ${missing[*]}"
@@ -91,8 +139,7 @@ log "installing: ${missing[*]}"
 # Verify: a package that apt could not install must not pass silently.
 still=()
 for pkg in "${missing[@]}"; do
-  status=$(dpkg-query -W -f='${db:Status-Status}' "$pkg" 2>/dev/null || true)
-  [[ "$status" == "installed" ]] || still+=("$pkg")
+  installed "$pkg" || still+=("$pkg")
 done
 if [[ ${#still[@]} -ne 0 ]]; then
   log "still missing after apt-get install: ${still[*]}"

@@ -14,13 +14,19 @@ function(qfusion_add_test name)
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE qfusion_catch_main qfusion::warnings ${ARG_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/support)
+  # Cross builds run under qemu-user, which does not emulate every socket
+  # option: cases tagged [kernel] need the real kernel (tests/hil has one).
+  set(spec "")
+  if(CMAKE_CROSSCOMPILING)
+    set(spec TEST_SPEC "~[kernel]")
+  endif()
   catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES LABELS "${ARG_LABELS}"
-                       DISCOVERY_TIMEOUT 60)
+                       DISCOVERY_TIMEOUT 60 ${spec})
 endfunction()
 
 add_subdirectory(core)
 add_subdirectory(sim)
-foreach(part platform hil)
+foreach(part platform hil cross package)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

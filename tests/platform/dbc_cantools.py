@@ -90,10 +90,12 @@ def main():
     ap.add_argument("--dbc", required=True)
     ap.add_argument("--sim-record", required=True)
     ap.add_argument("--config", required=True)
+    ap.add_argument("--emulator", default="", help="'|'-separated runner for a cross-built --sim-record (qemu-user)")
     a = ap.parse_args()
+    runner = [x for x in a.emulator.split("|") if x]
     db = cantools.database.load_file(a.dbc, strict=True)
     with tempfile.TemporaryDirectory() as d:
-        subprocess.run([a.sim_record, "--config", a.config, "--out", d, "--duration", "5", "--expect"], check=True,
+        subprocess.run(runner + [a.sim_record, "--config", a.config, "--out", d, "--duration", "5", "--expect"], check=True,
                        stdout=subprocess.DEVNULL)
         frames = read_candump(os.path.join(d, "can.log")) + read_candump(os.path.join(d, "out.log"))
     bad = 0

@@ -119,7 +119,13 @@ TEST_CASE("rx_meta: empty and truncated control data") {
   CHECK(r.truncated);
 }
 
-TEST_CASE("rx_meta: real UDP loopback socket with SO_TIMESTAMPING and SO_RXQ_OVFL") {
+// [kernel]: needs the real kernel's socket options. qemu-user (the cross
+// builds' test runner, Debian 12's qemu 7.2) does not pass SO_TIMESTAMPING
+// through (setsockopt fails), so cross builds leave this case out
+// (tests/CMakeLists.txt);
+// the synthetic cases above cover both layouts there, and tests/hil runs the
+// CAN socket on a real kernel.
+TEST_CASE("rx_meta: real UDP loopback socket with SO_TIMESTAMPING and SO_RXQ_OVFL", "[kernel]") {
   const int rx = socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK, 0);
   const int tx = socket(AF_INET, SOCK_DGRAM, 0);
   REQUIRE(rx >= 0);

@@ -16,14 +16,19 @@ qfusion_add_test(platform_dbc_tests
 target_compile_definitions(platform_dbc_tests PRIVATE
   QFUSION_DBC_FILE="${PROJECT_SOURCE_DIR}/platform/dbc/qfusion.dbc")
 
+string(REPLACE ";" "|" _qf_emu "${CMAKE_CROSSCOMPILING_EMULATOR}")
+
 # The DBC through cantools (skipped, exit 77, when cantools is not installed).
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND AND TARGET qfusion-sim-record)
+  # Python3_EXECUTABLE, not the imported target: CMake would run the host's
+  # python under CMAKE_CROSSCOMPILING_EMULATOR; the emulator is for sim-record.
   add_test(NAME platform_dbc_cantools
-           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/dbc_cantools.py
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dbc_cantools.py
                    --dbc ${PROJECT_SOURCE_DIR}/platform/dbc/qfusion.dbc
                    --sim-record $<TARGET_FILE:qfusion-sim-record>
-                   --config ${PROJECT_SOURCE_DIR}/platform/examples/qfusiond.toml)
+                   --config ${PROJECT_SOURCE_DIR}/platform/examples/qfusiond.toml
+                   "--emulator=${_qf_emu}")
   set_tests_properties(platform_dbc_cantools PROPERTIES LABELS "platform;dbc" SKIP_RETURN_CODE 77)
 endif()
 
@@ -32,6 +37,7 @@ if(TARGET qfusion-sim-record AND TARGET qfusion-replay)
   add_test(NAME platform_replay_tool
            COMMAND ${CMAKE_COMMAND}
                    -DSIM_RECORD=$<TARGET_FILE:qfusion-sim-record> -DREPLAY=$<TARGET_FILE:qfusion-replay>
+                   "-DEMULATOR=${_qf_emu}"
                    -DCONFIG=${PROJECT_SOURCE_DIR}/platform/examples/qfusiond.toml
                    -DWORK=${CMAKE_CURRENT_BINARY_DIR}/replay_tool
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/replay_tool_test.cmake)

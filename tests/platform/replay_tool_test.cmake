@@ -1,12 +1,14 @@
+# EMULATOR ('|'-separated, cross builds): runs the target's programs (qemu-user).
+string(REPLACE "|" ";" EMU "${EMULATOR}")
 # qfusion-sim-record writes a recording and the frames a live run transmits;
 # qfusion-replay must reproduce them (--expect) and write the same candump.
 file(REMOVE_RECURSE ${WORK})
-execute_process(COMMAND ${SIM_RECORD} --config ${CONFIG} --out ${WORK} --duration 40 --seed 3 --expect
+execute_process(COMMAND ${EMU} ${SIM_RECORD} --config ${CONFIG} --out ${WORK} --duration 40 --seed 3 --expect
                 RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "qfusion-sim-record failed: ${rc}")
 endif()
-execute_process(COMMAND ${REPLAY} --config ${CONFIG} --candump ${WORK}/can.log --gpio ${WORK}/gpio.log
+execute_process(COMMAND ${EMU} ${REPLAY} --config ${CONFIG} --candump ${WORK}/can.log --gpio ${WORK}/gpio.log
                         --out-candump ${WORK}/replay.log --csv ${WORK}/fused.csv --expect ${WORK}/out.log
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 message("${out}${err}")
@@ -21,12 +23,12 @@ endif()
 # A hostile line in the log is reported and skipped; --strict fails on it.
 file(READ ${WORK}/can.log can)
 file(WRITE ${WORK}/bad.log "garbage line\n${can}")
-execute_process(COMMAND ${REPLAY} --config ${CONFIG} --candump ${WORK}/bad.log --gpio ${WORK}/gpio.log --quiet
+execute_process(COMMAND ${EMU} ${REPLAY} --config ${CONFIG} --candump ${WORK}/bad.log --gpio ${WORK}/gpio.log --quiet
                 RESULT_VARIABLE rc ERROR_VARIABLE err)
 if(NOT rc EQUAL 0 OR NOT err MATCHES "line 1:")
   message(FATAL_ERROR "bad line not reported: ${rc} ${err}")
 endif()
-execute_process(COMMAND ${REPLAY} --config ${CONFIG} --candump ${WORK}/bad.log --gpio ${WORK}/gpio.log --strict --quiet
+execute_process(COMMAND ${EMU} ${REPLAY} --config ${CONFIG} --candump ${WORK}/bad.log --gpio ${WORK}/gpio.log --strict --quiet
                 RESULT_VARIABLE rc ERROR_QUIET)
 if(NOT rc EQUAL 1)
   message(FATAL_ERROR "--strict did not fail on a bad line: ${rc}")
