@@ -85,12 +85,17 @@ installed() {
   else
     want="installed $HOST_ARCH|installed all"
   fi
-  dpkg-query -W -f='${db:Status-Status} ${Architecture}\n' "$pkg" 2>/dev/null | grep -qxE "$want"
+  # Captured first: with pipefail, grep -q closing the pipe early would fail
+  # the producer with SIGPIPE and make the check flaky.
+  local status
+  status=$(dpkg-query -W -f='${db:Status-Status} ${Architecture}\n' "$pkg" 2>/dev/null || true)
+  grep -xE "$want" <<<"$status" >/dev/null
 }
 
 missing_arches=()
+foreign=$(dpkg --print-foreign-architectures)
 for arch in "${FOREIGN_ARCHES[@]}"; do
-  if [[ "$arch" != "$HOST_ARCH" ]] && ! dpkg --print-foreign-architectures | grep -qx "$arch"; then
+  if [[ "$arch" != "$HOST_ARCH" ]] && ! grep -qx "$arch" <<<"$foreign"; then
     missing_arches+=("$arch")
   fi
 done
