@@ -88,8 +88,8 @@ bool parse_fault(const std::string& spec, Faults& f, std::string& err) {
 
 void sleep_until(lb::Ns t) {
   timespec ts{};
-  ts.tv_sec = t / 1'000'000'000;
-  ts.tv_nsec = t % 1'000'000'000;
+  ts.tv_sec = static_cast<decltype(ts.tv_sec)>(t / 1'000'000'000);  // 32-bit time_t on armhf
+  ts.tv_nsec = static_cast<decltype(ts.tv_nsec)>(t % 1'000'000'000);
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
   }
 }

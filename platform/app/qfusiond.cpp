@@ -149,7 +149,8 @@ class SimBackend final : public hal::OutputSink {
       else t = ev.readout.t_rx;
       if (pacing > 0) {
         const lb::Ns at = t0 + static_cast<lb::Ns>(static_cast<double>(t - scenario.t_start()) / pacing);
-        timespec ts{at / 1'000'000'000, at % 1'000'000'000};
+        timespec ts{static_cast<time_t>(at / 1'000'000'000),  // 32-bit time_t on armhf
+                     static_cast<decltype(ts.tv_nsec)>(at % 1'000'000'000)};
         while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
         }
       }

@@ -176,7 +176,7 @@ int run_montecarlo(const McArgs& a) {
   if (runs_csv) {
     BufferedWriter* w = runs_csv.get();
     opt.on_run = [w, &st](std::uint64_t idx, const RunBins& b) {
-      const std::string& name = st.cases[idx / st.runs].name;
+      const std::string& name = st.cases[static_cast<std::size_t>(idx / st.runs)].name;
       const std::uint64_t run = idx % st.runs;
       for (std::size_t k = 0; k < b.bins; ++k) {
         if (!b.reached[k]) continue;

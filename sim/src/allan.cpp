@@ -65,7 +65,7 @@ double AllanAccumulator::mean() const {
 
 double AllanAccumulator::avar(std::uint64_t m) const {
   if (m == 0 || n_ < 2 * m + 1) return 0.0;
-  const std::size_t terms = n_ - 2 * m + 1;
+  const std::size_t terms = static_cast<std::size_t>(n_ - 2 * m + 1);  // <= x_.size()
   const double* x = x_.data();
   // Four partial sums: independent chains the CPU can overlap.
   double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
@@ -155,12 +155,13 @@ double allan_variance_direct(std::span<const double> y, std::uint64_t m) {
   const std::size_t n = y.size();
   if (m == 0 || n < 2 * m + 1) return 0.0;
   double s = 0.0;
-  const std::size_t terms = n - 2 * m + 1;
+  const std::size_t mm = static_cast<std::size_t>(m);  // 2m + 1 <= n: fits size_t
+  const std::size_t terms = n - 2 * mm + 1;
   for (std::size_t j = 0; j < terms; ++j) {
     double a = 0.0, b = 0.0;
-    for (std::size_t i = 0; i < m; ++i) {
+    for (std::size_t i = 0; i < mm; ++i) {
       a += y[j + i];
-      b += y[j + m + i];
+      b += y[j + mm + i];
     }
     const double d = (b - a) / static_cast<double>(m);
     s += d * d;

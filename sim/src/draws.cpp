@@ -156,8 +156,8 @@ DrawStudyResult run_draw_study(const DrawStudyConfig& cfg_in, bool keep_values) 
       DrawCaseResult c{};
       c.shot_noise = noise;
       c.prior = static_cast<DrawPrior>(p);
-      c.fusion_error.reserve(cfg.draws);
-      c.true_error.reserve(cfg.draws);
+      c.fusion_error.reserve(static_cast<std::size_t>(cfg.draws));
+      c.true_error.reserve(static_cast<std::size_t>(cfg.draws));
       out.cases.push_back(std::move(c));
     }
   }

@@ -473,7 +473,7 @@ CampaignResult run_campaign(const CaseConfig& c, const CampaignOptions& opt) {
         cv.wait(lk, [&] { return abort || r < reduced + window; });
         if (abort) break;
       }
-      RunRecord& rec = slots[r % window];  // ours alone until it is marked ready
+      RunRecord& rec = slots[static_cast<std::size_t>(r % window)];  // ours alone until it is marked ready
       try {
         simulate_run(c, opt, r, nb, bin_ns, prop, snaps, rec);
       } catch (...) {
@@ -487,8 +487,8 @@ CampaignResult run_campaign(const CaseConfig& c, const CampaignOptions& opt) {
       {
         std::lock_guard<std::mutex> lk(m);
         rec.ready = true;
-        while (!abort && reduced < opt.runs && slots[reduced % window].ready) {
-          RunRecord& head = slots[reduced % window];
+        while (!abort && reduced < opt.runs && slots[static_cast<std::size_t>(reduced % window)].ready) {
+          RunRecord& head = slots[static_cast<std::size_t>(reduced % window)];
           reduce(head, reduced);
           head.ready = false;
           ++reduced;

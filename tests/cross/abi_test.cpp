@@ -50,7 +50,7 @@ TEST_CASE("cross abi: _OLD and _NEW stamps of the same instant parse to the same
   new3[0].tv_sec = sec;
   new3[0].tv_nsec = nsec;
   auto fill = [](unsigned char* buf, int type, const void* data, std::size_t len, msghdr& m) {
-    auto* c = reinterpret_cast<cmsghdr*>(buf);
+    auto* c = static_cast<cmsghdr*>(static_cast<void*>(buf));  // buf is aligned for cmsghdr
     c->cmsg_level = SOL_SOCKET;
     c->cmsg_type = type;
     c->cmsg_len = CMSG_LEN(len);

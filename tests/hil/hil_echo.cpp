@@ -76,7 +76,7 @@ int main(int argc, char** argv) {
   lb::Ns t = lb::mono_now() + period;
   std::uint8_t data[8] = {};
   for (long i = 0; i < count; ++i) {
-    timespec ts{t / 1'000'000'000, t % 1'000'000'000};
+    timespec ts{static_cast<time_t>(t / 1'000'000'000), static_cast<decltype(ts.tv_nsec)>(t % 1'000'000'000)};
     clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
     std::memcpy(data, &i, sizeof i);
     s.send(req, 8, data);

@@ -25,7 +25,7 @@ struct ControlBuilder {
   alignas(cmsghdr) unsigned char buf[512] = {};
   std::size_t used = 0;
   void add(int level, int type, const void* data, std::size_t len) {
-    auto* c = reinterpret_cast<cmsghdr*>(buf + used);
+    auto* c = static_cast<cmsghdr*>(static_cast<void*>(buf + used));  // buf is aligned for cmsghdr
     c->cmsg_level = level;
     c->cmsg_type = type;
     c->cmsg_len = CMSG_LEN(len);

@@ -131,7 +131,7 @@ TEST_CASE("candump hostile lines give errors, never crash") {
       s = good;
       const int edits = 1 + static_cast<int>(rng() % 4);
       for (int e = 0; e < edits; ++e) {
-        const std::size_t pos = rng() % (s.size() + 1);
+        const std::size_t pos = static_cast<std::size_t>(rng() % (s.size() + 1));
         switch (rng() % 3) {
           case 0: if (pos < s.size()) s.erase(pos, 1); break;
           case 1: s.insert(pos, 1, static_cast<char>(rng() & 0xFF)); break;

@@ -36,19 +36,20 @@ double pmf(std::uint64_t n, std::uint64_t k, double p) {
 // tails so that every bin expects at least 5 counts. Returns {chi2, dof}.
 template <class Sampler>
 std::pair<double, double> chi_square(Sampler&& sample, std::uint64_t n, double p, int draws) {
-  std::vector<double> counts(n + 1, 0.0);
+  const std::size_t nn = static_cast<std::size_t>(n);  // small N: fits size_t on 32-bit ABIs
+  std::vector<double> counts(nn + 1, 0.0);
   for (int i = 0; i < draws; ++i) {
     const std::uint64_t k = sample();
     REQUIRE(k <= n);
-    counts[k] += 1.0;
+    counts[static_cast<std::size_t>(k)] += 1.0;
   }
-  std::vector<double> e(n + 2, 0.0), rest(n + 2, 0.0);  // expected counts, and their suffix sums
-  for (std::uint64_t k = 0; k <= n; ++k) e[k] = draws * pmf(n, k, p);
-  for (std::uint64_t k = n + 1; k-- > 0;) rest[k] = rest[k + 1] + e[k];
+  std::vector<double> e(nn + 2, 0.0), rest(nn + 2, 0.0);  // expected counts, and their suffix sums
+  for (std::size_t k = 0; k <= nn; ++k) e[k] = draws * pmf(n, k, p);
+  for (std::size_t k = nn + 1; k-- > 0;) rest[k] = rest[k + 1] + e[k];
   double chi2 = 0.0;
   int bins = 0;
   double obs = 0.0, expct = 0.0;
-  for (std::uint64_t k = 0; k <= n; ++k) {
+  for (std::size_t k = 0; k <= nn; ++k) {
     obs += counts[k];
     expct += e[k];
     if (expct >= 5.0 && rest[k + 1] >= 5.0) {  // close the bin; the rest still fills one

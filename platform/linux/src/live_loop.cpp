@@ -77,8 +77,8 @@ bool LiveLoop::setup(std::string& error) {
     return false;
   }
   itimerspec its{};
-  its.it_interval.tv_sec = cfg_.tick_ns / 1'000'000'000;
-  its.it_interval.tv_nsec = cfg_.tick_ns % 1'000'000'000;
+  its.it_interval.tv_sec = static_cast<time_t>(cfg_.tick_ns / 1'000'000'000);  // 32-bit time_t on armhf
+  its.it_interval.tv_nsec = static_cast<decltype(its.it_interval.tv_nsec)>(cfg_.tick_ns % 1'000'000'000);
   its.it_value = its.it_interval;
   if (timerfd_settime(timer_, 0, &its, nullptr) < 0) {
     error = syserr("timerfd_settime");

@@ -30,7 +30,7 @@ void Replayer::on_fused(const hal::FusedOutput& o) {
 void Replayer::on_shot(const hal::ShotStatus& st) {
   std::uint16_t env = 0;
   if (rec_ != nullptr && sets_ < rec_->health.size()) {
-    env = rec_->health[sets_];
+    env = rec_->health[static_cast<std::size_t>(sets_)];  // < size(): fits size_t
     ++health_used_;
   } else {
     ++health_missing_;
