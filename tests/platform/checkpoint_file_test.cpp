@@ -209,6 +209,9 @@ TEST_CASE("the start-up decision: resume, or refuse with the reason", "[checkpoi
 
   l.result = lb::LoadedCheckpoint::Result::Ok;
   l.snap = snap_of(cfg, 9, 1.5e-3);
+  // Exactly 2 s before `now`: snap_of's own clock read comes later (under
+  // qemu-user, milliseconds later), which printed "age 1.998 s".
+  l.snap.wall_ns = now - 2'000'000'000;
   d = lb::decide_resume(l, p, cfg, now, 3600.0);
   CHECK(d.resume);
   CHECK(d.age_s == Approx(2.0).margin(0.5));
