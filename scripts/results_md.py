@@ -571,10 +571,14 @@ def section_stress(res):
                       'a third of all shots) and leaves a structured error that integrates into the velocity. With '
                       'the scale-factor state (`qfusion-sf`) the prior knows a·σ_s, the error is estimated, and the '
                       'fused solution is consistent with its σ.' % ', '.join('`%s`' % c for c in sf), '']
-        lines += ['What would fix the false lock (the core\'s business, not done here): put the unmodelled prior '
-                  'error into var_prior (the classical signal\'s power above the interpolation bandwidth, '
-                  '|jerk|·σ_jitter), and re-acquire after a run of residual refusals (inflate P_b, as a GNSS receiver '
-                  'does when it loses lock).', '']
+        lines += ['What is done and what is not. Fringe re-acquisition is in the core (after '
+                  '`resolver.reacquire_after` consecutive refusals a multi-shot bias search moves b̂ to the one offset '
+                  'that fits all of them; [faults.md](faults.md)): it is what pulls the jittered-sled and scale-factor '
+                  'cases back below classical-only and cuts the undetected wrong fringes under vibration by more than '
+                  '20×. What it cannot do is make the vibration shots usable: their prior error is not in var_prior. '
+                  'The remaining fix is to put it there (the classical signal\'s power above the interpolation '
+                  'bandwidth, |jerk|·σ_jitter), so that such shots are de-weighted instead of refused or accepted '
+                  'at face value.', '']
     return lines
 
 
