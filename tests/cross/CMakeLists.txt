@@ -4,14 +4,26 @@ if(NOT CMAKE_CROSSCOMPILING)
   return()
 endif()
 
-# pkg-config must have found the TARGET's libgpiod (toolchains/ point
+# pkg-config must have found the TARGET's libraries (toolchains/ point
 # PKG_CONFIG_LIBDIR at /usr/lib/<triplet>/pkgconfig only): a host .pc file
-# leaking in would resolve to /usr/lib/x86_64-linux-gnu.
+# leaking in would resolve to /usr/lib/x86_64-linux-gnu. FindPkgConfig caches
+# every library it resolved as pkgcfg_lib_<prefix>_<name>.
+get_cmake_property(_cache CACHE_VARIABLES)
+list(FILTER _cache INCLUDE REGEX "^pkgcfg_lib_")
+set(_pkg_libs "")
+foreach(_v IN LISTS _cache)
+  set(_lib "$CACHE{${_v}}")
+  if(NOT _lib MATCHES "^/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/")
+    message(FATAL_ERROR "${_v} resolved to '${_lib}', not the target's /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}: "
+                        "host pkg-config files leaked into the cross build")
+  endif()
+  list(APPEND _pkg_libs "${_lib}")
+endforeach()
 set(_gpiod "$CACHE{pkgcfg_lib_LIBGPIOD_gpiod}")
-if(TARGET qfusion_linux AND NOT _gpiod MATCHES "^/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/")
-  message(FATAL_ERROR "libgpiod resolved to '${_gpiod}', not the target's /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}: "
-                      "host pkg-config files leaked into the cross build")
+if(TARGET qfusion_linux AND NOT _gpiod)
+  message(FATAL_ERROR "libgpiod was not found through pkg-config (pkgcfg_lib_LIBGPIOD_gpiod)")
 endif()
+list(JOIN _pkg_libs "|" _pkg_libs)
 
 set(QFUSION_REFERENCE_BUILD "${PROJECT_SOURCE_DIR}/build/host" CACHE PATH
     "Native build tree whose qfusion-replay / qfusion-sim the cross build is compared with (tests/cross)")
@@ -29,7 +41,7 @@ endif()
 if(TARGET qfusion_linux AND TARGET qfusiond)
   add_test(NAME cross_target_binaries
            COMMAND ${CMAKE_COMMAND} -DMACHINE=${_machine} -DCLASS=${_class}
-                   "-DFILES=$<TARGET_FILE:qfusiond>|$<TARGET_FILE:qfusion-replay>|$<TARGET_FILE:qfusion-sim>|${_gpiod}"
+                   "-DFILES=$<TARGET_FILE:qfusiond>|$<TARGET_FILE:qfusion-replay>|$<TARGET_FILE:qfusion-sim>|${_pkg_libs}"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_machine.cmake)
   set_tests_properties(cross_target_binaries PROPERTIES LABELS "cross;unit")
 endif()

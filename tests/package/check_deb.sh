@@ -28,6 +28,11 @@ while [[ $# -gt 0 ]]; do
   shift 2
 done
 IFS='|' read -r -a emu <<<"$emulator"
+# CMAKE_LIBRARY_ARCHITECTURE can be empty (a compiler CMake could not ask):
+# the host's multiarch triplet then.
+if [[ -z "$multiarch" ]]; then
+  multiarch=$(dpkg-architecture -qDEB_HOST_MULTIARCH 2>/dev/null || gcc -print-multiarch)
+fi
 
 failures=0
 fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
