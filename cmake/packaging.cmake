@@ -64,6 +64,11 @@ endif()
 # packaged programs belongs to a package named here.
 set(CPACK_DEBIAN_PACKAGE_DEPENDS
     "libc6 (>= 2.34), libstdc++6 (>= 12), libgcc-s1 (>= 3.0), libgpiod2 (>= 1.6), libcap2 (>= 1:2.44), libtomlplusplus3 (>= 3.3.0)")
+if(QFUSION_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # The asan preset's programs link GCC's shared sanitizer runtimes (a
+  # package for debugging, not for boards).
+  string(APPEND CPACK_DEBIAN_PACKAGE_DEPENDS ", libasan8, libubsan1")
+endif()
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "can-utils, gpiod, systemd")
 set(CPACK_DEBIAN_PACKAGE_SUGGESTS "python3-cantools")
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
