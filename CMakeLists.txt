@@ -16,8 +16,20 @@ option(QFUSION_FUZZ "Build the libFuzzer targets (clang only; tests/fuzz)" OFF)
 # tests/, and their results must match the core's own bits on every target.
 add_compile_options(-ffp-contract=off)
 
-include(cmake/warnings.cmake)
-include(cmake/sanitizers.cmake)
+# Warnings are errors on every compiler we support (GCC and Clang).
+add_library(qfusion_warnings INTERFACE)
+target_compile_options(qfusion_warnings INTERFACE
+  -Wall -Wextra -Werror -Wshadow -Wconversion -Wno-sign-conversion
+  -Wdouble-promotion -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
+  -Woverloaded-virtual -Wnull-dereference -Wimplicit-fallthrough)
+add_library(qfusion::warnings ALIAS qfusion_warnings)
+
+# ASan + UBSan for the whole build; UBSan findings abort so tests fail on them.
+if(QFUSION_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
@@ -36,5 +48,5 @@ if(QFUSION_FUZZ AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/CMakeLists.txt
   add_subdirectory(tests/fuzz)
 endif()
 
-# Installation layout and cpack -G DEB (issue 5).
-include(cmake/packaging.cmake OPTIONAL)
+# Installation layout and cpack -G DEB (platform/packaging, docs/deploy.md).
+include(platform/packaging/packaging.cmake)

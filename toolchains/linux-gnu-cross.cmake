@@ -50,5 +50,5 @@ unset(ENV{PKG_CONFIG_SYSROOT_DIR})
 find_program(QFUSION_QEMU ${QFUSION_CROSS_QEMU} REQUIRED)
 set(CMAKE_CROSSCOMPILING_EMULATOR ${QFUSION_QEMU})
 
-# cmake/packaging.cmake: the Debian architecture of the .deb.
+# platform/packaging/packaging.cmake: the Debian architecture of the .deb.
 set(QFUSION_DEB_ARCH ${QFUSION_CROSS_DEB_ARCH})

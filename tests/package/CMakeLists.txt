@@ -8,7 +8,7 @@ target_link_libraries(qfusion_config_check PRIVATE qfusion::daemon_config qfusio
 # The packaged /etc/qfusion/qfusiond.toml, straight from the source tree
 # (under qemu in cross builds: COMMAND names a target).
 add_test(NAME package_board_config
-         COMMAND qfusion_config_check ${PROJECT_SOURCE_DIR}/packaging/qfusiond.toml --board)
+         COMMAND qfusion_config_check ${PROJECT_SOURCE_DIR}/platform/packaging/qfusiond.toml --board)
 set_tests_properties(package_board_config PROPERTIES LABELS "package;unit")
 # The check must be able to fail: the development example is not a board config.
 add_test(NAME package_board_config_rejects_example

@@ -10,7 +10,7 @@
 # udev rule for /dev/gpiochip*. tests/package unpacks and checks the result.
 include(GNUInstallDirs)
 
-set(_pkg ${PROJECT_SOURCE_DIR}/packaging)
+set(_pkg ${PROJECT_SOURCE_DIR}/platform/packaging)
 
 # Programs (targets of other directories: install(TARGETS) allows that).
 set(_programs qfusion-replay qfusion-sim qfusion-sim-record)
