@@ -13,14 +13,6 @@ namespace {
 
 constexpr std::uint64_t kFaultStreamBase = 100;  // derive_seed stream of fault i: 100 + i
 
-hal::TimeNs event_time(const hal::InputEvent& ev) {
-  switch (ev.kind) {
-    case hal::InputEvent::Kind::Classical: return ev.classical.t;
-    case hal::InputEvent::Kind::Trigger: return ev.trigger.t;
-    case hal::InputEvent::Kind::Readout: return ev.readout.t_rx;
-  }
-  return 0;
-}
 
 hal::TimeNs to_ns(double s) { return static_cast<hal::TimeNs>(dm::round_half_away(s * 1e9)); }
 

@@ -10,14 +10,6 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr hal::TimeNs kNsPerS = 1'000'000'000;
 
-hal::TimeNs event_time(const hal::InputEvent& ev) {
-  switch (ev.kind) {
-    case hal::InputEvent::Kind::Classical: return ev.classical.t;
-    case hal::InputEvent::Kind::Trigger: return ev.trigger.t;
-    case hal::InputEvent::Kind::Readout: return ev.readout.t_rx;
-  }
-  return 0;
-}
 
 double truth_accel(double t) {
   return 2.0 + 0.5 * std::sin(2.0 * kPi * t / 37.0) + 0.2 * std::sin(2.0 * kPi * t / 11.0 + 1.0);

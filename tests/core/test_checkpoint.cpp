@@ -14,6 +14,7 @@
 #include "qfusion/core/checkpoint.hpp"
 #include "qfusion/core/dmath.hpp"
 #include "qfusion/core/engine.hpp"
+#include "bit_equal.hpp"
 #include "recording_sink.hpp"
 
 using namespace qfusion::core;
@@ -55,25 +56,6 @@ EngineSnapshot real_snapshot(const EngineConfig& cfg = sf_config()) {
   s.wall_ns = 1'765'000'000'123'456'789;
   s.sequence = 42;
   return s;
-}
-
-bool same_bits(const hal::FusedOutput& a, const hal::FusedOutput& b) {
-  using std::bit_cast;
-  auto eq = [](double x, double y) { return bit_cast<std::uint64_t>(x) == bit_cast<std::uint64_t>(y); };
-  return a.t == b.t && a.seq == b.seq && eq(a.accel, b.accel) && eq(a.accel_sigma, b.accel_sigma) &&
-         eq(a.bias, b.bias) && eq(a.scale_factor, b.scale_factor) && eq(a.velocity, b.velocity) &&
-         eq(a.position, b.position) && a.fringe == b.fringe && a.flags == b.flags;
-}
-
-bool same_bits(const hal::ShotStatus& a, const hal::ShotStatus& b) {
-  using std::bit_cast;
-  auto eq = [](double x, double y) { return bit_cast<std::uint64_t>(x) == bit_cast<std::uint64_t>(y); };
-  return a.t_trigger == b.t_trigger && a.seq == b.seq && a.decision == b.decision &&
-         a.channel_mask == b.channel_mask && a.branch == b.branch && a.fringe == b.fringe &&
-         eq(a.a_prior, b.a_prior) && eq(a.a_prior_sigma, b.a_prior_sigma) && eq(a.a_quantum, b.a_quantum) &&
-         eq(a.a_quantum_sigma, b.a_quantum_sigma) && eq(a.p_wrong, b.p_wrong) && eq(a.margin, b.margin) &&
-         eq(a.innovation, b.innovation) && eq(a.bias, b.bias) && eq(a.bias_sigma, b.bias_sigma) &&
-         eq(a.scale_factor, b.scale_factor);
 }
 
 template <class T>

@@ -9,6 +9,7 @@
 
 #include "engine_helpers.hpp"
 #include "qfusion/core/engine.hpp"
+#include "bit_equal.hpp"
 #include "recording_sink.hpp"
 
 using namespace qfusion::core;
@@ -34,29 +35,6 @@ GenConfig faulty_300s(std::uint64_t seed) {
   g.faults.readout_bad_channel = 0.03;
   g.faults.readout_bad_signal = 0.03;
   return g;
-}
-
-// Field-by-field bit comparison (no memcmp over padding).
-bool same_bits(const hal::FusedOutput& a, const hal::FusedOutput& b) {
-  using std::bit_cast;
-  return a.t == b.t && a.seq == b.seq && bit_cast<std::uint64_t>(a.accel) == bit_cast<std::uint64_t>(b.accel) &&
-         bit_cast<std::uint64_t>(a.accel_sigma) == bit_cast<std::uint64_t>(b.accel_sigma) &&
-         bit_cast<std::uint64_t>(a.bias) == bit_cast<std::uint64_t>(b.bias) &&
-         bit_cast<std::uint64_t>(a.scale_factor) == bit_cast<std::uint64_t>(b.scale_factor) &&
-         bit_cast<std::uint64_t>(a.velocity) == bit_cast<std::uint64_t>(b.velocity) &&
-         bit_cast<std::uint64_t>(a.position) == bit_cast<std::uint64_t>(b.position) && a.fringe == b.fringe &&
-         a.flags == b.flags;
-}
-
-bool same_bits(const hal::ShotStatus& a, const hal::ShotStatus& b) {
-  using std::bit_cast;
-  auto eq = [](double x, double y) { return bit_cast<std::uint64_t>(x) == bit_cast<std::uint64_t>(y); };
-  return a.t_trigger == b.t_trigger && a.seq == b.seq && a.decision == b.decision &&
-         a.channel_mask == b.channel_mask && a.branch == b.branch && a.fringe == b.fringe &&
-         eq(a.a_prior, b.a_prior) && eq(a.a_prior_sigma, b.a_prior_sigma) && eq(a.a_quantum, b.a_quantum) &&
-         eq(a.a_quantum_sigma, b.a_quantum_sigma) && eq(a.p_wrong, b.p_wrong) && eq(a.margin, b.margin) &&
-         eq(a.innovation, b.innovation) && eq(a.bias, b.bias) && eq(a.bias_sigma, b.bias_sigma) &&
-         eq(a.scale_factor, b.scale_factor);
 }
 
 template <class T>

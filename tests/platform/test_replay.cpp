@@ -20,6 +20,7 @@
 #include "qfusion/protocol/replay.hpp"
 #include "qfusion/protocol/wire_feed.hpp"
 #include "qfusion/sim/scenario.hpp"
+#include "bit_equal.hpp"
 #include "recording_sink.hpp"
 
 using namespace qfusion::protocol;
@@ -28,6 +29,7 @@ namespace core = qfusion::core;
 namespace sim = qfusion::sim;
 namespace fs = std::filesystem;
 using qfusion::testsupport::RecordingSink;
+using qfusion::testsupport::same_bits;
 
 namespace {
 
@@ -58,27 +60,6 @@ struct TimedFrame {
 
 bool same_frame(const CanFrame& a, const CanFrame& b) {
   return a.id == b.id && a.dlc == b.dlc && std::memcmp(a.data, b.data, 8) == 0;
-}
-
-template <class T>
-bool same_bits(const T& a, const T& b) {
-  return std::memcmp(&a, &b, sizeof(T)) == 0;
-}
-
-bool same_fused(const hal::FusedOutput& a, const hal::FusedOutput& b) {
-  return a.t == b.t && a.seq == b.seq && same_bits(a.accel, b.accel) && same_bits(a.accel_sigma, b.accel_sigma) &&
-         same_bits(a.bias, b.bias) && same_bits(a.scale_factor, b.scale_factor) && same_bits(a.velocity, b.velocity) &&
-         same_bits(a.position, b.position) && a.fringe == b.fringe && a.flags == b.flags;
-}
-
-bool same_status(const hal::ShotStatus& a, const hal::ShotStatus& b) {
-  return a.t_trigger == b.t_trigger && a.seq == b.seq && a.decision == b.decision &&
-         a.channel_mask == b.channel_mask && a.branch == b.branch && a.fringe == b.fringe &&
-         same_bits(a.a_prior, b.a_prior) && same_bits(a.a_prior_sigma, b.a_prior_sigma) &&
-         same_bits(a.a_quantum, b.a_quantum) && same_bits(a.a_quantum_sigma, b.a_quantum_sigma) &&
-         same_bits(a.p_wrong, b.p_wrong) && same_bits(a.margin, b.margin) && same_bits(a.innovation, b.innovation) &&
-         same_bits(a.bias, b.bias) && same_bits(a.bias_sigma, b.bias_sigma) &&
-         same_bits(a.scale_factor, b.scale_factor);
 }
 
 // What qfusiond does with its input (hold 0): push, release all, record each
@@ -205,8 +186,8 @@ void require_identical(const LivePipeline& live, const ReplayOut& rp) {
   REQUIRE(rp.sink.shots.size() == live.sink.shots.size());
   REQUIRE(rp.frames.size() == live.frames.size());
   std::size_t bad_fused = 0, bad_shots = 0, bad_frames = 0;
-  for (std::size_t i = 0; i < live.sink.fused.size(); ++i) bad_fused += same_fused(live.sink.fused[i], rp.sink.fused[i]) ? 0 : 1;
-  for (std::size_t i = 0; i < live.sink.shots.size(); ++i) bad_shots += same_status(live.sink.shots[i], rp.sink.shots[i]) ? 0 : 1;
+  for (std::size_t i = 0; i < live.sink.fused.size(); ++i) bad_fused += same_bits(live.sink.fused[i], rp.sink.fused[i]) ? 0 : 1;
+  for (std::size_t i = 0; i < live.sink.shots.size(); ++i) bad_shots += same_bits(live.sink.shots[i], rp.sink.shots[i]) ? 0 : 1;
   for (std::size_t i = 0; i < live.frames.size(); ++i) {
     bad_frames += (same_frame(live.frames[i].f, rp.frames[i].f) && live.frames[i].t == rp.frames[i].t) ? 0 : 1;
   }
@@ -324,8 +305,8 @@ TEST_CASE("the recorded pipeline matches feeding the decoded events straight to 
   REQUIRE(direct.fused.size() == live->sink.fused.size());
   REQUIRE(direct.shots.size() == live->sink.shots.size());
   std::size_t bad = 0;
-  for (std::size_t i = 0; i < direct.fused.size(); ++i) bad += same_fused(direct.fused[i], live->sink.fused[i]) ? 0 : 1;
-  for (std::size_t i = 0; i < direct.shots.size(); ++i) bad += same_status(direct.shots[i], live->sink.shots[i]) ? 0 : 1;
+  for (std::size_t i = 0; i < direct.fused.size(); ++i) bad += same_bits(direct.fused[i], live->sink.fused[i]) ? 0 : 1;
+  for (std::size_t i = 0; i < direct.shots.size(); ++i) bad += same_bits(direct.shots[i], live->sink.shots[i]) ? 0 : 1;
   CHECK(bad == 0);
 }
 

@@ -19,14 +19,6 @@ using Kind = hal::InputEvent::Kind;
 
 namespace {
 
-hal::TimeNs event_time(const hal::InputEvent& e) {
-  switch (e.kind) {
-    case Kind::Classical: return e.classical.t;
-    case Kind::Trigger: return e.trigger.t;
-    case Kind::Readout: return e.readout.t_rx;
-  }
-  return 0;
-}
 
 std::vector<hal::InputEvent> drain(Scenario& sc) {
   std::vector<hal::InputEvent> v;

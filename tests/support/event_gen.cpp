@@ -92,14 +92,6 @@ hal::InputEvent ev_readout(hal::TimeNs t_rx, std::uint32_t seq, std::uint8_t cha
   return ev;
 }
 
-hal::TimeNs event_time(const hal::InputEvent& ev) {
-  switch (ev.kind) {
-    case hal::InputEvent::Kind::Classical: return ev.classical.t;
-    case hal::InputEvent::Kind::Trigger: return ev.trigger.t;
-    case hal::InputEvent::Kind::Readout: return ev.readout.t_rx;
-  }
-  return 0;
-}
 
 Generated generate(const GenConfig& cfg) {
   Generated g;

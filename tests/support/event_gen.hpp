@@ -143,7 +143,7 @@ hal::InputEvent ev_classical(hal::TimeNs t, double accel, std::uint32_t seq, std
 hal::InputEvent ev_trigger(hal::TimeNs t, std::uint32_t seq);
 hal::InputEvent ev_readout(hal::TimeNs t_rx, std::uint32_t seq, std::uint8_t channel, double signal,
                            double atoms);
-hal::TimeNs event_time(const hal::InputEvent& ev);
+using hal::event_time;
 
 inline constexpr hal::TimeNs kNsPerS = 1'000'000'000;
 inline hal::TimeNs to_ns(double s) { return static_cast<hal::TimeNs>(s * 1e9 + (s >= 0 ? 0.5 : -0.5)); }

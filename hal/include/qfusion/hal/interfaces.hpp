@@ -23,6 +23,17 @@ struct InputEvent {
   ShotReadout readout{};
 };
 
+// The time an event is ordered by: the sample's and the trigger's own
+// stamps, the readout's arrival.
+constexpr TimeNs event_time(const InputEvent& ev) {
+  switch (ev.kind) {
+    case InputEvent::Kind::Classical: return ev.classical.t;
+    case InputEvent::Kind::Trigger: return ev.trigger.t;
+    case InputEvent::Kind::Readout: return ev.readout.t_rx;
+  }
+  return 0;
+}
+
 // Anything that yields input events in timestamp order: the simulated
 // backend, a log replay, or the Linux drivers.
 class EventSource {
