@@ -2,6 +2,7 @@
 #include "qfusion/protocol/candump.hpp"
 
 #include "line_log_reader.hpp"
+#include "log_text.hpp"
 
 #include <cstdio>
 #include <cstring>
@@ -11,9 +12,11 @@
 namespace qfusion::protocol {
 namespace {
 
-constexpr char kHex[] = "0123456789ABCDEF";
+using log_text::is_space;
+using log_text::next_token;
+using log_text::printable;
 
-bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
+constexpr char kHex[] = "0123456789ABCDEF";
 
 int hex_value(char c) {
   if (c >= '0' && c <= '9') return c - '0';
@@ -26,32 +29,6 @@ std::string_view trim(std::string_view s) {
   while (!s.empty() && is_space(s.front())) s.remove_prefix(1);
   while (!s.empty() && is_space(s.back())) s.remove_suffix(1);
   return s;
-}
-
-// Splits off the next whitespace-separated token.
-std::string_view next_token(std::string_view& s) {
-  while (!s.empty() && is_space(s.front())) s.remove_prefix(1);
-  std::size_t i = 0;
-  while (i < s.size() && !is_space(s[i])) ++i;
-  std::string_view tok = s.substr(0, i);
-  s.remove_prefix(i);
-  return tok;
-}
-
-std::string printable(std::string_view s) {
-  std::string out;
-  for (char c : s.substr(0, 40)) {
-    const auto u = static_cast<unsigned char>(c);
-    if (u >= 0x20 && u < 0x7F) {
-      out.push_back(c);
-    } else {
-      char b[8];
-      std::snprintf(b, sizeof b, "\\x%02X", u);
-      out += b;
-    }
-  }
-  if (s.size() > 40) out += "...";
-  return out;
 }
 
 CandumpParseResult fail(std::string msg) {

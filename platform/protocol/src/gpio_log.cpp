@@ -2,6 +2,7 @@
 #include "qfusion/protocol/gpio_log.hpp"
 
 #include "line_log_reader.hpp"
+#include "log_text.hpp"
 
 #include <cstdio>
 #include <cstring>
@@ -11,32 +12,8 @@
 namespace qfusion::protocol {
 namespace {
 
-bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
-
-std::string_view next_token(std::string_view& s) {
-  while (!s.empty() && is_space(s.front())) s.remove_prefix(1);
-  std::size_t i = 0;
-  while (i < s.size() && !is_space(s[i])) ++i;
-  std::string_view tok = s.substr(0, i);
-  s.remove_prefix(i);
-  return tok;
-}
-
-std::string printable(std::string_view s) {
-  std::string out;
-  for (char c : s.substr(0, 40)) {
-    const auto u = static_cast<unsigned char>(c);
-    if (u >= 0x20 && u < 0x7F) {
-      out.push_back(c);
-    } else {
-      char b[8];
-      std::snprintf(b, sizeof b, "\\x%02X", u);
-      out += b;
-    }
-  }
-  if (s.size() > 40) out += "...";
-  return out;
-}
+using log_text::next_token;
+using log_text::printable;
 
 // Unsigned decimal up to `max`.
 bool parse_u64(std::string_view tok, std::uint64_t max, std::uint64_t& v) {
