@@ -3,7 +3,7 @@
 # the fuzz executables link libFuzzer's main (-fsanitize=fuzzer).
 #
 # Per target two ctests, label 'fuzz':
-#   <t>          fuzzes for QFUSION_FUZZ_SECONDS from corpus/<t> (read-only
+#   <t>          fuzzes for QFUSION_FUZZ_SECONDS (seed QFUSION_FUZZ_SEED) from corpus/<t> (read-only
 #                seeds) into a fresh scratch corpus in the build tree;
 #   <t>_replay   runs every input of regressions/<t> and corpus/<t> once.
 # Any crash, sanitizer report, leak or timeout makes libFuzzer exit non-zero.
@@ -12,6 +12,10 @@ if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
 endif()
 
 set(QFUSION_FUZZ_SECONDS 30 CACHE STRING "Seconds each fuzz target runs in its ctest")
+# A fixed libFuzzer seed makes the test run repeatable (a finding in CI can be
+# reproduced); 0 lets libFuzzer pick one. scripts/fuzz.sh explores with
+# random seeds.
+set(QFUSION_FUZZ_SEED 1 CACHE STRING "libFuzzer -seed for the ctest runs (0: random)")
 
 function(qfusion_add_fuzzer name)
   cmake_parse_arguments(ARG "" "DICT" "SOURCES;LIBS" ${ARGN})
@@ -35,7 +39,7 @@ function(qfusion_add_fuzzer name)
   set_tests_properties(${name}_setup PROPERTIES LABELS fuzz FIXTURES_SETUP ${name}_dirs)
 
   add_test(NAME ${name}
-           COMMAND ${name} ${opts} -max_total_time=${QFUSION_FUZZ_SECONDS} ${scratch} ${seeds})
+           COMMAND ${name} ${opts} -seed=${QFUSION_FUZZ_SEED} -max_total_time=${QFUSION_FUZZ_SECONDS} ${scratch} ${seeds})
   math(EXPR limit "${QFUSION_FUZZ_SECONDS} + 120")
   set_tests_properties(${name} PROPERTIES LABELS fuzz FIXTURES_REQUIRED ${name}_dirs
                        TIMEOUT ${limit} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

@@ -210,6 +210,9 @@ TEST_CASE("every engine key is validated under its dotted name") {
   expect_error("[engine.resolver]\nmin_slope = 1\n", "engine.resolver.min_slope");
   expect_error("[engine.resolver]\npaper_search_halfwidth = 9\n", "engine.resolver.paper_search_halfwidth");
   expect_error("[engine.resolver]\npaper_search_halfwidth = 1.5\n", "engine.resolver.paper_search_halfwidth", "integer");
+  // fuzz_config finding 4: one id for both readout channels.
+  expect_error("[engine.atom]\nchannels = 2\n[can.ids]\nreadout = [0x110, 0x110]\n", "can.ids.readout", "differ");
+  expect_error("[can.ids]\nreadout = [0x120, 0x120]\n", "can.ids.readout", "differ");
   expect_error("[engine.classical]\nmax_jump = -1\n", "engine.classical.max_jump");
   expect_error("[engine.classical]\nstuck_samples = -2\n", "engine.classical.stuck_samples");
   expect_error("[engine.resolver]\nreacquire_after = 2\n", "engine.resolver.reacquire_after");

@@ -335,6 +335,11 @@ void read_can(Reader& r, CanSettings& c, std::vector<std::string>& errors) {
         f.readout[i] = static_cast<std::uint32_t>(iv->get());
       }
       if (arr->size() == 1) f.readout[1] = f.readout[0];  // one channel: channel 1 unreachable
+      // Two equal ids would make channel 1 unreachable while the engine
+      // waits for it (found by fuzz_config, docs/fuzzing.md finding 4).
+      if (arr->size() == 2 && f.readout[0] == f.readout[1]) {
+        ids.error("readout", "the two ids (channel 0, channel 1) must differ" + line_of(*n));
+      }
     }
   }
   read_id(ids, "fused", f.fused, c.extended_ids, errors);
