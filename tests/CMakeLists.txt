@@ -20,8 +20,13 @@ function(qfusion_add_test name)
   if(CMAKE_CROSSCOMPILING)
     set(spec TEST_SPEC "~[kernel]")
   endif()
+  # -w NoTests: a filter that matches no test case exits non-zero instead of
+  # passing (Catch2 2.13 exits 0 when nothing matched). Debian's Catch.cmake
+  # (2.13) has no DISCOVERY_TIMEOUT: any word after EXTRA_ARGS reaches the
+  # binary as a test filter.
   catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES LABELS "${ARG_LABELS}"
-                       DISCOVERY_TIMEOUT 60 ${spec})
+                       EXTRA_ARGS -w NoTests ${spec})
+  set_property(GLOBAL APPEND PROPERTY QFUSION_CATCH_BINARIES ${name})
 endfunction()
 
 add_subdirectory(core)
@@ -31,6 +36,39 @@ foreach(part platform hil cross package)
     add_subdirectory(${part})
   endif()
 endforeach()
+
+# Every Catch2 test case is one ctest: each binary's case count must equal the
+# number of ctests registered under its prefix (a name that discovery splits,
+# or a case it drops, shows up as a difference).
+get_property(qfusion_catch_binaries GLOBAL PROPERTY QFUSION_CATCH_BINARIES)
+set(qfusion_catch_files "")
+foreach(bin IN LISTS qfusion_catch_binaries)
+  list(APPEND qfusion_catch_files "${bin}=$<TARGET_FILE:${bin}>")
+endforeach()
+# '|'-separated: a ';' in a COMMAND argument would split it.
+string(JOIN "|" qfusion_catch_files ${qfusion_catch_files})
+string(JOIN "|" qfusion_catch_emulator ${CMAKE_CROSSCOMPILING_EMULATOR})
+set(qfusion_catch_spec "")
+if(CMAKE_CROSSCOMPILING)
+  set(qfusion_catch_spec "~[kernel]")
+endif()
+add_test(NAME catch_case_count
+         COMMAND ${CMAKE_COMMAND}
+                 "-DBINARIES=${qfusion_catch_files}"
+                 "-DEMULATOR=${qfusion_catch_emulator}"
+                 "-DSPEC=${qfusion_catch_spec}"
+                 -DCTEST=${CMAKE_CTEST_COMMAND}
+                 -DBUILD_DIR=${CMAKE_BINARY_DIR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_case_count.cmake)
+set_tests_properties(catch_case_count PROPERTIES LABELS "harness")
+
+# The benchmark table's pass/fail logic (scripts/bench.sh --strict relies on it).
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME scripts_bench_table
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_bench_table.py)
+  set_tests_properties(scripts_bench_table PROPERTIES LABELS "harness")
+endif()
 
 if(QFUSION_BUILD_BENCH)
   add_subdirectory(bench)

@@ -175,7 +175,7 @@ TEST_CASE("fringe_float is the inverse of accel() for every phi0", "[atom]") {
   }
 }
 
-TEST_CASE("the paper's eq 3.1 (+phi0) fails the round trip; ours holds", "[atom]") {
+TEST_CASE("the paper's eq 3.1 (+phi0) fails the round trip but ours holds", "[atom]") {
   const std::vector<double> accels = test_accels(25);
   SECTION("phi0 = 0: the paper's formula and ours coincide") {
     const AtomModel m(780e-9, 1e-3, 0.0, 1.0, 0.0);

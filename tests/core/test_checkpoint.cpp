@@ -334,7 +334,7 @@ TEST_CASE("resume after an outage: estimates kept, covariance propagated by the 
   CHECK((sink.fused.back().flags & hal::fused_flags::kNoQuantumAiding) == 0);
 }
 
-TEST_CASE("a resumed engine starts converged; a fresh one has to relearn", "[checkpoint]") {
+TEST_CASE("a resumed engine starts converged while a fresh one has to relearn", "[checkpoint]") {
   // Without scale-factor estimation (with it, b and s are told apart only
   // slowly at a near-constant a). The snapshot's bias sigma after 60 shots
   // is about sqrt(sigma_q^2 + sigma_c^2) / sqrt(60) = 1.5e-3 / 7.7 = 2e-4;

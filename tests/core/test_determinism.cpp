@@ -112,7 +112,7 @@ std::vector<hal::InputEvent> replay(const std::vector<unsigned char>& log) {
 
 }  // namespace
 
-TEST_CASE("two engines fed the same 300 s give bit-identical outputs; so does a replay", "[determinism]") {
+TEST_CASE("two engines fed the same 300 s give bit-identical outputs and so does a replay", "[determinism]") {
   for (Mode mode : {Mode::QFusion, Mode::Paper}) {
     DYNAMIC_SECTION((mode == Mode::QFusion ? "qfusion" : "paper")) {
       const Generated gen = generate(faulty_300s(201));

@@ -76,7 +76,7 @@ TEST_CASE("rx_meta: SO_TIMESTAMPING_NEW (64-bit __kernel_timespec, 32-bit ABIs w
   CHECK_FALSE(r.have_hw);  // zero stamp = not provided
 }
 
-TEST_CASE("rx_meta: order does not matter; SO_RXQ_OVFL; unknown messages skipped") {
+TEST_CASE("rx_meta: order does not matter, SO_RXQ_OVFL is read, unknown messages are skipped") {
   ControlBuilder b;
   const std::uint32_t drops = 42;
   const int junk = 7;
