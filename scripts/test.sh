@@ -14,7 +14,13 @@
 #
 # The HIL tests (ctest label "hil": Debian 12's kernel under QEMU with vcan and
 # gpio-sim, tests/hil, about 1-2 minutes) run once, in the host preset; the
-# other presets exclude the label. QFUSION_HIL=0 leaves them out (a loud skip).
+# other presets exclude the label. QFUSION_HIL=0 leaves them out: they count
+# as skipped in the final line.
+#
+# Nothing passes by not running: a preset fails when its ctest log has a
+# Catch2 "No test cases matched" (a filter that ran nothing), and under
+# CI=true every skipped test (exit 77, or left out by QFUSION_HIL=0) fails the
+# run -- on a machine this script set up itself, everything can run.
 #
 #   scripts/test.sh                 all presets above, in that order
 #   scripts/test.sh host clang      only these presets
@@ -94,15 +100,19 @@ for spec in "${PRESETS[@]}"; do
   echo "==== [$(now)] preset $preset: test ===="
   log="$ROOT/build/$preset/ctest-summary.log"
   ctest_args=()
+  left_out=0
   if [[ "$preset" != host ]]; then
     ctest_args=(-LE hil)
   elif [[ "${QFUSION_HIL:-1}" == 0 ]]; then
     ctest_args=(-LE hil)
-    echo "test.sh: ############ HIL tests SKIPPED (QFUSION_HIL=0) ############" >&2
+    left_out=$(ctest --preset "$preset" -N -L hil | sed -nE 's/^Total Tests: ([0-9]+)$/\1/p')
+    left_out=${left_out:-0}
+    echo "test.sh: ############ $left_out HIL test(s) SKIPPED (QFUSION_HIL=0) ############" >&2
   fi
   set +e
   ctest --preset "$preset" "${ctest_args[@]}" 2>&1 | tee "$log"
   rc=${PIPESTATUS[0]}
+  ctest_rc=$rc
   set -e
   if grep -q '(Skipped)' "$log"; then
     echo "test.sh: ############ SKIPPED in preset $preset: $(grep '(Skipped)' "$log" | sed -E 's/^[[:space:]]*[0-9]+ - //' | tr '\n' ' ')############" >&2
@@ -124,10 +134,25 @@ for spec in "${PRESETS[@]}"; do
     failed=0
     skipped=0
   fi
+  skipped=$((skipped + left_out))
   # A failing ctest without a countable failure (no tests found, a crash of
   # ctest itself) still counts as one.
   if [[ $rc -ne 0 && $failed -eq 0 ]]; then
     failed=1
+  fi
+  # A Catch2 filter that matched nothing ran no test; with -w NoTests it
+  # fails, and this catches any binary registered without it.
+  phantom=$(grep -c "No test cases matched" "$ROOT/build/$preset/Testing/Temporary/LastTest.log" 2>/dev/null || true)
+  if [[ ${phantom:-0} -gt 0 ]]; then
+    echo "test.sh: FAILED: preset '$preset': $phantom ctest(s) ran no test case (\"No test cases matched\" in Testing/Temporary/LastTest.log)" >&2
+    failed=$((failed + phantom))
+    rc=1
+  fi
+  if [[ "${CI:-}" == true && $skipped -gt 0 ]]; then
+    echo "test.sh: FAILED: preset '$preset': $skipped test(s) skipped under CI=true (a machine set up by scripts/bootstrap.sh runs everything)" >&2
+    failed=$((failed + skipped))
+    skipped=0
+    rc=1
   fi
   total_passed=$((total_passed + passed))
   total_failed=$((total_failed + failed))
@@ -138,7 +163,7 @@ for spec in "${PRESETS[@]}"; do
   [[ $skipped -eq 0 ]] || counts+=", $skipped skipped"
   if [[ $rc -ne 0 ]]; then
     summary+=("$preset: FAILED: $counts (${dt} s)")
-    echo "test.sh: FAILED: preset '$preset': ctest exited with status $rc ($failed failed)" >&2
+    echo "test.sh: FAILED: preset '$preset': $failed failed (ctest exit status ${ctest_rc})" >&2
     finish 1
   fi
   summary+=("$preset: ok: $counts (${dt} s: configure ${t_conf}, build ${t_build}, test ${t_test})")

@@ -7,8 +7,9 @@
 # qemu-system-x86_64 (TCG) and maps the in-VM result to the exit code:
 #   0   every in-VM check passed
 #   1   a check failed (the serial log names it)
-#   77  skipped: QEMU cannot run here (no qemu-system-x86_64, or the guest
-#       kernel cannot be prepared offline) -- printed loudly
+#   77  skipped: QEMU cannot run here (a tool is missing, or qemu cannot
+#       start a VM on this machine) -- printed loudly; scripts/test.sh fails
+#       on it under CI=true. A failed guest preparation is a failure (1).
 #   124 timed out
 # Environment:
 #   QFUSION_HIL_CACHE  cache root (default ~/.cache/qfusion-hil)
@@ -61,9 +62,11 @@ done
 # 1. Guest kernel (cached by package version).
 tp=$(now_ms)
 if ! ENTRY=$("$HERE/prepare.sh"); then
-  # Without network and without a cache the guest cannot be had: that is a
-  # "QEMU cannot run here" case, not a test failure.
-  skip "guest kernel could not be prepared (offline and no cache?)"
+  # A machine with QEMU and the Debian archive can prepare the guest: a
+  # failure here (download, module build, a patch that no longer applies) is
+  # a broken HIL layer, not a machine that cannot run it.
+  echo "hil/run: FAILED: the guest kernel could not be prepared (scripts/hil/prepare.sh, log above)" >&2
+  exit 1
 fi
 tp=$(secs "$tp")
 

@@ -49,4 +49,5 @@ add_test(NAME package_deb
                  --emulator "${_emu}"
                  --config-check $<TARGET_FILE:qfusion_config_check>)
 # cpack installs the whole build: nothing else may build or package meanwhile.
-set_tests_properties(package_deb PROPERTIES LABELS "package;integration" RUN_SERIAL TRUE TIMEOUT 300)
+set_tests_properties(package_deb PROPERTIES LABELS "package;integration" RUN_SERIAL TRUE TIMEOUT 300
+                                 SKIP_RETURN_CODE 77)

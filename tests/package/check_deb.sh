@@ -35,6 +35,7 @@ if [[ -z "$multiarch" ]]; then
 fi
 
 failures=0
+not_run=0
 fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
 ok() { echo "ok: $*"; }
 
@@ -177,7 +178,8 @@ if command -v systemd-sysusers >/dev/null 2>&1; then
   [[ -n "$uid" && "$uid" -lt 1000 && "$uid" -gt 0 ]] || fail "qfusion uid '$uid' is not a system uid"
   ok "systemd-sysusers creates qfusion (uid $uid) in group gpio"
 else
-  echo "note: systemd-sysusers not installed; sysusers.d file not exercised"
+  echo "SKIPPED: systemd-sysusers not installed; sysusers.d file not exercised (scripts/bootstrap.sh installs systemd)"
+  not_run=$((not_run + 1))
 fi
 
 # --- the unit -----------------------------------------------------------------
@@ -211,11 +213,18 @@ if command -v systemd-analyze >/dev/null 2>&1; then
     fail "systemd-analyze security above 2.5: $(tail -n 3 "$work/security.log")"
   fi
 else
-  echo "note: systemd-analyze not installed; unit not verified"
+  echo "SKIPPED: systemd-analyze not installed; unit not verified (scripts/bootstrap.sh installs systemd)"
+  not_run=$((not_run + 1))
 fi
 
 if [[ $failures -ne 0 ]]; then
   echo "check_deb.sh: $failures check(s) failed" >&2
   exit 1
+fi
+# Checks that could not run make the whole test a skip (ctest: exit 77), not
+# a pass; scripts/test.sh fails on skips under CI=true.
+if [[ $not_run -ne 0 ]]; then
+  echo "check_deb.sh: $not_run check group(s) not run" >&2
+  exit 77
 fi
 echo "check_deb.sh: $(basename "$deb"): all checks passed"
