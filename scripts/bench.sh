@@ -1,15 +1,24 @@
 #!/usr/bin/env bash
 # Builds the benchmarks (preset 'bench', target qfusion-bench), runs them with
 # 9 repetitions pinned to one CPU when taskset is available, and prints the
-# table of medians against the targets (scripts/bench_table.py).
+# table of medians against the targets (scripts/bench_table.py), with the
+# per-call p50 / p99 / max where a benchmark times each call.
 #
-#   scripts/bench.sh [extra qfusion-bench options, e.g. --benchmark_filter=engine]
+#   scripts/bench.sh [--strict] [extra qfusion-bench options, e.g. --benchmark_filter=engine]
+#
+# --strict: exit 1 when a benchmark misses its target (the table says which).
 #
 # Results: build/bench/bench.json (Google Benchmark JSON). The machine may be
 # shared and noisy: read the medians and the ratios, not single runs.
 set -euo pipefail
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+strict=()
+args=()
+for a in "$@"; do
+  if [[ "$a" == --strict ]]; then strict=(--strict); else args+=("$a"); fi
+done
 
 bash scripts/bootstrap.sh
 cmake --preset bench
@@ -43,7 +52,7 @@ fi
   --benchmark_report_aggregates_only=true \
   --benchmark_out="$OUT" \
   --benchmark_out_format=json \
-  "$@"
+  "${args[@]}"
 
 echo
-python3 scripts/bench_table.py "$OUT"
+python3 scripts/bench_table.py "$OUT" "${strict[@]}"

@@ -8,7 +8,10 @@ Reads the aggregate rows (run with --benchmark_repetitions=N
 median time per call in ns, the spread across repetitions (coefficient of
 variation), the target from the benchmark's `target_ns` counter if it has one,
 the ratio median/target and pass/fail. A benchmark with a `batch` counter
-reports per-iteration time for `batch` calls; the table divides by it.
+reports per-iteration time for `batch` calls; the table divides by it. A
+benchmark that times every call on its own (counters p50_ns, p99_ns, max_ns)
+also gets the distribution per call: the median over repetitions of each
+repetition's p50, p99 and max.
 
 Exit status: 0, or with --strict 1 when a target is missed. Standard library only.
 """
@@ -92,7 +95,8 @@ def main(argv):
     for run_name, aggs in rows:
         name = display_name(run_name)
         if "error" in aggs:
-            table.append((name, "-", "", "-", "-", "ERROR: " + aggs["error"].get("error_message", "")))
+            table.append((name, "-", "", "", "", "", "-", "-",
+                          "ERROR: " + aggs["error"].get("error_message", "")))
             missed += 1
             continue
         med = aggs.get("median")
@@ -102,6 +106,7 @@ def main(argv):
         m = per_call_ns(med)
         cv = aggs.get("cv")
         cv_s = f"{100.0 * float(cv['real_time']):.1f}%" if cv is not None else ""
+        dist = tuple(fmt_ns(float(med[k])) if k in med else "" for k in ("p50_ns", "p99_ns", "max_ns"))
         target = med.get("target_ns")
         if target:
             target = float(target)
@@ -109,14 +114,15 @@ def main(argv):
             ok = ratio <= 1.0
             met += 1 if ok else 0
             missed += 0 if ok else 1
-            table.append((name, fmt_ns(m), cv_s, fmt_ns(target), f"{ratio:.2f}",
-                          "pass" if ok else "FAIL"))
+            table.append((name, fmt_ns(m), cv_s) + dist + (fmt_ns(target), f"{ratio:.2f}",
+                                                          "pass" if ok else "FAIL"))
         else:
-            table.append((name, fmt_ns(m), cv_s, "-", "-", "-"))
+            table.append((name, fmt_ns(m), cv_s) + dist + ("-", "-", "-"))
 
-    header = ("benchmark", "median ns", "cv", "target ns", "ratio", "result")
+    header = ("benchmark", "median ns", "cv", "p50 ns", "p99 ns", "max ns", "target ns", "ratio",
+              "result")
     widths = [max(len(str(r[i])) for r in [header] + table) for i in range(len(header))]
-    aligns = ["<", ">", ">", ">", ">", "<"]
+    aligns = ["<", ">", ">", ">", ">", ">", ">", ">", "<"]
 
     def line(r):
         return "  ".join(f"{str(c):{a}{w}}" for c, a, w in zip(r, aligns, widths)).rstrip()
@@ -127,7 +133,7 @@ def main(argv):
     loadavg = ctx.get("load_avg") or []
     load_s = f"; load avg {', '.join(f'{x:.2f}' for x in loadavg)}" if loadavg else ""
     print(f"# {host}: {cpus} CPUs @ {mhz} MHz{load_s}; median of {reps or '?'} repetitions; "
-          "cv = spread across repetitions")
+          "cv = spread across repetitions; p50/p99/max: per call, timed one by one")
     print(line(header))
     print(line(tuple("-" * w for w in widths)))
     for r in table:

@@ -116,12 +116,44 @@ void BM_EngineClassical(benchmark::State& st) {
 }
 BENCHMARK(BM_EngineClassical)->Name("engine/on_classical")->UseManualTime();
 
+// (a') The same calls, each timed on its own, for the distribution per call:
+// p50_ns, p99_ns and max_ns counters (CallTimes). A single ~10 ns call is
+// close to the clock's own read cost (subtracted, calibrated), so the median
+// here is rougher than (a)'s batch mean; the tail is what this is for: a call
+// that takes 10x the median shows up in p99 and max, not in a mean.
+void BM_EngineClassicalPerCall(benchmark::State& st) {
+  constexpr std::size_t kCalls = 200'000;  // per run; enough for a stable p99
+  Replay r(default_stream());
+  CallTimes times(kCalls);
+  for (auto _ : st) {
+    r.rewind_if_done();
+    while (r.pos < r.size() && r.at(r.pos).kind != Kind::Classical) {
+      r.engine().on_event(r.at(r.pos));
+      ++r.pos;
+      r.rewind_if_done();
+    }
+    const hal::ClassicalSample sample = r.at(r.pos).classical;
+    core::Engine& e = r.engine();
+    const auto t0 = Timer::now();
+    e.on_classical(sample);
+    const auto t1 = Timer::now();
+    ++r.pos;
+    const double dt = Timer::seconds(t0, t1);
+    times.add_seconds(dt);
+    st.SetIterationTime(dt);
+  }
+  times.report(st);  // no target: (a) holds the budget, this the distribution
+}
+BENCHMARK(BM_EngineClassicalPerCall)->Name("engine/on_classical/per_call")->UseManualTime()
+    ->Iterations(200'000);
+
 // (b) The per-shot update: on_trigger plus the on_readout that pairs it,
 // forms the window prediction, resolves the fringe and updates the filter.
 // The classical samples in between are replayed untimed. An iteration is one
 // shot; the readout must be processed inside on_readout (checked).
 void BM_EngineShot(benchmark::State& st) {
   Replay r(default_stream());
+  CallTimes times(20'000);
   for (auto _ : st) {
     r.rewind_if_done();
     while (r.at(r.pos).kind != Kind::Trigger) {
@@ -146,9 +178,12 @@ void BM_EngineShot(benchmark::State& st) {
       st.SkipWithError("the readout did not complete its shot inside on_readout");
       break;
     }
-    st.SetIterationTime(Timer::seconds(t0, t1) + Timer::seconds(t2, t3));
+    const double dt = Timer::seconds(t0, t1) + Timer::seconds(t2, t3);
+    times.add_seconds(dt);
+    st.SetIterationTime(dt);
   }
   st.counters["target_ns"] = 500.0;
+  times.report(st);
   st.counters["accepted"] = r.sink.shots > 0 ? static_cast<double>(r.sink.accepted) /
                                                    static_cast<double>(r.sink.shots)
                                              : 0.0;

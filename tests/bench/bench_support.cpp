@@ -115,4 +115,19 @@ double Timer::seconds(Clock::time_point a, Clock::time_point b) {
   return d > 0.0 ? d : 0.0;
 }
 
+void CallTimes::report(benchmark::State& st) {
+  st.counters["calls_timed"] = static_cast<double>(ns_.size());
+  if (ns_.empty()) return;
+  std::sort(ns_.begin(), ns_.end());
+  // Nearest-rank percentiles.
+  auto rank = [this](double q) {
+    const auto n = static_cast<double>(ns_.size());
+    const auto k = static_cast<std::size_t>(std::ceil(q * n));
+    return ns_[k == 0 ? 0 : k - 1];
+  };
+  st.counters["p50_ns"] = rank(0.50);
+  st.counters["p99_ns"] = rank(0.99);
+  st.counters["max_ns"] = ns_.back();
+}
+
 }  // namespace qfusion::bench

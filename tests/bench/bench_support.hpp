@@ -62,4 +62,23 @@ class Timer {
   static double pair_overhead_s();
 };
 
+// Per-call times of one benchmark, for the tail: every timed call's duration
+// is kept (storage reserved up front, outside the timed stretches) and
+// reported as the counters p50_ns, p99_ns and max_ns. The mean per iteration
+// that Google Benchmark reports hides a slow call in a thousand; these do not.
+class CallTimes {
+ public:
+  explicit CallTimes(std::size_t capacity) { ns_.reserve(capacity); }
+  // Drops samples beyond the capacity (never allocates while timing).
+  void add_seconds(double s) {
+    if (ns_.size() < ns_.capacity()) ns_.push_back(s * 1e9);
+  }
+  std::size_t size() const { return ns_.size(); }
+  // Sets p50_ns, p99_ns, max_ns and calls_timed on st (sorts the samples).
+  void report(benchmark::State& st);
+
+ private:
+  std::vector<double> ns_;
+};
+
 }  // namespace qfusion::bench
