@@ -31,6 +31,7 @@ PACKAGES=(
   gpiod                # gpiodetect / gpioinfo inside the VM
   cpio                 # packs the initramfs
   kmod                 # depmod for the guest modules
+  e2fsprogs            # mkfs.ext4 / e2fsck: the power-cut test's disk image
   xz-utils             # unpacks vmlinux and linux-source
   libelf1              # out-of-tree gpio-sim / irq-sim build (with gcc-12, make)
   gcc-12

@@ -2,15 +2,20 @@
 # scripts/hil/prepare.sh [CACHE_ROOT]
 #
 # Prepares (once) the guest kernel for the HIL tests and caches it, keyed by
-# the Debian kernel package version:
-#   CACHE_ROOT/<kpkg>_<version>/            (default CACHE_ROOT: $QFUSION_HIL_CACHE,
+# the Debian kernel package version and the layout of the entry (LAYOUT
+# below: bumped whenever the entry gains content, so an older entry without
+# it is never reused):
+#   CACHE_ROOT/<kpkg>_<version>_layout<N>/  (default CACHE_ROOT: $QFUSION_HIL_CACHE,
 #                                            else ${XDG_CACHE_HOME:-~/.cache}/qfusion-hil)
 #       vmlinux      uncompressed ELF (QEMU boots it via PVH: no in-guest XZ)
 #       vmlinuz      the Debian bzImage (fallback)
 #       kversion     uname -r of the guest, e.g. 6.1.0-58-amd64
 #       kpkgversion  Debian package version
 #       modules/     lib/modules/<KV>/ subset: can, can-raw, can-dev, vcan,
-#                    configfs + out-of-tree irq-sim-mod, gpio-sim (+ modules.dep)
+#                    configfs + out-of-tree irq-sim-mod, gpio-sim; for the
+#                    power-cut test's virtio disk: virtio_ring, virtio,
+#                    virtio_pci(_legacy,_modern)_dev, virtio_pci, virtio_blk,
+#                    crc16, mbcache, jbd2, crc32c_generic, ext4 (+ modules.dep)
 #       READY        written last; its presence means the entry is complete
 # Prints the entry's path on stdout (logs go to stderr).
 #
@@ -44,7 +49,9 @@ KVER=$(apt-cache policy "$KPKG" | awk '/Candidate:/{print $2; exit}')
 KV=${KPKG#linux-image-}                # 6.1.0-58-amd64
 ABI=${KV%-amd64}                       # 6.1.0-58
 SER=$(echo "$KV" | cut -d. -f1,2)      # 6.1
-KEY="${KPKG}_${KVER}"
+# 2: + the virtio disk and ext4 modules (scripts/hil/powercut.sh).
+LAYOUT=2
+KEY="${KPKG}_${KVER}_layout${LAYOUT}"
 ENTRY="$ROOT/$KEY"
 
 if [[ -e "$ENTRY/READY" ]]; then
@@ -96,7 +103,12 @@ MD=$OUT/modules/lib/modules/$KV
 SRCMD=$TMP/root/lib/modules/$KV
 for m in kernel/net/can/can.ko kernel/net/can/can-raw.ko \
          kernel/drivers/net/can/dev/can-dev.ko kernel/drivers/net/can/vcan.ko \
-         kernel/fs/configfs/configfs.ko; do
+         kernel/fs/configfs/configfs.ko \
+         kernel/drivers/virtio/virtio_ring.ko kernel/drivers/virtio/virtio.ko \
+         kernel/drivers/virtio/virtio_pci_legacy_dev.ko kernel/drivers/virtio/virtio_pci_modern_dev.ko \
+         kernel/drivers/virtio/virtio_pci.ko kernel/drivers/block/virtio_blk.ko \
+         kernel/lib/crc16.ko kernel/fs/mbcache.ko kernel/fs/jbd2/jbd2.ko \
+         kernel/crypto/crc32c_generic.ko kernel/fs/ext4/ext4.ko; do
   install -D -m 0644 "$SRCMD/$m" "$MD/$m"
 done
 cp "$SRCMD"/modules.{order,builtin,builtin.modinfo} "$MD/"

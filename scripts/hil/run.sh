@@ -81,15 +81,10 @@ for d in "$ROOT"/tests/hil/lib.sh "$ROOT"/tests/hil/*.toml; do args+=(--data "$d
 "$HERE/mkinitramfs.sh" "$ENTRY" "$IMG" "${args[@]}" || exit 1
 
 # 3. Boot. isa-debug-exit: qemu's status = (code << 1) | 1: 1 = all passed, 3 = failures.
-KERNEL=$ENTRY/vmlinux
-[[ -e "$KERNEL" ]] || KERNEL=$ENTRY/vmlinuz
-ACCEL=${HIL_ACCEL:-tcg}
+. "$HERE/vm.sh"
+hil_qemu_cmd "$ENTRY" "$IMG" "${HIL_APPEND:-}"
 tb=$(now_ms)
-timeout --foreground -k 5 "${HIL_TIMEOUT:-600}" \
-  qemu-system-x86_64 -accel "$ACCEL" -m 512 -smp 1 -nographic -no-reboot -nic none \
-    -kernel "$KERNEL" -initrd "$IMG" \
-    -append "console=ttyS0 quiet panic=-1 ${HIL_APPEND:-}" \
-    -device isa-debug-exit,iobase=0xf4,iosize=0x04 </dev/null > "$LOG" 2>&1 &
+timeout --foreground -k 5 "${HIL_TIMEOUT:-600}" "${HIL_QEMU[@]}" </dev/null > "$LOG" 2>&1 &
 QPID=$!
 tail -n +1 -f --pid=$QPID "$LOG" 2>/dev/null &
 TPID=$!

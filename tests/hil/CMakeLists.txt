@@ -31,3 +31,15 @@ set_tests_properties(hil:vm PROPERTIES
   TIMEOUT 900
   RUN_SERIAL TRUE
   ENVIRONMENT "QFUSION_HIL_BINS=${_hil_bins_joined}")
+
+# The power-cut test (scripts/hil/powercut.sh): the VM booted 7 times with an
+# ext4 virtio disk, qemu SIGKILLed under a checkpointing qfusiond 6 times at
+# fixed-seed moments. ~2-3 min here; exit 77 only without qemu-system-x86_64.
+add_test(NAME hil:powercut
+         COMMAND ${CMAKE_SOURCE_DIR}/scripts/hil/powercut.sh ${CMAKE_BINARY_DIR} 6 20261217)
+set_tests_properties(hil:powercut PROPERTIES
+  LABELS "hil;checkpoint"
+  SKIP_RETURN_CODE 77
+  TIMEOUT 600
+  RUN_SERIAL TRUE
+  ENVIRONMENT "QFUSION_HIL_BINS=$<TARGET_FILE:qfusiond>")

@@ -290,3 +290,45 @@ TEST_CASE("the writer thread checkpoints once per period and at finish, and a re
   CHECK(exists(lb::checkpoint_path(cc.dir) + ".bad"));
   CHECK_FALSE(exists(lb::checkpoint_path(cc.dir)));
 }
+
+TEST_CASE("the test-only writer hooks come from the environment and malformed values are refused",
+          "[checkpoint][file]") {
+  struct Env {  // restores the environment whatever happens
+    ~Env() {
+      ::unsetenv("QFUSION_TEST_CHECKPOINT_STEP_DELAY_MS");
+      ::unsetenv("QFUSION_TEST_CHECKPOINT_TRACE");
+    }
+  } env;
+  lb::CheckpointerTestHooks h;
+  std::string err;
+  ::unsetenv("QFUSION_TEST_CHECKPOINT_STEP_DELAY_MS");
+  ::unsetenv("QFUSION_TEST_CHECKPOINT_TRACE");
+  REQUIRE(lb::checkpointer_test_hooks_from_env(h, err));
+  CHECK(h.step_delay_ms == 0);  // production: no delay, no trace
+  CHECK_FALSE(h.trace);
+
+  ::setenv("QFUSION_TEST_CHECKPOINT_STEP_DELAY_MS", "40", 1);
+  ::setenv("QFUSION_TEST_CHECKPOINT_TRACE", "1", 1);
+  REQUIRE(lb::checkpointer_test_hooks_from_env(h, err));
+  CHECK(h.step_delay_ms == 40);
+  CHECK(h.trace);
+
+  for (const char* bad : {"-1", "1001", "5ms", "x", "99999999999999999999"}) {
+    ::setenv("QFUSION_TEST_CHECKPOINT_STEP_DELAY_MS", bad, 1);
+    err.clear();
+    CHECK_FALSE(lb::checkpointer_test_hooks_from_env(h, err));
+    CHECK(err.find("QFUSION_TEST_CHECKPOINT_STEP_DELAY_MS") != std::string::npos);
+  }
+  ::setenv("QFUSION_TEST_CHECKPOINT_STEP_DELAY_MS", "0", 1);
+  ::setenv("QFUSION_TEST_CHECKPOINT_TRACE", "yes", 1);
+  CHECK_FALSE(lb::checkpointer_test_hooks_from_env(h, err));
+  CHECK(err.find("QFUSION_TEST_CHECKPOINT_TRACE") != std::string::npos);
+
+  // A malformed value stops the writer from starting, with the message.
+  lb::Checkpointer c;
+  lb::CheckpointerConfig cc;
+  cc.dir = "/tmp";
+  err.clear();
+  CHECK_FALSE(c.start(cc, err));
+  CHECK(err.find("QFUSION_TEST_CHECKPOINT_TRACE") != std::string::npos);
+}

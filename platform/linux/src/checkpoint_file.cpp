@@ -28,6 +28,15 @@ bool write_all(int fd, const std::uint8_t* p, std::size_t n) {
   return true;
 }
 
+void test_pause(int ms) {
+  if (ms <= 0) return;
+  timespec ts{};
+  ts.tv_sec = ms / 1000;
+  ts.tv_nsec = static_cast<long>(ms % 1000) * 1'000'000;
+  while (::nanosleep(&ts, &ts) != 0 && errno == EINTR) {
+  }
+}
+
 std::string fmt(const char* f, double v) {
   char b[64];
   std::snprintf(b, sizeof b, f, v);
@@ -45,7 +54,8 @@ std::int64_t wall_now_ns() {
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
-bool write_checkpoint_file(const std::string& dir, const core::EngineSnapshot& s, std::string& error) {
+bool write_checkpoint_file(const std::string& dir, const core::EngineSnapshot& s, std::string& error,
+                           int step_delay_ms) {
   std::uint8_t buf[core::kCheckpointSize];
   if (!core::encode_checkpoint(s, buf, sizeof buf)) {
     error = "checkpoint encoding failed";
@@ -62,6 +72,7 @@ bool write_checkpoint_file(const std::string& dir, const core::EngineSnapshot& s
     ::close(fd);
     return false;
   }
+  test_pause(step_delay_ms);
   if (::fsync(fd) != 0) {
     error = syserr("fsync " + tmp);
     ::close(fd);
@@ -71,10 +82,12 @@ bool write_checkpoint_file(const std::string& dir, const core::EngineSnapshot& s
     error = syserr("close " + tmp);
     return false;
   }
+  test_pause(step_delay_ms);
   if (::rename(tmp.c_str(), dst.c_str()) != 0) {
     error = syserr("rename " + tmp + " -> " + dst);
     return false;
   }
+  test_pause(step_delay_ms);
   const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (dfd < 0) {
     error = syserr("open directory " + dir);

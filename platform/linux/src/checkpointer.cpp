@@ -7,16 +7,42 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 #include "qfusion/linux/checkpoint_file.hpp"
 
 namespace qfusion::linux_backend {
 
+bool checkpointer_test_hooks_from_env(CheckpointerTestHooks& hooks, std::string& error) {
+  hooks = CheckpointerTestHooks{};
+  const char* delay = std::getenv("QFUSION_TEST_CHECKPOINT_STEP_DELAY_MS");
+  if (delay != nullptr && *delay != '\0') {
+    char* end = nullptr;
+    errno = 0;
+    const long v = std::strtol(delay, &end, 10);
+    if (errno != 0 || *end != '\0' || v < 0 || v > 1000) {
+      error = std::string("QFUSION_TEST_CHECKPOINT_STEP_DELAY_MS = '") + delay + "': expected 0-1000 (ms)";
+      return false;
+    }
+    hooks.step_delay_ms = static_cast<int>(v);
+  }
+  const char* trace = std::getenv("QFUSION_TEST_CHECKPOINT_TRACE");
+  if (trace != nullptr && *trace != '\0') {
+    if (std::strcmp(trace, "0") != 0 && std::strcmp(trace, "1") != 0) {
+      error = std::string("QFUSION_TEST_CHECKPOINT_TRACE = '") + trace + "': expected 0 or 1";
+      return false;
+    }
+    hooks.trace = trace[0] == '1';
+  }
+  return true;
+}
+
 Checkpointer::~Checkpointer() { stop(); }
 
 bool Checkpointer::start(const CheckpointerConfig& cfg, std::string& error) {
   cfg_ = cfg;
+  if (!checkpointer_test_hooks_from_env(hooks_, error)) return false;
   if (::mkdir(cfg.dir.c_str(), 0750) != 0 && errno != EEXIST) {
     error = "paths.state_dir " + cfg.dir + ": cannot create: " + std::strerror(errno);
     return false;
@@ -87,8 +113,10 @@ void Checkpointer::stop() {
 
 void Checkpointer::write(const core::EngineSnapshot& s) {
   std::string err;
-  if (write_checkpoint_file(cfg_.dir, s, err)) {
+  if (write_checkpoint_file(cfg_.dir, s, err, hooks_.step_delay_ms)) {
     written_.fetch_add(1, std::memory_order_relaxed);
+    if (hooks_.trace)
+      std::fprintf(stderr, "qfusiond: checkpoint #%llu on disk\n", static_cast<unsigned long long>(s.sequence));
     if (failing_) std::fprintf(stderr, "qfusiond: checkpoint: writing again (#%llu)\n",
                                static_cast<unsigned long long>(s.sequence));
     failing_ = false;

@@ -20,7 +20,12 @@ std::string checkpoint_path(const std::string& dir);      // DIR/checkpoint
 std::string checkpoint_tmp_path(const std::string& dir);  // DIR/checkpoint.tmp
 
 // Atomic replace of DIR/checkpoint; error names the step and the errno text.
-bool write_checkpoint_file(const std::string& dir, const core::EngineSnapshot& s, std::string& error);
+// step_delay_ms is for tests only (0 in production): a sleep after the
+// write, after fsync(tmp) and after the rename, which widens the windows a
+// kill or power cut must be survived in (Checkpointer reads it from
+// QFUSION_TEST_CHECKPOINT_STEP_DELAY_MS).
+bool write_checkpoint_file(const std::string& dir, const core::EngineSnapshot& s, std::string& error,
+                           int step_delay_ms = 0);
 
 struct LoadedCheckpoint {
   enum class Result : std::uint8_t { Ok, Missing, Unreadable, Invalid };

@@ -26,6 +26,22 @@ struct CheckpointerConfig {
   double max_age_s = 86400.0;      // paths.checkpoint_max_age_s
 };
 
+// TEST ONLY, read from the environment by start() and used only by the
+// writer thread (never by poll()); unset in production:
+//   QFUSION_TEST_CHECKPOINT_STEP_DELAY_MS=N  (0-1000) sleep N ms after the
+//       write, after fsync(tmp) and after the rename: a slow writer, so a
+//       kill or power cut lands mid-write often (the kill test, the HIL
+//       power-cut test);
+//   QFUSION_TEST_CHECKPOINT_TRACE=1  log "checkpoint #N on disk" to stderr
+//       after each complete write (fsync of the directory returned), so a
+//       power-cut test knows what must have survived.
+struct CheckpointerTestHooks {
+  int step_delay_ms = 0;
+  bool trace = false;
+};
+// Parses the two variables; false (and error) on a malformed value.
+bool checkpointer_test_hooks_from_env(CheckpointerTestHooks& hooks, std::string& error);
+
 class Checkpointer {
  public:
   static constexpr std::size_t kQueue = 4;
@@ -59,6 +75,7 @@ class Checkpointer {
   void write(const core::EngineSnapshot& s);
 
   CheckpointerConfig cfg_;
+  CheckpointerTestHooks hooks_;
   SpscQueue<core::EngineSnapshot, kQueue> q_;
   std::thread th_;
   std::atomic<bool> stop_{false};
