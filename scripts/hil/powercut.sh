@@ -20,6 +20,9 @@
 #   - no checkpoint.bad (nothing refused).
 # At the end the image must pass e2fsck -fn.
 # Exit: 0 passed, 1 failed, 77 only when qemu-system-x86_64 is absent.
+# Environment: QFUSION_HIL_BINS (qfusiond's path, set by ctest; else found
+# under BUILD_DIR), QFUSION_HIL_CACHE, HIL_ACCEL, HIL_APPEND (as run.sh),
+# PC_BOOT_TIMEOUT (s per boot, default 120). Logs: BUILD_DIR/hil-powercut/.
 set -uo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
 ROOT=$(cd "$HERE/../.." && pwd)
