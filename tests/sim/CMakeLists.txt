@@ -22,3 +22,8 @@ qfusion_add_test(sim_fault_tests
   SOURCES test_faults.cpp
   LIBS qfusion::sim
   LABELS sim integration)
+
+qfusion_add_test(sim_consistency_tests
+  SOURCES test_consistency.cpp
+  LIBS qfusion::sim
+  LABELS sim integration)

@@ -164,6 +164,7 @@ TEST_CASE("fused is at least 10x better than classical at 1000 s (pooled over ru
   sim::CampaignOptions opt;
   opt.runs = kRuns;
   opt.threads = 2;
+  opt.predict = false;
   const sim::CampaignResult r = sim::run_campaign(c, opt);
   const std::size_t b = r.bin_at(1000.0);
   REQUIRE(b == r.bins - 1);
@@ -173,15 +174,8 @@ TEST_CASE("fused is at least 10x better than classical at 1000 s (pooled over ru
   CHECK(cl / fu >= 10.0);
   CHECK(r.rms_at(b, sim::RunBins::kClassicalP) / r.rms_at(b, sim::RunBins::kFusedP) >= 10.0);
   CHECK(r.fringes.undetected_wrong == 0);
-  // Consistency: the propagator's sigma against the Monte Carlo RMS. The RMS
-  // of 32 Gaussian draws has a relative SE of 1/sqrt(64) = 12.5 %; the
-  // filter's prior on the constant bias (1e-2) is wider than the truth's
-  // (1e-3 fixed), which makes the prediction a little conservative, so the
-  // bound is [0.6, 1.6] (beyond 3 SE on the low side).
-  const double pred = r.rms_pred(b, sim::kPredVelocity);
-  INFO("predicted velocity sigma " << pred);
-  CHECK(pred / fu > 0.6);
-  CHECK(pred / fu < 1.6);
+  // The propagator's sigma against the Monte Carlo RMS is checked over 200
+  // runs, with bounds derived for that count, in test_consistency.cpp.
   // accel_sigma is sqrt(var(b_hat) + sigma_c^2) ~ sigma_c once converged.
   CHECK(r.rms_at(b, sim::RunBins::kAccelSigma) == Approx(c.engine.classical.white_sigma).epsilon(0.05));
 }
