@@ -27,3 +27,8 @@ qfusion_add_test(sim_consistency_tests
   SOURCES test_consistency.cpp
   LIBS qfusion::sim
   LABELS sim integration)
+# Under qemu-user (cross presets) 200 runs take minutes: 50 there, with the
+# bounds derived for 50 (the native presets run 200).
+if(CMAKE_CROSSCOMPILING)
+  target_compile_definitions(sim_consistency_tests PRIVATE QFUSION_CONSISTENCY_RUNS=50)
+endif()

@@ -33,14 +33,15 @@
 //    sigma 10x too optimistic multiplies NEES by 100, 10x too pessimistic by
 //    1/100. The mean normalised error zbar = (1/N) sum e_r / sqrt(P_r) is
 //    N(0, 1/N): |zbar| <= 3.2905 / sqrt(N) = 0.233 (a biased estimate).
+//    (N = 50, the cross presets: NEES in [0.468, 1.793], |zbar| <= 0.465.)
 // 2. The propagator's velocity and position sigma (montecarlo.hpp) against
 //    the Monte Carlo RMS: rho(t) = rms_pred / rms_err
 //    = sqrt(sum_r s_r^2 / sum_r e_r^2). Consistent means e_r = s_r z_r with
 //    z_r iid N(0, 1); with equal s_r, sum e^2 / sum s^2 = chi^2(N) / N, so
 //    rho = sqrt(N / chi^2(N)) (an inverse chi law) and the 99.9 % interval
 //    is [sqrt(N / chi^2_{0.9995}), sqrt(N / chi^2_{0.0005})] = [0.857, 1.193]
-//    for N = 200 (it was [0.6, 1.6] over 32 runs, an interval wide enough
-//    for the exact 32-run 99.9 % interval [0.70, 1.63]). Unequal s_r give
+//    for N = 200, [0.747, 1.462] for N = 50 (it was [0.6, 1.6] over 32
+//    runs, about the exact 32-run 99.9 % interval [0.70, 1.63]). Unequal s_r give
 //    sum s_r^2 z_r^2 / sum s_r^2 the variance 2 / N_eff, N_eff = (sum s^2)^2 /
 //    sum s^4 <= N. The per-run sigmas differ mainly by when the first shot
 //    is accepted: a run that refuses its first shots keeps sigma_b0 t_1
@@ -70,7 +71,12 @@ using namespace qfusion;
 
 namespace {
 
-constexpr std::uint64_t kRuns = 200;
+// The cross presets run their tests under qemu-user, where 200 runs take
+// minutes; they run 50 (tests/sim/CMakeLists.txt), with the bounds for 50.
+#ifndef QFUSION_CONSISTENCY_RUNS
+#define QFUSION_CONSISTENCY_RUNS 200
+#endif
+constexpr std::uint64_t kRuns = QFUSION_CONSISTENCY_RUNS;
 constexpr std::uint64_t kSeed = 101;
 constexpr double kZ = 3.2905267314919;  // z_{0.9995}: two-sided 99.9 %
 constexpr double kBinS = 5.0;
@@ -83,6 +89,18 @@ double chi2_quantile(double k, double z) {
   const double u = 1.0 - c + z * std::sqrt(c);
   return k * u * u * u;
 }
+
+// The bounds from the exact chi^2 quantiles (regularised incomplete gamma,
+// computed offline), for the run counts the presets use.
+struct ExactBounds {
+  std::uint64_t runs;
+  double nees_lo, nees_hi;  // chi^2_{0.0005}(N) / N, chi^2_{0.9995}(N) / N
+  double rho_lo, rho_hi;    // sqrt(N / chi^2_{0.9995}(N)), sqrt(N / chi^2_{0.0005}(N))
+};
+constexpr ExactBounds kExact[] = {
+    {200, 0.703302, 1.362113, 0.856828, 1.192419},
+    {50, 0.469219, 1.791210, 0.747183, 1.459863},
+};
 
 sim::CaseConfig consistency_case() {
   sim::StudyConfig st = sim::make_study("figs6-8", kSeed, kRuns, 1000.0);
@@ -108,7 +126,7 @@ struct BiasCheckpoint {
 
 }  // namespace
 
-TEST_CASE("engine bias NEES and propagator sigma ratio over 200 runs are chi-square consistent",
+TEST_CASE("ensemble NEES of the engine bias and the propagator sigma ratio are chi-square consistent",
           "[sim][consistency]") {
   const sim::CaseConfig c = consistency_case();
   REQUIRE(!c.engine.filter.estimate_scale_factor);  // P_bb = accel_sigma^2 - sigma_c^2 needs s = 0
@@ -148,9 +166,17 @@ TEST_CASE("engine bias NEES and propagator sigma ratio over 200 runs are chi-squ
 
   const double n = static_cast<double>(kRuns);
   const double nees_lo = chi2_quantile(n, -kZ) / n, nees_hi = chi2_quantile(n, kZ) / n;
-  // The bounds the comment derives (N = 200).
-  CHECK(nees_lo == Approx(0.7031).margin(5e-4));
-  CHECK(nees_hi == Approx(1.3624).margin(5e-4));
+  // Wilson-Hilferty against the exact quantiles: within 0.4 % here, and
+  // always a little wider.
+  const ExactBounds* exact = nullptr;
+  for (const ExactBounds& eb : kExact) {
+    if (eb.runs == kRuns) exact = &eb;
+  }
+  REQUIRE(exact != nullptr);
+  CHECK(nees_lo <= exact->nees_lo);
+  CHECK(nees_lo == Approx(exact->nees_lo).epsilon(4e-3));
+  CHECK(nees_hi >= exact->nees_hi);
+  CHECK(nees_hi == Approx(exact->nees_hi).epsilon(4e-3));
   const double z_max = kZ / std::sqrt(n);
   for (std::size_t i = 0; i < cps.size(); ++i) {
     const BiasCheckpoint& cp = cps[i];
@@ -165,8 +191,10 @@ TEST_CASE("engine bias NEES and propagator sigma ratio over 200 runs are chi-squ
   }
 
   const double rho_lo = std::sqrt(n / chi2_quantile(n, kZ)), rho_hi = std::sqrt(n / chi2_quantile(n, -kZ));
-  CHECK(rho_lo == Approx(0.8568).margin(5e-4));
-  CHECK(rho_hi == Approx(1.1925).margin(5e-4));
+  CHECK(rho_lo <= exact->rho_lo);
+  CHECK(rho_lo == Approx(exact->rho_lo).epsilon(4e-3));
+  CHECK(rho_hi >= exact->rho_hi);
+  CHECK(rho_hi == Approx(exact->rho_hi).epsilon(4e-3));
   for (double t : kRatioTimes) {
     const std::size_t b = r.bin_at(t);
     REQUIRE(b < r.bins);
