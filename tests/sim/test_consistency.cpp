@@ -17,8 +17,11 @@
 // accel_sigma = sqrt((P_bb(t) + sigma_c^2) / (1 + s)^2). The scale factor is
 // not estimated here (s = 0), so P_bb(t) = accel_sigma^2 - sigma_c^2 is the
 // bias variance the engine claims at that sample, its growth since the last
-// update included. The runner records both at the first sample at or after
-// each bin end (RunBins::kBiasError = b_hat - b, kAccelSigma).
+// update included. (b_hat itself is the estimate at the last update, not
+// decayed to the sample: at most (1 - e^{-1 s / 2000 s}) |b_gm| ~ 1e-6
+// m/s^2 against a sigma of 2e-4.) The runner records both at the first
+// sample at or after each bin end (RunBins::kBiasError = b_hat - b,
+// kAccelSigma).
 //
 // 1. Ensemble NEES of the bias at checkpoint t over the N runs:
 //      NEES(t) = (1/N) sum_r e_r^2 / P_r,   e_r = b_hat_r(t) - b_r(t).
@@ -48,7 +51,7 @@
 //    (1e-2 m/s per second of waiting) in the propagator's e_v. A quarter of
 //    the runs refuse their first shot (ambiguous or low slope under the
 //    1e-2 prior), fewer the second and third; at 500 s, against a common
-//    (0.038 m/s)^2 (0.06 m/s at 1000 s), s_r^2 = c (1 + u_r) with u = 0.07,
+//    (0.038 m/s)^2 (0.054 m/s at 1000 s), s_r^2 = c (1 + u_r) with u = 0.07,
 //    0.27, 0.6 for a wait of 1, 2, 3 s, var(u) < 0.01 and N_eff > 0.99 N,
 //    which widens the bounds by under 0.5 %. Early on the spread is large,
 //    so rho is checked at 500 and 1000 s only (the NEES, normalised per run,
