@@ -33,4 +33,9 @@ add_library(qfusion::core ALIAS qfusion_core)
 if(QFUSION_BUILD_TESTS)
   qfusion_core_library(qfusion_core_nomalloc)
   target_compile_definitions(qfusion_core_nomalloc PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+  # eigen_assert (the check's carrier) routed to a test handler before any
+  # Eigen header, here and in the tests that link this: on even with -DNDEBUG.
+  set(_qf_eigen_check ${PROJECT_SOURCE_DIR}/tests/support/eigen_check)
+  target_sources(qfusion_core_nomalloc PRIVATE ${_qf_eigen_check}.cpp)
+  target_compile_options(qfusion_core_nomalloc PUBLIC "SHELL:-include ${_qf_eigen_check}.hpp")
 endif()

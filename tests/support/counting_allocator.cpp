@@ -1,8 +1,11 @@
 #include "counting_allocator.hpp"
 
 #include <atomic>
+#include <cerrno>
 #include <cstddef>
+#include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <new>
 
 #if defined(__SANITIZE_ADDRESS__)
@@ -13,34 +16,81 @@
 #endif
 #endif
 
-#if defined(__GLIBC__) && !defined(QF_HAVE_ASAN)
+#if defined(__GLIBC__)
 #define QF_COUNT_MALLOC 1
+#include <malloc.h>
 #endif
 
 namespace {
+using qfusion::testsupport::CAlloc;
+
+constexpr int kFunctions = static_cast<int>(CAlloc::kCount);
 std::atomic<std::uint64_t> g_news{0};
 std::atomic<std::uint64_t> g_deletes{0};
-std::atomic<std::uint64_t> g_mallocs{0};
+std::atomic<std::uint64_t> g_c[kFunctions] = {};
 
-void* do_new(std::size_t n) {
-  g_news.fetch_add(1, std::memory_order_relaxed);
-  if (n == 0) n = 1;
-  void* p = std::malloc(n);
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
+void count(CAlloc f) { g_c[static_cast<int>(f)].fetch_add(1, std::memory_order_relaxed); }
+}  // namespace
+
+// ---- the allocator underneath (what the counting functions forward to) ----
+#if defined(QF_COUNT_MALLOC)
+extern "C" {
+#if defined(QF_HAVE_ASAN)
+// ASan's own implementations of the names it intercepts (libasan / the
+// compiler-rt runtime export them under these names).
+void* __interceptor_malloc(std::size_t);
+void* __interceptor_calloc(std::size_t, std::size_t);
+void* __interceptor_realloc(void*, std::size_t);
+void* __interceptor_reallocarray(void*, std::size_t, std::size_t);
+int __interceptor_posix_memalign(void**, std::size_t, std::size_t);
+void* __interceptor_aligned_alloc(std::size_t, std::size_t);
+void* __interceptor_memalign(std::size_t, std::size_t);
+void* __interceptor_valloc(std::size_t);
+void* __interceptor_pvalloc(std::size_t);
+char* __interceptor_strdup(const char*);
+char* __interceptor_strndup(const char*, std::size_t);
+#else
+// glibc exports its allocator under these names too.
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+void* __libc_valloc(std::size_t);
+void* __libc_pvalloc(std::size_t);
+#endif
 }
 
-void* do_new_nothrow(std::size_t n) noexcept {
+namespace {
+#if defined(QF_HAVE_ASAN)
+void* real_malloc(std::size_t n) { return __interceptor_malloc(n); }
+void* real_memalign(std::size_t a, std::size_t n) { return __interceptor_memalign(a, n); }
+#else
+void* real_malloc(std::size_t n) { return __libc_malloc(n); }
+void* real_memalign(std::size_t a, std::size_t n) { return __libc_memalign(a, n); }
+#endif
+}  // namespace
+#else
+namespace {
+void* real_malloc(std::size_t n) { return std::malloc(n); }
+void* real_memalign(std::size_t a, std::size_t n) { return std::aligned_alloc(a, (n + a - 1) / a * a); }
+}  // namespace
+#endif
+
+namespace {
+
+void* do_new(std::size_t n) noexcept {
   g_news.fetch_add(1, std::memory_order_relaxed);
-  if (n == 0) n = 1;
-  return std::malloc(n);
+  return real_malloc(n == 0 ? 1 : n);
 }
 
 void* do_new_aligned(std::size_t n, std::align_val_t al) noexcept {
   g_news.fetch_add(1, std::memory_order_relaxed);
-  const auto a = static_cast<std::size_t>(al);
-  std::size_t size = n == 0 ? a : (n + a - 1) / a * a;
-  return std::aligned_alloc(a, size);
+  return real_memalign(static_cast<std::size_t>(al), n == 0 ? 1 : n);
+}
+
+void* or_throw(void* p) {
+  if (p == nullptr) throw std::bad_alloc();
+  return p;
 }
 
 void do_delete(void* p) noexcept {
@@ -51,17 +101,38 @@ void do_delete(void* p) noexcept {
 }  // namespace
 
 namespace qfusion::testsupport {
+const char* to_string(CAlloc f) {
+  switch (f) {
+    case CAlloc::Malloc: return "malloc";
+    case CAlloc::Calloc: return "calloc";
+    case CAlloc::Realloc: return "realloc";
+    case CAlloc::Reallocarray: return "reallocarray";
+    case CAlloc::PosixMemalign: return "posix_memalign";
+    case CAlloc::AlignedAlloc: return "aligned_alloc";
+    case CAlloc::Memalign: return "memalign";
+    case CAlloc::Valloc: return "valloc";
+    case CAlloc::Pvalloc: return "pvalloc";
+    case CAlloc::Strdup: return "strdup";
+    case CAlloc::Strndup: return "strndup";
+    case CAlloc::kCount: break;
+  }
+  return "?";
+}
+
 AllocCounts alloc_counts() {
   AllocCounts c;
   c.news = g_news.load(std::memory_order_relaxed);
   c.deletes = g_deletes.load(std::memory_order_relaxed);
-  c.mallocs = g_mallocs.load(std::memory_order_relaxed);
+  for (int i = 0; i < kFunctions; ++i) {
+    c.by_function[i] = g_c[i].load(std::memory_order_relaxed);
+    c.mallocs += c.by_function[i];
+  }
   return c;
 }
 void reset_alloc_counts() {
   g_news.store(0, std::memory_order_relaxed);
   g_deletes.store(0, std::memory_order_relaxed);
-  g_mallocs.store(0, std::memory_order_relaxed);
+  for (auto& c : g_c) c.store(0, std::memory_order_relaxed);
 }
 bool malloc_counted() {
 #if defined(QF_COUNT_MALLOC)
@@ -73,20 +144,12 @@ bool malloc_counted() {
 }  // namespace qfusion::testsupport
 
 // ---- replaceable global allocation functions ----
-void* operator new(std::size_t n) { return do_new(n); }
-void* operator new[](std::size_t n) { return do_new(n); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept { return do_new_nothrow(n); }
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { return do_new_nothrow(n); }
-void* operator new(std::size_t n, std::align_val_t al) {
-  void* p = do_new_aligned(n, al);
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-void* operator new[](std::size_t n, std::align_val_t al) {
-  void* p = do_new_aligned(n, al);
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
+void* operator new(std::size_t n) { return or_throw(do_new(n)); }
+void* operator new[](std::size_t n) { return or_throw(do_new(n)); }
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept { return do_new(n); }
+void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { return do_new(n); }
+void* operator new(std::size_t n, std::align_val_t al) { return or_throw(do_new_aligned(n, al)); }
+void* operator new[](std::size_t n, std::align_val_t al) { return or_throw(do_new_aligned(n, al)); }
 void* operator new(std::size_t n, std::align_val_t al, const std::nothrow_t&) noexcept {
   return do_new_aligned(n, al);
 }
@@ -107,26 +170,92 @@ void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { do_del
 void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { do_delete(p); }
 void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { do_delete(p); }
 
+// ---- the C allocator (free stays the allocator's own: the blocks are its) ----
 #if defined(QF_COUNT_MALLOC)
-// glibc exports its allocator under these names; defining malloc & co. in the
-// executable interposes them for the whole process (free stays glibc's, which
-// accepts these blocks since they come from the same allocator).
 extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-
 void* malloc(std::size_t n) noexcept {
-  g_mallocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(n);
+  count(CAlloc::Malloc);
+  return real_malloc(n);
 }
 void* calloc(std::size_t n, std::size_t m) noexcept {
-  g_mallocs.fetch_add(1, std::memory_order_relaxed);
+  count(CAlloc::Calloc);
+#if defined(QF_HAVE_ASAN)
+  return __interceptor_calloc(n, m);
+#else
   return __libc_calloc(n, m);
+#endif
 }
 void* realloc(void* p, std::size_t n) noexcept {
-  g_mallocs.fetch_add(1, std::memory_order_relaxed);
+  count(CAlloc::Realloc);
+#if defined(QF_HAVE_ASAN)
+  return __interceptor_realloc(p, n);
+#else
   return __libc_realloc(p, n);
+#endif
 }
+void* reallocarray(void* p, std::size_t n, std::size_t m) noexcept {
+  count(CAlloc::Reallocarray);
+#if defined(QF_HAVE_ASAN)
+  return __interceptor_reallocarray(p, n, m);
+#else
+  std::size_t bytes = 0;
+  if (__builtin_mul_overflow(n, m, &bytes)) {
+    errno = ENOMEM;
+    return nullptr;
+  }
+  return __libc_realloc(p, bytes);
+#endif
+}
+int posix_memalign(void** out, std::size_t a, std::size_t n) noexcept {
+  count(CAlloc::PosixMemalign);
+#if defined(QF_HAVE_ASAN)
+  return __interceptor_posix_memalign(out, a, n);
+#else
+  // The contract of posix_memalign: a power of two multiple of sizeof(void*).
+  if (a % sizeof(void*) != 0 || (a & (a - 1)) != 0 || a == 0) return EINVAL;
+  void* p = __libc_memalign(a, n);
+  if (p == nullptr) return ENOMEM;
+  *out = p;
+  return 0;
+#endif
+}
+void* aligned_alloc(std::size_t a, std::size_t n) noexcept {
+  count(CAlloc::AlignedAlloc);
+#if defined(QF_HAVE_ASAN)
+  return __interceptor_aligned_alloc(a, n);
+#else
+  return __libc_memalign(a, n);  // glibc's aligned_alloc is this function
+#endif
+}
+void* memalign(std::size_t a, std::size_t n) noexcept {
+  count(CAlloc::Memalign);
+  return real_memalign(a, n);
+}
+void* valloc(std::size_t n) noexcept {
+  count(CAlloc::Valloc);
+#if defined(QF_HAVE_ASAN)
+  return __interceptor_valloc(n);
+#else
+  return __libc_valloc(n);
+#endif
+}
+void* pvalloc(std::size_t n) noexcept {
+  count(CAlloc::Pvalloc);
+#if defined(QF_HAVE_ASAN)
+  return __interceptor_pvalloc(n);
+#else
+  return __libc_pvalloc(n);
+#endif
+}
+#if defined(QF_HAVE_ASAN)
+char* strdup(const char* s) noexcept {
+  count(CAlloc::Strdup);
+  return __interceptor_strdup(s);
+}
+char* strndup(const char* s, std::size_t n) noexcept {
+  count(CAlloc::Strndup);
+  return __interceptor_strndup(s, n);
+}
+#endif
 }
 #endif
