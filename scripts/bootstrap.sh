@@ -21,6 +21,7 @@ PACKAGES=(
   python3              # scripts/bench_table.py, sim plots
   python3-numpy
   python3-matplotlib
+  python3-canmatrix    # tests/platform/dbc_canmatrix.py: a second reader of the DBC
   # platform/linux (the qfusiond Linux backend)
   libgpiod-dev         # libgpiod 1.6 v1 C API (pkg-config libgpiod)
   pkg-config           # find_package(PkgConfig) in platform/linux

@@ -70,7 +70,7 @@ if(QFUSION_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   string(APPEND CPACK_DEBIAN_PACKAGE_DEPENDS ", libasan8, libubsan1")
 endif()
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "can-utils, gpiod, systemd")
-set(CPACK_DEBIAN_PACKAGE_SUGGESTS "python3-cantools")
+set(CPACK_DEBIAN_PACKAGE_SUGGESTS "python3-canmatrix")  # reads the DBC (Debian has no cantools)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
     ${_pkg}/debian/conffiles ${_pkg}/debian/postinst ${_pkg}/debian/prerm ${_pkg}/debian/postrm)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION TRUE)

@@ -18,18 +18,39 @@ target_compile_definitions(platform_dbc_tests PRIVATE
 
 string(REPLACE ";" "|" _qf_emu "${CMAKE_CROSSCOMPILING_EMULATOR}")
 
-# The DBC through cantools (skipped, exit 77, when cantools is not installed).
+# The DBC read by canmatrix (python3-canmatrix), an independent DBC reader,
+# against sessions the codec encoded. A python first on PATH (pyenv, a venv)
+# may not see Debian's dist-packages: take the first one that imports
+# canmatrix. Without one the script reports it and exits 77 (CI=true: 1).
 find_package(Python3 COMPONENTS Interpreter)
-if(Python3_Interpreter_FOUND AND TARGET qfusion-sim-record)
-  # Python3_EXECUTABLE, not the imported target: CMake would run the host's
-  # python under CMAKE_CROSSCOMPILING_EMULATOR; the emulator is for sim-record.
-  add_test(NAME platform_dbc_cantools
-           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dbc_cantools.py
-                   --dbc ${PROJECT_SOURCE_DIR}/platform/dbc/qfusion.dbc
-                   --sim-record $<TARGET_FILE:qfusion-sim-record>
-                   --config ${PROJECT_SOURCE_DIR}/platform/examples/qfusiond.toml
-                   "--emulator=${_qf_emu}")
-  set_tests_properties(platform_dbc_cantools PROPERTIES LABELS "platform;dbc" SKIP_RETURN_CODE 77)
+set(_qf_dbc_python "")
+foreach(_py IN ITEMS "${Python3_EXECUTABLE}" /usr/bin/python3)
+  if(NOT _qf_dbc_python AND _py AND EXISTS "${_py}")
+    execute_process(COMMAND "${_py}" -c "import canmatrix" RESULT_VARIABLE _rc OUTPUT_QUIET ERROR_QUIET)
+    if(_rc EQUAL 0)
+      set(_qf_dbc_python "${_py}")
+    endif()
+  endif()
+endforeach()
+if(NOT _qf_dbc_python AND Python3_Interpreter_FOUND)
+  set(_qf_dbc_python "${Python3_EXECUTABLE}")
+endif()
+if(TARGET qfusion-sim-record AND TARGET qfusion-replay)
+  if(_qf_dbc_python)
+    # The interpreter's path, not the imported target: CMake would run the
+    # host's python under CMAKE_CROSSCOMPILING_EMULATOR; the emulator is for
+    # the tools.
+    add_test(NAME platform_dbc_canmatrix
+             COMMAND ${_qf_dbc_python} ${CMAKE_CURRENT_SOURCE_DIR}/dbc_canmatrix.py
+                     --dbc ${PROJECT_SOURCE_DIR}/platform/dbc/qfusion.dbc
+                     --sim-record $<TARGET_FILE:qfusion-sim-record> --replay $<TARGET_FILE:qfusion-replay>
+                     --config ${PROJECT_SOURCE_DIR}/platform/examples/qfusiond.toml
+                     "--emulator=${_qf_emu}")
+  else()
+    add_test(NAME platform_dbc_canmatrix
+             COMMAND sh -c "echo 'no python3 found at configure time'; [ \"$CI\" = true ] && exit 1; exit 77")
+  endif()
+  set_tests_properties(platform_dbc_canmatrix PROPERTIES LABELS "platform;dbc" SKIP_RETURN_CODE 77)
 endif()
 
 # The host tools end to end: a simulated recording replays bit-identically.

@@ -1,11 +1,11 @@
-// platform/dbc/qfusion.dbc against the codec. cantools is not packaged for
-// Debian 12, so this test carries a small DBC reader (BO_, SG_ with
+// platform/dbc/qfusion.dbc against the codec. This test carries its own
+// small DBC reader (BO_, SG_ with
 // multiplexing, VAL_): it checks the file's structure (ids, DLC 8, signals in
 // bounds, no overlaps within a multiplex group, a CRC signal on every frame,
 // m0..m3) and decodes frames made by the Encoder with the DBC's own start
 // bits, lengths, signs and scalings, comparing with the values the codec
-// put in. (tests/platform/dbc_cantools.py does the same with cantools when it
-// is installed.)
+// put in. (tests/platform/dbc_canmatrix.py checks the DBC with canmatrix, an
+// independent reader.)
 #include <catch2/catch.hpp>
 
 #include <cmath>
