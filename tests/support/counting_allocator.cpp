@@ -1,6 +1,5 @@
 #include "counting_allocator.hpp"
 
-#include <atomic>
 #include <cerrno>
 #include <cstddef>
 #include <cstdint>
@@ -16,6 +15,14 @@
 #endif
 #endif
 
+// The dynamic loader and the ASan runtime call malloc before ASan's shadow
+// memory exists: the code on that path must not be instrumented.
+#if defined(QF_HAVE_ASAN)
+#define QF_NOASAN __attribute__((no_sanitize("address")))
+#else
+#define QF_NOASAN
+#endif
+
 #if defined(__GLIBC__)
 #define QF_COUNT_MALLOC 1
 #include <malloc.h>
@@ -25,11 +32,16 @@ namespace {
 using qfusion::testsupport::CAlloc;
 
 constexpr int kFunctions = static_cast<int>(CAlloc::kCount);
-std::atomic<std::uint64_t> g_news{0};
-std::atomic<std::uint64_t> g_deletes{0};
-std::atomic<std::uint64_t> g_c[kFunctions] = {};
+// Plain words with the __atomic builtins (not std::atomic, whose member
+// functions may be out of line and instrumented).
+std::uint64_t g_news = 0;
+std::uint64_t g_deletes = 0;
+std::uint64_t g_c[kFunctions] = {};
 
-void count(CAlloc f) { g_c[static_cast<int>(f)].fetch_add(1, std::memory_order_relaxed); }
+QF_NOASAN void bump(std::uint64_t& c) { __atomic_fetch_add(&c, 1, __ATOMIC_RELAXED); }
+QF_NOASAN void count(CAlloc f) { bump(g_c[static_cast<int>(f)]); }
+std::uint64_t load_count(const std::uint64_t& c) { return __atomic_load_n(&c, __ATOMIC_RELAXED); }
+void clear_count(std::uint64_t& c) { __atomic_store_n(&c, 0, __ATOMIC_RELAXED); }
 }  // namespace
 
 // ---- the allocator underneath (what the counting functions forward to) ----
@@ -62,29 +74,29 @@ void* __libc_pvalloc(std::size_t);
 
 namespace {
 #if defined(QF_HAVE_ASAN)
-void* real_malloc(std::size_t n) { return __interceptor_malloc(n); }
-void* real_memalign(std::size_t a, std::size_t n) { return __interceptor_memalign(a, n); }
+QF_NOASAN void* real_malloc(std::size_t n) { return __interceptor_malloc(n); }
+QF_NOASAN void* real_memalign(std::size_t a, std::size_t n) { return __interceptor_memalign(a, n); }
 #else
-void* real_malloc(std::size_t n) { return __libc_malloc(n); }
-void* real_memalign(std::size_t a, std::size_t n) { return __libc_memalign(a, n); }
+QF_NOASAN void* real_malloc(std::size_t n) { return __libc_malloc(n); }
+QF_NOASAN void* real_memalign(std::size_t a, std::size_t n) { return __libc_memalign(a, n); }
 #endif
 }  // namespace
 #else
 namespace {
-void* real_malloc(std::size_t n) { return std::malloc(n); }
-void* real_memalign(std::size_t a, std::size_t n) { return std::aligned_alloc(a, (n + a - 1) / a * a); }
+QF_NOASAN void* real_malloc(std::size_t n) { return std::malloc(n); }
+QF_NOASAN void* real_memalign(std::size_t a, std::size_t n) { return std::aligned_alloc(a, (n + a - 1) / a * a); }
 }  // namespace
 #endif
 
 namespace {
 
 void* do_new(std::size_t n) noexcept {
-  g_news.fetch_add(1, std::memory_order_relaxed);
+  bump(g_news);
   return real_malloc(n == 0 ? 1 : n);
 }
 
 void* do_new_aligned(std::size_t n, std::align_val_t al) noexcept {
-  g_news.fetch_add(1, std::memory_order_relaxed);
+  bump(g_news);
   return real_memalign(static_cast<std::size_t>(al), n == 0 ? 1 : n);
 }
 
@@ -95,7 +107,7 @@ void* or_throw(void* p) {
 
 void do_delete(void* p) noexcept {
   if (p == nullptr) return;
-  g_deletes.fetch_add(1, std::memory_order_relaxed);
+  bump(g_deletes);
   std::free(p);
 }
 }  // namespace
@@ -121,18 +133,18 @@ const char* to_string(CAlloc f) {
 
 AllocCounts alloc_counts() {
   AllocCounts c;
-  c.news = g_news.load(std::memory_order_relaxed);
-  c.deletes = g_deletes.load(std::memory_order_relaxed);
+  c.news = load_count(g_news);
+  c.deletes = load_count(g_deletes);
   for (int i = 0; i < kFunctions; ++i) {
-    c.by_function[i] = g_c[i].load(std::memory_order_relaxed);
+    c.by_function[i] = load_count(g_c[i]);
     c.mallocs += c.by_function[i];
   }
   return c;
 }
 void reset_alloc_counts() {
-  g_news.store(0, std::memory_order_relaxed);
-  g_deletes.store(0, std::memory_order_relaxed);
-  for (auto& c : g_c) c.store(0, std::memory_order_relaxed);
+  clear_count(g_news);
+  clear_count(g_deletes);
+  for (auto& c : g_c) clear_count(c);
 }
 bool malloc_counted() {
 #if defined(QF_COUNT_MALLOC)
@@ -173,11 +185,11 @@ void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcep
 // ---- the C allocator (free stays the allocator's own: the blocks are its) ----
 #if defined(QF_COUNT_MALLOC)
 extern "C" {
-void* malloc(std::size_t n) noexcept {
+QF_NOASAN void* malloc(std::size_t n) noexcept {
   count(CAlloc::Malloc);
   return real_malloc(n);
 }
-void* calloc(std::size_t n, std::size_t m) noexcept {
+QF_NOASAN void* calloc(std::size_t n, std::size_t m) noexcept {
   count(CAlloc::Calloc);
 #if defined(QF_HAVE_ASAN)
   return __interceptor_calloc(n, m);
@@ -185,7 +197,7 @@ void* calloc(std::size_t n, std::size_t m) noexcept {
   return __libc_calloc(n, m);
 #endif
 }
-void* realloc(void* p, std::size_t n) noexcept {
+QF_NOASAN void* realloc(void* p, std::size_t n) noexcept {
   count(CAlloc::Realloc);
 #if defined(QF_HAVE_ASAN)
   return __interceptor_realloc(p, n);
@@ -193,7 +205,7 @@ void* realloc(void* p, std::size_t n) noexcept {
   return __libc_realloc(p, n);
 #endif
 }
-void* reallocarray(void* p, std::size_t n, std::size_t m) noexcept {
+QF_NOASAN void* reallocarray(void* p, std::size_t n, std::size_t m) noexcept {
   count(CAlloc::Reallocarray);
 #if defined(QF_HAVE_ASAN)
   return __interceptor_reallocarray(p, n, m);
@@ -206,7 +218,7 @@ void* reallocarray(void* p, std::size_t n, std::size_t m) noexcept {
   return __libc_realloc(p, bytes);
 #endif
 }
-int posix_memalign(void** out, std::size_t a, std::size_t n) noexcept {
+QF_NOASAN int posix_memalign(void** out, std::size_t a, std::size_t n) noexcept {
   count(CAlloc::PosixMemalign);
 #if defined(QF_HAVE_ASAN)
   return __interceptor_posix_memalign(out, a, n);
@@ -219,7 +231,7 @@ int posix_memalign(void** out, std::size_t a, std::size_t n) noexcept {
   return 0;
 #endif
 }
-void* aligned_alloc(std::size_t a, std::size_t n) noexcept {
+QF_NOASAN void* aligned_alloc(std::size_t a, std::size_t n) noexcept {
   count(CAlloc::AlignedAlloc);
 #if defined(QF_HAVE_ASAN)
   return __interceptor_aligned_alloc(a, n);
@@ -227,11 +239,11 @@ void* aligned_alloc(std::size_t a, std::size_t n) noexcept {
   return __libc_memalign(a, n);  // glibc's aligned_alloc is this function
 #endif
 }
-void* memalign(std::size_t a, std::size_t n) noexcept {
+QF_NOASAN void* memalign(std::size_t a, std::size_t n) noexcept {
   count(CAlloc::Memalign);
   return real_memalign(a, n);
 }
-void* valloc(std::size_t n) noexcept {
+QF_NOASAN void* valloc(std::size_t n) noexcept {
   count(CAlloc::Valloc);
 #if defined(QF_HAVE_ASAN)
   return __interceptor_valloc(n);
@@ -239,7 +251,7 @@ void* valloc(std::size_t n) noexcept {
   return __libc_valloc(n);
 #endif
 }
-void* pvalloc(std::size_t n) noexcept {
+QF_NOASAN void* pvalloc(std::size_t n) noexcept {
   count(CAlloc::Pvalloc);
 #if defined(QF_HAVE_ASAN)
   return __interceptor_pvalloc(n);
@@ -248,11 +260,11 @@ void* pvalloc(std::size_t n) noexcept {
 #endif
 }
 #if defined(QF_HAVE_ASAN)
-char* strdup(const char* s) noexcept {
+QF_NOASAN char* strdup(const char* s) noexcept {
   count(CAlloc::Strdup);
   return __interceptor_strdup(s);
 }
-char* strndup(const char* s, std::size_t n) noexcept {
+QF_NOASAN char* strndup(const char* s, std::size_t n) noexcept {
   count(CAlloc::Strndup);
   return __interceptor_strndup(s, n);
 }
