@@ -192,8 +192,9 @@ int main(int argc, char** argv) {
     std::printf(" classical_gaps %" PRIu64 " readout_gaps %" PRIu64 " not_available %" PRIu64 "\n",
                 dc.classical_gaps, dc.readout_gaps, dc.not_available);
     std::printf("triggers: edges %" PRIu64 " accepted %" PRIu64 " glitches %" PRIu64 " backwards %" PRIu64
-                " missing %" PRIu64 "\n",
-                tc.edges, tc.accepted, tc.glitches, tc.backwards, tc.missing);
+                " missing %" PRIu64 " readout_mismatches %" PRIu64 " resyncs %" PRIu64 " readout_offset %d\n",
+                tc.edges, tc.accepted, tc.glitches, tc.backwards, tc.missing, tc.readout_mismatches, tc.resyncs,
+                static_cast<int>(rp.assembler().readout_offset()));
     std::printf("engine: classical %" PRIu64 "/%" PRIu64 " (held nonfinite %" PRIu64 " range %" PRIu64
                 ", dropped time %" PRIu64 ", seq gaps %" PRIu64 ", time gaps %" PRIu64 ")\n",
                 ec.classical_accepted, ec.classical_received, ec.classical_held_nonfinite, ec.classical_held_range,

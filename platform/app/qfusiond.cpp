@@ -186,7 +186,9 @@ class SimBackend final : public hal::OutputSink {
                         std::to_string(fused_) + "\nstatus_sets_sent " + std::to_string(out_.status_sets()) +
                         "\nshots_Accepted " + std::to_string(c.shot_count(hal::ShotDecision::Accepted)) +
                         "\nbias " + std::to_string(engine.filter().bias()) + "\nbias_truth " +
-                        std::to_string(bias_true) + "\n";
+                        std::to_string(bias_true) + "\ntrigger_readout_mismatches " +
+                        std::to_string(asm_.trigger_counters().readout_mismatches) + "\ntrigger_resyncs " +
+                        std::to_string(asm_.trigger_counters().resyncs) + "\n";
     if (!write_stats(stats_path, stats)) return kExitRuntime;
     return 0;
   }

@@ -388,6 +388,7 @@ void read_gpio(Reader& r, GpioSettings& g, std::vector<std::string>& errors) {
   r.number("min_cycle_s", g.min_cycle_s, 0.0, 60.0, "0 (no glitch filter) .. 60 s");
   r.number("cycle_s", g.cycle_s, 0.0, 3600.0, "0 (no missing-trigger detection) .. 3600 s");
   r.number("missing_factor", g.missing_factor, 1.0, 10.0, "> 1 and <= 10", true);
+  r.integer("resync_after", g.resync_after, 0, 32, "0 (no readout resync) .. 32 triggers");
   if (g.cycle_s > 0.0 && g.min_cycle_s >= g.cycle_s) {
     errors.push_back(r.key("min_cycle_s") + " = " + fmt_num(g.min_cycle_s) + ": must be below gpio.cycle_s (" +
                      fmt_num(g.cycle_s) + " s)");
@@ -405,6 +406,10 @@ protocol::TriggerConfig DaemonConfig::trigger() const {
   t.min_cycle_ns = static_cast<std::int64_t>(std::llround(gpio.min_cycle_s * 1e9));
   t.missing_factor = gpio.missing_factor;
   t.first_seq = 0;
+  // The engine's pairing window (Engine::on_readout) is the resync's time match.
+  t.readout_min_ns = static_cast<std::int64_t>(std::llround(2.0 * engine.atom.half_interrogation_s * 1e9));
+  t.readout_max_ns = static_cast<std::int64_t>(std::llround(engine.timing.max_readout_latency_s * 1e9));
+  t.resync_after = static_cast<std::uint32_t>(gpio.resync_after);
   return t;
 }
 

@@ -370,7 +370,8 @@ std::string LiveLoop::stats_text() const {
   o << "gpio_events " << gpio_.counters().events << "\ngpio_full_reads " << gpio_.counters().full_reads << "\n";
   o << "trigger_edges " << tc.edges << "\ntrigger_accepted " << tc.accepted << "\ntrigger_glitches " << tc.glitches
     << "\ntrigger_missing " << tc.missing << "\ntrigger_backwards " << tc.backwards << "\ntrigger_falling "
-    << tc.falling << "\n";
+    << tc.falling << "\ntrigger_readout_mismatches " << tc.readout_mismatches << "\ntrigger_resyncs " << tc.resyncs
+    << "\ntrigger_readout_offset " << asm_->readout_offset() << "\n";
   o << "assembler_full " << assembler_full_ << "\nassembler_overflows " << asm_->overflows() << "\n";
   o << "engine_classical_accepted " << ec.classical_accepted << "\nengine_classical_seq_gaps " << ec.classical_seq_gaps
     << "\nengine_triggers_accepted " << ec.triggers_accepted << "\nengine_trigger_glitches " << ec.trigger_glitches

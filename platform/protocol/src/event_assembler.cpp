@@ -6,6 +6,14 @@
 #include "qfusion/core/dmath.hpp"
 
 namespace qfusion::protocol {
+namespace {
+
+// Stamps beyond +-2^62 ns (146 years) take no part in the time match, so a
+// difference of two never overflows (hostile logs).
+constexpr hal::TimeNs kMaxMatchTime = (hal::TimeNs{1} << 62) - 1;
+bool match_time_ok(hal::TimeNs t) { return t >= -kMaxMatchTime && t <= kMaxMatchTime; }
+
+}  // namespace
 
 hal::TimeNs quantise_can_time(hal::TimeNs t) {
   hal::TimeNs r = t % kCanTimeQuantumNs;
@@ -100,11 +108,72 @@ AssembledItem EventAssembler::process_frame(const CanFrame& f, hal::TimeNs t, ha
   item.t = quantise_can_time(t);
   item.src = src;
   item.frame = f;
-  const std::uint32_t latest = have_trigger_ ? last_seq_ : trig_.first_seq;
+  // The counter is expanded near the latest trigger in the sensor's numbering.
+  const std::uint32_t latest = (have_trigger_ ? last_seq_ : trig_.first_seq) + offset_;
   item.reject = decoder_.decode(f, item.t, src, latest, item.event);
   item.has_event = item.reject == Reject::None;
+  if (item.has_event && item.event.kind == hal::InputEvent::Kind::Readout) {
+    item.has_event = resync_readout(item.event.readout);
+  }
   ++frames_processed_;
   return item;
+}
+
+bool EventAssembler::time_partner(hal::TimeNs t_rx, std::uint32_t& seq, hal::TimeNs& lag_out) const {
+  // Newest first. The ring holds every trigger in the window unless it is full
+  // and its oldest entry is still inside (then more may be: ambiguous).
+  if (!match_time_ok(t_rx)) return false;
+  int found = 0;
+  hal::TimeNs best = 0;
+  for (std::size_t k = 0; k < recent_count_; ++k) {
+    const RecentTrigger& r = recent_[(recent_next_ + kRecentTriggers - 1 - k) % kRecentTriggers];
+    if (!match_time_ok(r.t)) return false;
+    const hal::TimeNs lag = t_rx - r.t;
+    if (lag > trig_.readout_max_ns) break;  // older ones are further out
+    if (k + 1 == kRecentTriggers) return false;
+    if (lag < trig_.readout_min_ns) continue;
+    // Several in the window: the one at the readout delay last seen wins.
+    const hal::TimeNs dev = have_lag_ ? (lag > lag_ns_ ? lag - lag_ns_ : lag_ns_ - lag) : 0;
+    if (found == 0 || dev < best) {
+      best = dev;
+      seq = r.seq;
+      lag_out = lag;
+    }
+    ++found;
+  }
+  return found == 1 || (found > 1 && have_lag_);
+}
+
+bool EventAssembler::resync_readout(hal::ShotReadout& r) {
+  std::uint32_t partner = 0;
+  hal::TimeNs lag = 0;
+  if (trig_.readout_max_ns > 0 && trig_.resync_after > 0 && time_partner(r.t_rx, partner, lag)) {
+    if (r.seq - offset_ != partner) {
+      ++trig_c_.readout_mismatches;
+      const std::uint32_t cand = r.seq - partner;
+      if (mismatch_run_ == 0 || cand != cand_offset_) {
+        mismatch_run_ = 1;
+        cand_offset_ = cand;
+        cand_partner_ = partner;
+      } else if (partner != cand_partner_) {  // the other channel of a shot counts once
+        ++mismatch_run_;
+        cand_partner_ = partner;
+      }
+      if (mismatch_run_ < trig_.resync_after) {
+        // Its counter names another trigger than its time does: given to
+        // the engine it could only be unpaired or, worse, paired wrongly.
+        ++trig_c_.readouts_withheld;
+        return false;
+      }
+      offset_ = cand;
+      ++trig_c_.resyncs;
+    }
+    mismatch_run_ = 0;
+    have_lag_ = true;
+    lag_ns_ = lag;
+  }
+  r.seq -= offset_;
+  return true;
 }
 
 AssembledItem EventAssembler::process_edge(const GpioEdge& e) {
@@ -151,6 +220,9 @@ AssembledItem EventAssembler::process_edge(const GpioEdge& e) {
   have_trigger_ = true;
   last_trigger_t_ = e.t;
   last_seq_ = next_seq_++;
+  recent_[recent_next_] = RecentTrigger{e.t, last_seq_};
+  recent_next_ = (recent_next_ + 1) % kRecentTriggers;
+  if (recent_count_ < kRecentTriggers) ++recent_count_;
   ++trig_c_.accepted;
   item.edge.seq = last_seq_;
   item.verdict = EdgeVerdict::Trigger;

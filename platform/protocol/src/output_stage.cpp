@@ -6,6 +6,7 @@ core::EngineCounters OutputStage::status_counters(const core::EngineCounters& en
   core::EngineCounters c = engine;
   c.trigger_glitches += a.trigger_counters().glitches;
   c.triggers_dropped_time += a.trigger_counters().backwards;
+  c.readouts_no_trigger += a.trigger_counters().readouts_withheld;  // the engine never saw them
   return c;
 }
 

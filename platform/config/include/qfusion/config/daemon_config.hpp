@@ -39,6 +39,7 @@ struct GpioSettings {
   double min_cycle_s = 0.2;       // closer edges are glitches (default: engine.timing.min_trigger_period_s)
   double cycle_s = 1.0;           // nominal cycle for missing-trigger detection; 0: off
   double missing_factor = 1.5;    // gap > factor * cycle: cycles missed
+  int resync_after = 2;           // readouts of this many triggers in a row off by one offset: adopt it; 0: off
 };
 
 struct LoopSettings {

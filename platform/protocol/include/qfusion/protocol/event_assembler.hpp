@@ -33,6 +33,29 @@
 // GpioEdge::seq is ignored (the edge log's seq column is what this computed).
 // Falling edges are recorded and ignored.
 //
+// Readout resync: the edge timing can misnumber a cycle (an edge late by more
+// than (missing_factor - 1) cycles looks like a missed cycle; an extra edge
+// beyond min_cycle_ns, or an early one followed by a long gap, shifts the
+// count; a daemon started while the sensor runs begins at 0, the sensor
+// elsewhere), and the trigger seq would stay off from the sensor's counter for
+// the rest of the session. So each decoded readout is also matched by time.
+// Its partner is the accepted trigger with readout_min_ns <= t_rx - t_trigger
+// <= readout_max_ns (2T .. engine.timing.max_readout_latency_s: the engine's
+// own pairing window): the only one in that window, or, once a readout has
+// agreed with its partner, the one whose delay is nearest to that agreed
+// delay (the sensor's latency is fixed). No partner: nothing is learned.
+// A readout whose seq differs from its partner's is a mismatch. When the
+// readouts of resync_after distinct partners in a row mismatch by the same
+// offset (sensor counter - trigger seq), that offset is adopted (a resync):
+// from then on a readout carries seq = its counter - offset, the seq of the
+// trigger it belongs to, and pairs again. Trigger seqs stay as numbered
+// (monotonic). Mismatching readouts before the resync are withheld from the
+// engine: their counter and their time name different triggers, so they could
+// only stay unpaired or pair wrongly. A readout that agrees with its partner
+// ends a mismatch run. readout_max_ns 0 or resync_after 0: no resync (and
+// readouts pass as decoded). Cost of a misnumbered edge: the shot of the
+// edge itself and resync_after - 1 more (docs/faults.md).
+//
 // Recording = every processed item, in processing order: frames to the
 // candump log (their floored monotonic time as the stamp), edges to the edge
 // log with frames_before = frames processed before them.
@@ -62,6 +85,9 @@ struct TriggerConfig {
   std::int64_t min_cycle_ns = 0;    // closer edges are glitches; 0: no glitch rule
   double missing_factor = 1.5;      // gap > factor * cycle: cycles missed
   std::uint32_t first_seq = 0;      // seq of the first accepted edge
+  std::int64_t readout_min_ns = 0;  // readout resync window after its trigger: from (2T)
+  std::int64_t readout_max_ns = 0;  // .. to (max readout latency); 0: no resync
+  std::uint32_t resync_after = 2;   // mismatching partners in a row that adopt a new offset; 0: off
 };
 
 struct TriggerCounters {
@@ -72,6 +98,9 @@ struct TriggerCounters {
   std::uint64_t missing = 0;        // cycles without an edge (seq advanced over them)
   std::uint64_t gap_events = 0;     // gaps with at least one missing cycle
   std::uint64_t falling = 0;        // falling edges (ignored)
+  std::uint64_t readout_mismatches = 0;  // readouts whose seq differs from their trigger in time
+  std::uint64_t readouts_withheld = 0;   // of those, not given to the engine (before a resync)
+  std::uint64_t resyncs = 0;        // new readout offsets adopted
 };
 
 enum class EdgeVerdict : std::uint8_t { Trigger, Glitch, Backwards, Ignored };
@@ -115,6 +144,8 @@ class EventAssembler {
   bool have_trigger() const { return have_trigger_; }
   std::uint32_t last_trigger_seq() const { return last_seq_; }
   std::uint64_t overflows() const { return overflows_; }          // pushes refused (buffer full)
+  // Sensor counter minus trigger seq, as adopted by the last resync (0 before any).
+  std::int32_t readout_offset() const { return static_cast<std::int32_t>(offset_); }
 
  private:
   struct Slot {
@@ -128,6 +159,15 @@ class EventAssembler {
   };
   bool insert(const Slot& s);
   static bool before(const Slot& a, const Slot& b);
+  bool resync_readout(hal::ShotReadout& r);  // false: withheld
+  bool time_partner(hal::TimeNs t_rx, std::uint32_t& seq, hal::TimeNs& lag) const;
+
+  // The last accepted triggers, for the readout resync's time match.
+  struct RecentTrigger {
+    hal::TimeNs t = 0;
+    std::uint32_t seq = 0;
+  };
+  static constexpr std::size_t kRecentTriggers = 8;
 
   FrameIds ids_;
   Decoder decoder_;
@@ -142,6 +182,15 @@ class EventAssembler {
   hal::TimeNs last_trigger_t_ = 0;
   std::uint32_t last_seq_ = 0;
   std::uint32_t next_seq_ = 0;
+  std::array<RecentTrigger, kRecentTriggers> recent_{};
+  std::size_t recent_count_ = 0;
+  std::size_t recent_next_ = 0;
+  std::uint32_t offset_ = 0;          // sensor counter - trigger seq (mod 2^32)
+  std::uint32_t cand_offset_ = 0;     // the offset the current mismatch run points to
+  std::uint32_t cand_partner_ = 0;    // the last partner in that run
+  std::uint32_t mismatch_run_ = 0;    // distinct partners in the run
+  bool have_lag_ = false;             // a readout has agreed with its partner
+  hal::TimeNs lag_ns_ = 0;            // and came this long after it
 };
 
 }  // namespace qfusion::protocol
