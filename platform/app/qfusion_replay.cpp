@@ -7,7 +7,10 @@
 //                  [--out-candump out.log] [--csv fused.csv] [--expect live-out.log]
 //
 // Exit status: 0 ok, 1 --expect mismatch (or --strict and a bad log line),
-// 2 bad arguments, configuration or unreadable file.
+// 2 bad arguments, configuration or unreadable file, 3 no frame of the
+// recording was accepted (empty log, other frame ids than the configuration's,
+// not a candump of this bus): nothing was replayed, which a script must not
+// take for a pass (as grep exits 1 when nothing matched).
 #include <CLI/CLI.hpp>
 
 #include <cinttypes>
@@ -24,6 +27,8 @@
 namespace {
 
 using namespace qfusion;
+
+constexpr int kExitNothingReplayed = 3;
 
 class CsvSink final : public hal::OutputSink {
  public:
@@ -146,6 +151,14 @@ int main(int argc, char** argv) {
   }
 
   int status = 0;
+  const std::uint64_t accepted = rp.assembler().decode_counters().accepted;
+  if (accepted == 0) {
+    // Always printed (also with --quiet): an error-level finding.
+    std::fprintf(stderr,
+                 "qfusion-replay: no frame accepted: %zu frames read from %s, none decoded with the configured ids "
+                 "(can.ids in %s) -- nothing was replayed\n",
+                 rec.frames.size(), candump_path.c_str(), config_path.c_str());
+  }
   if (!expect_path.empty()) {
     protocol::CandumpLog expect;
     if (!protocol::read_candump_file(expect_path, expect, err)) {
@@ -214,5 +227,6 @@ int main(int argc, char** argv) {
                 rp.fused_frames(), rp.status_sets(), rp.health_records_used());
     std::printf("bias %.9g m/s^2, scale factor %.9g\n", rp.engine().filter().bias(), rp.engine().filter().scale_factor());
   }
+  if (accepted == 0) return kExitNothingReplayed;
   return status;
 }

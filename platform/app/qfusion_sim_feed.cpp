@@ -136,7 +136,7 @@ int main(int argc, char** argv) {
   app.add_option("--interface", iface, "SocketCAN interface (default: the config's can.interface)");
   app.add_option("--gpio-pull", pull_path, "gpio-sim line's sysfs 'pull' file (e.g. .../sim_gpio3/pull); none: no edges");
   app.add_option("--truth", truth_path, "Write the scenario's truth to FILE");
-  app.add_option("--duration", duration, "Scenario duration [s] (default: sim.duration_s)");
+  CLI::Option* duration_opt = app.add_option("--duration", duration, "Scenario duration [s] (default: sim.duration_s)");
   app.add_option("--seed", seed, "Scenario seed (default: sim.seed)");
   app.add_option("--lead", lead_s, "Delay before the first event [s]")->capture_default_str();
   app.add_option("--speed", speed, "Playback speed (1 = real time)")->capture_default_str();
@@ -161,10 +161,16 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  if (duration > 0) cfg.sim.duration_s = duration;
+  if (duration_opt->count() > 0) {
+    if (!(std::isfinite(duration) && duration > 0.0)) {
+      std::cerr << "qfusion-sim-feed: --duration " << duration << ": must be a duration > 0 s\n";
+      return 2;
+    }
+    cfg.sim.duration_s = duration;
+  }
   if (seed >= 0) cfg.sim.seed = static_cast<std::uint64_t>(seed);
   if (iface.empty()) iface = cfg.can.interface;
-  if (speed <= 0) {
+  if (!(std::isfinite(speed) && speed > 0)) {
     std::cerr << "qfusion-sim-feed: --speed must be > 0\n";
     return 2;
   }

@@ -11,6 +11,7 @@
 #include <sys/stat.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cinttypes>
 #include <cstdio>
 #include <cstring>
@@ -37,7 +38,7 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   app.add_option("--out", dir, "Output directory (created): can.log, gpio.log [, out.log]")->required();
   app.add_option("--seed", seed, "Override sim.seed");
-  app.add_option("--duration", duration, "Override sim.duration_s [s]");
+  CLI::Option* duration_opt = app.add_option("--duration", duration, "Override sim.duration_s [s]");
   app.add_option("--t-start", t_start, "Monotonic time of the first sample [s]")->capture_default_str();
   app.add_option("--chip", chip, "Chip name written in the edge log")->capture_default_str();
   app.add_option("--line", line, "Line offset written in the edge log")->capture_default_str();
@@ -55,7 +56,13 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (seed >= 0) cfg.sim.seed = static_cast<std::uint64_t>(seed);
-  if (duration > 0.0) cfg.sim.duration_s = duration;
+  if (duration_opt->count() > 0) {
+    if (!(std::isfinite(duration) && duration > 0.0)) {
+      std::fprintf(stderr, "qfusion-sim-record: --duration %g: must be a duration > 0 s\n", duration);
+      return 2;
+    }
+    cfg.sim.duration_s = duration;
+  }
   sim::ScenarioConfig sc;
   std::string err;
   if (!config::scenario_config(cfg, sc, err)) {

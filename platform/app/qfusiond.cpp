@@ -18,7 +18,9 @@
 // Before any device or file is opened the process drops every capability it
 // does not need and may switch user (docs/linux-backend.md, "Least
 // privilege"). Exit codes: 0 ok, 1 run-time failure (or --check-checkpoint:
-// not a valid checkpoint), 2 bad arguments or configuration.
+// not a valid checkpoint), 2 bad arguments or configuration (also: --config
+// not a regular file, --duration negative or not finite, a --stats path that
+// cannot be written, all refused before the run).
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/signalfd.h>
@@ -31,7 +33,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -88,12 +89,37 @@ lb::LiveConfig live_config(const config::DaemonConfig& c) {
   return l;
 }
 
-bool write_stats(const std::string& path, const std::string& text) {
-  if (path.empty()) return true;
-  std::ofstream f(path);
-  f << text;
-  return static_cast<bool>(f);
-}
+// --stats FILE: opened (created, truncated) at start, so a path that cannot
+// be written is refused before the run rather than noticed after it.
+class StatsFile {
+ public:
+  StatsFile() = default;
+  StatsFile(const StatsFile&) = delete;
+  StatsFile& operator=(const StatsFile&) = delete;
+  ~StatsFile() {
+    if (f_ != nullptr) std::fclose(f_);
+  }
+  bool open(const std::string& path, std::string& err) {
+    path_ = path;
+    if (path.empty()) return true;
+    f_ = std::fopen(path.c_str(), "w");
+    if (f_ == nullptr) err = "cannot write --stats " + path + ": " + std::strerror(errno);
+    return f_ != nullptr;
+  }
+  // Writes the counters; false (with a message on stderr) on a write error.
+  bool write(const std::string& text) {
+    if (f_ == nullptr) return true;
+    const bool ok = std::fwrite(text.data(), 1, text.size(), f_) == text.size();
+    const bool closed = std::fclose(f_) == 0;
+    f_ = nullptr;
+    if (!ok || !closed) std::fprintf(stderr, "qfusiond: cannot write --stats %s: %s\n", path_.c_str(), std::strerror(errno));
+    return ok && closed;
+  }
+
+ private:
+  std::string path_;
+  std::FILE* f_ = nullptr;
+};
 
 // ---------------------------------------------------------------------------
 // The sim backend: scenario -> wire frames / edges -> assembler -> engine ->
@@ -103,7 +129,7 @@ class SimBackend final : public hal::OutputSink {
   SimBackend(const config::DaemonConfig& cfg, Print print)
       : cfg_(cfg), print_(print), asm_(cfg.can.ids, cfg.trigger()), out_(cfg.can.ids), enc_(cfg.can.ids) {}
 
-  int run(const std::string& stats_path, int sig_fd, lb::Checkpointer* ckpt) {
+  int run(StatsFile& stats_file, int sig_fd, lb::Checkpointer* ckpt) {
     sim::ScenarioConfig sc;
     std::string serr;
     if (!config::scenario_config(cfg_, sc, serr)) {
@@ -134,7 +160,7 @@ class SimBackend final : public hal::OutputSink {
       recording_ = true;
     }
     const double pacing = cfg_.sim.pacing;
-    std::fprintf(stderr, "qfusiond: sim backend, %.0f s scenario (seed %llu), %s\n", sc.duration_s,
+    std::fprintf(stderr, "qfusiond: sim backend, %g s scenario (seed %llu), %s\n", sc.duration_s,
                  static_cast<unsigned long long>(sc.seed),
                  pacing > 0 ? (pacing == 1.0 ? "real time" : "paced") : "as fast as possible");
     const lb::Ns t0 = lb::mono_now();
@@ -189,7 +215,7 @@ class SimBackend final : public hal::OutputSink {
                         std::to_string(bias_true) + "\ntrigger_readout_mismatches " +
                         std::to_string(asm_.trigger_counters().readout_mismatches) + "\ntrigger_resyncs " +
                         std::to_string(asm_.trigger_counters().resyncs) + "\n";
-    if (!write_stats(stats_path, stats)) return kExitRuntime;
+    if (!stats_file.write(stats)) return kExitRuntime;
     return 0;
   }
 
@@ -266,7 +292,7 @@ class SimBackend final : public hal::OutputSink {
   hal::TimeNs last_t_ = 0;
 };
 
-int run_linux(const config::DaemonConfig& cfg, const std::string& stats_path, lb::Checkpointer* ckpt) {
+int run_linux(const config::DaemonConfig& cfg, StatsFile& stats_file, lb::Checkpointer* ckpt) {
   lb::LiveLoop loop(live_config(cfg), cfg.engine);
   std::string err;
   if (!loop.setup(err)) {
@@ -278,11 +304,7 @@ int run_linux(const config::DaemonConfig& cfg, const std::string& stats_path, lb
     loop.attach_checkpointer(ckpt);
   }
   const int rc = loop.run();
-  const std::string stats = loop.stats_text();
-  if (!write_stats(stats_path, stats)) {
-    std::fprintf(stderr, "qfusiond: cannot write --stats %s\n", stats_path.c_str());
-    return kExitRuntime;
-  }
+  if (!stats_file.write(loop.stats_text())) return kExitRuntime;
   const lb::LatencyStats l = loop.classical_latency();
   std::fprintf(stderr, "qfusiond: rx->fused tx latency: median %.1f us, p99 %.1f us, max %.1f us (%llu samples)\n",
                l.median_us, l.p99_us, l.max_us, static_cast<unsigned long long>(l.count));
@@ -337,14 +359,16 @@ bool check_write_paths(const config::DaemonConfig& cfg, const std::string& state
 int main(int argc, char** argv) {
   CLI::App app{"qfusiond: classical + atom-interferometer accelerometer fusion daemon"};
   std::string config_path, backend, record_dir, stats_path, print = "shots";
-  double duration = -1.0, pacing = -1.0;
+  double duration = 0.0, pacing = -1.0;
   bool version = false, allow_root = false;
   std::string user, check_path;
-  app.add_option("--config", config_path, "TOML configuration (platform/examples/qfusiond.toml documents every key)");
+  app.add_option("--config", config_path, "TOML configuration (platform/examples/qfusiond.toml documents every key)")
+      ->check(CLI::ExistingFile);
   app.add_option("--backend", backend, "linux or sim (default: the config's backend, sim without hardware)")
       ->check(CLI::IsMember({"linux", "sim"}));
   app.add_option("--record", record_dir, "Record the session into DIR (can.log, gpio.log, out.log)");
-  app.add_option("--duration", duration, "Stop after S seconds (sim: simulated duration)");
+  CLI::Option* duration_opt =
+      app.add_option("--duration", duration, "Stop after S seconds (sim: simulated duration); 0: linux until stopped, sim as configured");
   app.add_option("--pacing", pacing, "sim: 1 real time, 2 twice as fast, 0 as fast as possible");
   app.add_option("--stats", stats_path, "Write counters and measurements to FILE at exit (key value lines)");
   app.add_option("--print", print, "sim: what to print: shots, all (every fused output), none")
@@ -355,7 +379,11 @@ int main(int argc, char** argv) {
   app.add_option("--check-checkpoint", check_path,
                  "Print a checkpoint file and whether it would be resumed (with --config: compatibility, age); "
                  "exit 0 if so, 1 if not");
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : kExitUsage;  // CLI11's own codes are not ours
+  }
   if (version) {
     std::printf("qfusiond %s\n", QFUSION_VERSION);
     return 0;
@@ -375,7 +403,11 @@ int main(int argc, char** argv) {
     cfg.recording.enabled = true;
     cfg.recording.dir = record_dir;
   }
-  if (duration >= 0) {
+  if (duration_opt->count() > 0) {
+    if (!(std::isfinite(duration) && duration >= 0.0 && duration <= 1e8)) {
+      std::fprintf(stderr, "qfusiond: --duration %g: must be 0 (as configured) .. 1e8 s\n", duration);
+      return kExitUsage;
+    }
     cfg.loop.duration_s = duration;
     if (duration > 0) cfg.sim.duration_s = duration;
   }
@@ -416,6 +448,14 @@ int main(int argc, char** argv) {
   if (prep.uid == 0)
     std::fprintf(stderr, "qfusiond: note: running as uid 0 (without capabilities); use --user NAME in production\n");
   std::fprintf(stderr, "qfusiond: %s\n", note.c_str());
+  // Output paths are checked here, with the run's own permissions: --stats
+  // now; --record and the checkpoint directory when the backend opens them,
+  // still before the first event.
+  StatsFile stats_file;
+  if (!stats_file.open(stats_path, err)) {
+    std::fprintf(stderr, "qfusiond: %s\n", err.c_str());
+    return kExitUsage;
+  }
 
   // SIGINT / SIGTERM go to a signalfd (blocked before any thread starts:
   // the checkpoint writer is one).
@@ -433,7 +473,7 @@ int main(int argc, char** argv) {
     }
   }
 
-  if (cfg.backend == config::Backend::Linux) return run_linux(cfg, stats_path, ckpt.get());
+  if (cfg.backend == config::Backend::Linux) return run_linux(cfg, stats_file, ckpt.get());
 
   sigset_t set;
   sigemptyset(&set);
@@ -445,7 +485,7 @@ int main(int argc, char** argv) {
     return kExitRuntime;
   }
   SimBackend sim(cfg, print == "all" ? Print::All : print == "none" ? Print::None : Print::Shots);
-  const int rc = sim.run(stats_path, sfd, ckpt.get());
+  const int rc = sim.run(stats_file, sfd, ckpt.get());
   ::close(sfd);
   return rc;
 }

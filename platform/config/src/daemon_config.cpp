@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -546,6 +547,15 @@ ConfigResult parse_config(std::string_view text, DaemonConfig& out, std::string_
 }
 
 ConfigResult load_config_file(const std::string& path, DaemonConfig& out) {
+  // A directory opens as a stream that reads nothing: it would pass as an
+  // empty file, i.e. silently give the built-in defaults.
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    ConfigResult r;
+    r.ok = false;
+    r.errors.push_back(path + ": is a directory, not a configuration file");
+    return r;
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     ConfigResult r;
