@@ -19,6 +19,11 @@
 //   orphan-readout@N   shot N's edge lost, its readout still sent (readout
 //                      without a trigger)
 //   double-trigger@N   a second edge 3 ms after shot N's edge (a glitch)
+//   late-edge@N:MS     shot N ran MS ms late: its edge and its readout(s)
+//                      are sent MS ms after their time
+//   early-edge@N:MS    shot N's edge MS ms early (its readout on time)
+//   extra-edge@N:MS    an extra edge MS ms after shot N's edge (beyond the
+//                      glitch filter when MS > gpio.min_cycle_s)
 //   burst@K:COUNT      after sample K, COUNT frames back to back at SCHED_FIFO
 //                      (id readout[0], bad CRC: harmless once decoded) to
 //                      overflow the receiver's socket queue
@@ -54,6 +59,7 @@ namespace {
 struct Faults {
   std::map<std::uint32_t, int> bad_crc, wrong_dlc, unknown_id, counter_gap;
   std::map<std::uint32_t, int> missing_trigger, orphan_readout, double_trigger;
+  std::map<std::uint32_t, int> late_edge, early_edge, extra_edge;  // N -> ms
   std::map<std::uint32_t, int> burst;  // K -> count
 };
 
@@ -76,7 +82,9 @@ bool parse_fault(const std::string& spec, Faults& f, std::string& err) {
       {"bad-crc", &f.bad_crc},           {"wrong-dlc", &f.wrong_dlc},
       {"unknown-id", &f.unknown_id},     {"counter-gap", &f.counter_gap},
       {"missing-trigger", &f.missing_trigger}, {"orphan-readout", &f.orphan_readout},
-      {"double-trigger", &f.double_trigger},   {"burst", &f.burst}};
+      {"double-trigger", &f.double_trigger},   {"burst", &f.burst},
+      {"late-edge", &f.late_edge},             {"early-edge", &f.early_edge},
+      {"extra-edge", &f.extra_edge}};
   auto it = kinds.find(kind);
   if (it == kinds.end()) {
     err = "--fault " + spec + ": unknown kind '" + kind + "'";
@@ -241,6 +249,30 @@ int main(int argc, char** argv) {
     pulldown_at = at + 1'000'000;
   };
   std::map<std::uint32_t, bool> shot_edge, shot_readout;
+  // Edges and frames sent later than their event (late / extra edges), in
+  // time order, and early edges, sent when the scenario reaches their time.
+  std::multimap<lb::Ns, proto::CanFrame> later_frames;
+  std::multimap<lb::Ns, int> later_edges;
+  auto service_later = [&](lb::Ns before) {
+    for (;;) {
+      const bool e = !later_edges.empty() && later_edges.begin()->first <= before;
+      const bool f = !later_frames.empty() && later_frames.begin()->first <= before;
+      if (!e && !f) return;
+      if (e && (!f || later_edges.begin()->first <= later_frames.begin()->first)) {
+        const lb::Ns at = later_edges.begin()->first;
+        later_edges.erase(later_edges.begin());
+        service_pulldown(at);
+        edge(at);
+      } else {
+        const lb::Ns at = later_frames.begin()->first;
+        const proto::CanFrame fr = later_frames.begin()->second;
+        later_frames.erase(later_frames.begin());
+        sleep_until(at);
+        if (can.send(fr.id, fr.dlc, fr.data)) sent++;
+      }
+    }
+  };
+  for (const auto& [n, ms] : faults.early_edge) later_edges.emplace(wall(scenario.trigger_time(n)) - ms * 1'000'000LL, 0);
   auto send = [&](const proto::CanFrame& f) {
     if (can.send(f.id, f.dlc, f.data)) sent++;
   };
@@ -254,6 +286,7 @@ int main(int argc, char** argv) {
       case hal::InputEvent::Kind::Readout: t = ev.readout.t_rx; break;
     }
     const lb::Ns at = wall(t);
+    service_later(at);
     service_pulldown(at);
     if (ev.kind == hal::InputEvent::Kind::Classical) {
       const auto& s = ev.classical;
@@ -307,7 +340,15 @@ int main(int argc, char** argv) {
       const std::uint32_t n = ev.trigger.seq;
       const bool lost = faults.missing_trigger.count(n) || faults.orphan_readout.count(n);
       shot_edge[n] = !lost;
-      if (!lost) edge(at);
+      const auto late = faults.late_edge.find(n);
+      if (late != faults.late_edge.end()) {
+        later_edges.emplace(at + late->second * 1'000'000LL, 0);
+      } else if (!lost && faults.early_edge.count(n) == 0) {
+        edge(at);
+      }
+      if (auto x = faults.extra_edge.find(n); x != faults.extra_edge.end()) {
+        later_edges.emplace(at + x->second * 1'000'000LL, 0);
+      }
       if (faults.double_trigger.count(n)) {
         service_pulldown(at + 2'000'000);
         edge(at + 3'000'000);
@@ -316,7 +357,10 @@ int main(int argc, char** argv) {
       const auto& r = ev.readout;
       const bool drop = faults.missing_trigger.count(r.seq) != 0;
       shot_readout[r.seq] = !drop;
-      if (!drop) {
+      const auto late = faults.late_edge.find(r.seq);
+      if (!drop && late != faults.late_edge.end()) {
+        later_frames.emplace(at + late->second * 1'000'000LL, enc.readout(r));
+      } else if (!drop) {
         proto::CanFrame f = enc.readout(r);
         sleep_until(at);
         send(f);
@@ -330,6 +374,7 @@ int main(int argc, char** argv) {
       }
     }
   }
+  service_later(INT64_MAX);
   service_pulldown(INT64_MAX);
   if (truth) truth << "end sent " << sent << " skipped " << skipped << " edges " << pull.edges() << " burst "
                    << burst_sent << "\n";

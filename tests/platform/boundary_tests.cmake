@@ -15,7 +15,13 @@ target_compile_definitions(platform_boundary_tests PRIVATE
 # The tools' argument and output-path checks (cli_boundary_test.cmake).
 if(TARGET qfusiond AND TARGET qfusion-replay AND TARGET qfusion-sim-record AND TARGET qfusion-sim-feed)
   string(REPLACE ";" "|" _qf_cli_emu "${CMAKE_CROSSCOMPILING_EMULATOR}")
-  foreach(case config_dir stats_path duration replay_nothing)
+  # qfusiond runs natively only (as in privilege_tests.cmake: under qemu-user
+  # its capability drop would test the emulator); the replay case runs everywhere.
+  set(_qf_cli_cases replay_nothing)
+  if(NOT CMAKE_CROSSCOMPILING)
+    list(APPEND _qf_cli_cases config_dir stats_path duration)
+  endif()
+  foreach(case ${_qf_cli_cases})
     add_test(NAME platform_cli_${case}
              COMMAND ${CMAKE_COMMAND} -DCASE=${case}
                      -DQFUSIOND=$<TARGET_FILE:qfusiond> -DREPLAY=$<TARGET_FILE:qfusion-replay>
