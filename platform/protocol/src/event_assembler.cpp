@@ -193,13 +193,14 @@ AssembledItem EventAssembler::process_edge(const GpioEdge& e) {
   }
   ++trig_c_.edges;
   if (have_trigger_) {
-    const hal::TimeNs gap = e.t - last_trigger_t_;
-    if (gap <= 0) {
+    if (e.t <= last_trigger_t_) {
       ++trig_c_.backwards;
       item.verdict = EdgeVerdict::Backwards;
       return item;
     }
-    if (gap < trig_.min_cycle_ns) {
+    // Unsigned: the difference of any two int64 stamps fits (hostile logs).
+    const std::uint64_t gap = static_cast<std::uint64_t>(e.t) - static_cast<std::uint64_t>(last_trigger_t_);
+    if (trig_.min_cycle_ns > 0 && gap < static_cast<std::uint64_t>(trig_.min_cycle_ns)) {
       ++trig_c_.glitches;
       item.verdict = EdgeVerdict::Glitch;
       return item;
