@@ -20,13 +20,17 @@
 //                      without a trigger)
 //   double-trigger@N   a second edge 3 ms after shot N's edge (a glitch)
 //   burst@K:COUNT      after sample K, COUNT frames back to back at SCHED_FIFO
-//                      (id readout[0], bad CRC: harmless once decoded) to
-//                      overflow the receiver's socket queue
+//                      to overflow the receiver's socket queue: id readout[0],
+//                      valid CRC, reserved channel bits set (byte 6 = 0xFC), so
+//                      each one that is received is rejected OutOfRange, a
+//                      reason no other fault produces: the bad-CRC, DLC and
+//                      unknown-id counts stay exactly the injected ones
 #include <sched.h>
 #include <time.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -229,9 +233,16 @@ int main(int argc, char** argv) {
       pulldown_at = -1;
     }
   };
+  // Edges written late (the host stalled the feeder): the trigger rules see
+  // a longer gap than the scenario has, so the test can name the cause.
+  std::uint64_t late_edges = 0;
+  lb::Ns max_edge_late = 0;
   auto edge = [&](lb::Ns at) {
     sleep_until(at);
     pull.set(true);
+    const lb::Ns late = lb::mono_now() - at;
+    max_edge_late = std::max(max_edge_late, late);
+    if (late > 100'000'000) late_edges++;
     pulldown_at = at + 1'000'000;
   };
   std::map<std::uint32_t, bool> shot_edge, shot_readout;
@@ -283,9 +294,10 @@ int main(int argc, char** argv) {
         proto::CanFrame bf{};
         bf.id = ids.readout[0];
         bf.dlc = 8;
+        bf.data[6] = 0xFC;  // channel 0 with every reserved bit set
         for (int i = 0; i < b->second; ++i) {
           bf.data[0] = static_cast<std::uint8_t>(i);
-          bf.data[7] = static_cast<std::uint8_t>(proto::frame_crc(bf.id, bf.data) ^ 0x5A);
+          bf.data[7] = proto::frame_crc(bf.id, bf.data);
           if (can.send(bf.id, bf.dlc, bf.data)) {
             burst_sent++;
           } else {
@@ -326,7 +338,8 @@ int main(int argc, char** argv) {
   }
   service_pulldown(INT64_MAX);
   if (truth) truth << "end sent " << sent << " skipped " << skipped << " edges " << pull.edges() << " burst "
-                   << burst_sent << "\n";
+                   << burst_sent << " late_edges " << late_edges << " max_edge_late_ms "
+                   << static_cast<double>(max_edge_late) * 1e-6 << "\n";
   std::cerr << "qfusion-sim-feed: " << sent << " frames, " << pull.edges() << " edges, " << burst_sent
             << " burst frames in " << static_cast<double>(lb::mono_now() - t0) * 1e-9 << " s\n";
   return 0;

@@ -10,8 +10,14 @@ add_executable(qfusion-hil-check hil_check.cpp)
 target_link_libraries(qfusion-hil-check PRIVATE qfusion::daemon_config qfusion::protocol CLI11::CLI11 qfusion::warnings)
 add_executable(qfusion-hil-echo hil_echo.cpp)
 target_link_libraries(qfusion-hil-echo PRIVATE qfusion::linux qfusion::warnings)
+# The LD_PRELOAD allocation counter for qfusiond in the VM, and its self-test.
+add_library(qfusion_hil_alloc_count MODULE alloc_count.cpp)
+target_link_libraries(qfusion_hil_alloc_count PRIVATE qfusion::warnings)
+add_executable(qfusion-hil-alloc-probe alloc_probe.cpp)
+target_link_libraries(qfusion-hil-alloc-probe PRIVATE qfusion::warnings)
 
-set(QFUSION_HIL_BINARIES qfusiond qfusion-sim-feed qfusion-hil-check qfusion-hil-echo)
+set(QFUSION_HIL_BINARIES qfusiond qfusion-sim-feed qfusion-hil-check qfusion-hil-echo
+  qfusion-hil-alloc-probe qfusion_hil_alloc_count)
 if(TARGET qfusion-replay)
   list(APPEND QFUSION_HIL_BINARIES qfusion-replay)
 endif()

@@ -8,6 +8,9 @@
 //   qfusion-hil-check health --config CFG --capture C --flag BIT   (some status set has it)
 //   qfusion-hil-check latency --capture C --request ID --reply ID --name NAME
 //   qfusion-hil-check same --ids ID,ID A.log B.log   (same id#data sequence)
+//   qfusion-hil-check fused --config CFG --truth T --capture C   (fused output within its sigma)
+//   qfusion-hil-check alloc --file SNAPSHOTS --pid P [--allow NAME]  (no allocation in the steady state)
+//   qfusion-hil-check latency-ratio --measurements M [--max-p50 R] [--max-p99 R]
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
@@ -129,8 +132,8 @@ bool load_truth(const std::string& path, std::map<std::uint32_t, ClassicalTruth>
 
 // ---------------------------------------------------------------------------
 int nominal(const std::string& cfg_path, const std::string& truth_path, const std::string& cap_path,
-            const std::string& stats_path, double min_accept, double max_fused_rms, double max_bias_err,
-            double min_fused_ratio) {
+            const std::string& stats_path, double min_accept, double min_compared, double max_fused_rms,
+            double max_bias_err, double min_fused_ratio) {
   qfusion::config::DaemonConfig cfg;
   const auto cr = qfusion::config::load_config_file(cfg_path, cfg);
   if (!cr.ok) {
@@ -158,6 +161,8 @@ int nominal(const std::string& cfg_path, const std::string& truth_path, const st
   std::uint8_t last_counter = 0;
   std::vector<double> fused_err, fused_err_late, raw_err_late, lat_us;
   std::uint64_t n_classical = 0, n_fused = 0, sets = 0, accepted = 0, wrong = 0;
+  std::uint64_t paired = 0;    // status sets paired with a truth shot
+  std::uint64_t compared = 0;  // accepted shots whose fringe and branch were compared with the truth
   std::vector<double> bias_err;  // per status set, vs the classical truth bias at that time
   std::vector<double> bias_sig, bias_true;
   for (const auto& r : cap) {
@@ -198,9 +203,13 @@ int nominal(const std::string& cfg_path, const std::string& truth_path, const st
       if (!sa.push(f, sr)) continue;
       sets++;
       auto sit = st.find(shot);
+      if (sit != st.end()) paired++;
       if (sr.decision == hal::ShotDecision::Accepted) {
         accepted++;
-        if (sit != st.end() && (sit->second.n != sr.fringe || sit->second.branch != sr.branch)) wrong++;
+        if (sit != st.end()) {
+          compared++;
+          if (sit->second.n != sr.fringe || sit->second.branch != sr.branch) wrong++;
+        }
       }
       auto cit = ct.find(last_c);
       if (cit != ct.end()) {
@@ -241,7 +250,18 @@ int nominal(const std::string& cfg_path, const std::string& truth_path, const st
   check(n_fused == n_classical, "one fused frame per classical frame (" + std::to_string(n_fused) + ")");
   check(sets == st.size(), "one status set per shot (" + std::to_string(sets) + " of " + std::to_string(st.size()) + ")");
   check(accept_ratio >= min_accept, "shots accepted " + fmt(accept_ratio) + " >= " + fmt(min_accept));
-  check(wrong == 0, "no accepted shot with a wrong fringe (" + std::to_string(wrong) + ")");
+  check(wrong == 0, "no accepted shot with a wrong fringe (" + std::to_string(wrong) + " of " +
+                        std::to_string(compared) + " compared)");
+  // Not vacuous: most of the scenario's shots must be paired with their
+  // truth, and every accepted one compared (none skipped for want of a pair).
+  const double paired_ratio = st.empty() ? 0 : static_cast<double>(paired) / static_cast<double>(st.size());
+  measure("shots_paired_with_truth_ratio", paired_ratio, "");
+  measure("shots_fringe_compared", static_cast<double>(compared), "shots");
+  check(paired_ratio >= min_compared, "status sets paired with a truth shot: " + std::to_string(paired) + " of " +
+                                          std::to_string(st.size()) + " shots (" + fmt(paired_ratio) + " >= " +
+                                          fmt(min_compared) + ")");
+  check(compared == accepted && compared > 0, "fringe compared with the truth for every accepted shot (" +
+                                                  std::to_string(compared) + " of " + std::to_string(accepted) + ")");
   check(rms_late <= max_fused_rms, "fused rms error (second half) " + fmt(rms_late) + " <= " + fmt(max_fused_rms));
   check(rms_late * min_fused_ratio <= raw_late,
         "fused error " + fmt(rms_late) + " at least " + fmt(min_fused_ratio) + "x below the raw classical " + fmt(raw_late));
@@ -381,13 +401,208 @@ int same(const std::string& ids_csv, const std::string& a, const std::string& b)
   return failures ? 1 : 0;
 }
 
+// ---------------------------------------------------------------------------
+// The fused output of a run against the truth, each frame bounded by its own
+// sigma. Fused frames are paired with the accepted classical frames of the
+// capture in order (one fused frame per accepted sample, which is checked):
+// robust to a daemon that answers sample K after sample K+1 is on the bus.
+//
+// Bounds (z = (fused - a_true) / sigma_fused, sigma as transmitted):
+// the error is the bias-estimate error (slow, correlated over many samples)
+// plus the white classical noise (independent per sample). For a consistent
+// sigma, z ~ N(0, 1) per frame.
+//  * mean(z^2) over the frames: whatever the correlation, the mean of
+//    identically distributed z_i^2 is a convex combination of them, so its
+//    tail is no heavier than that of a single chi^2(1) (the fully correlated
+//    case); P(chi^2(1) > 10.83) = 1e-3, so --max-mean-z2 12 is a bound a
+//    consistent filter exceeds less often than once in 1000 runs, while a
+//    sigma 4x too small (mean z^2 ~ 16) fails.
+//  * every frame |z| <= 6: P(|N(0,1)| > 6) = 2e-9 per frame, < 1e-5 over 4000
+//    frames even if they were independent; one wrong output (a fault that
+//    leaks into the fused value) fails it.
+// Frames whose sigma is at the wire's saturation (4.095e-3 m/s^2, before the
+// bias has converged) carry only a lower bound of sigma and are not compared;
+// at least --min-compared of the frames must be.
+int fused_check(const std::string& cfg_path, const std::string& truth_path, const std::string& cap_path,
+                double max_mean_z2, double max_abs_z, double min_compared) {
+  qfusion::config::DaemonConfig cfg;
+  if (!qfusion::config::load_config_file(cfg_path, cfg).ok) return 2;
+  std::map<std::uint32_t, ClassicalTruth> ct;
+  std::map<std::uint32_t, ShotTruth> st;
+  if (!load_truth(truth_path, ct, st)) {
+    std::fprintf(stderr, "hil-check: cannot read %s\n", truth_path.c_str());
+    return 2;
+  }
+  std::vector<proto::CandumpRecord> cap;
+  if (!load_capture(cap_path, cap)) return 2;
+  const proto::FrameIds ids = cfg.can.ids;
+  proto::Decoder dec(ids);
+  std::vector<std::uint32_t> classical_seq;  // accepted classical samples, in bus order
+  std::vector<hal::FusedOutput> fused;
+  for (const auto& r : cap) {
+    if (r.frame.id == ids.classical) {
+      hal::InputEvent ev;
+      if (dec.decode(r.frame, r.t, hal::TimeSource::Kernel, 0, ev) == proto::Reject::None)
+        classical_seq.push_back(ev.classical.seq);
+    } else if (r.frame.id == ids.fused) {
+      hal::FusedOutput o;
+      if (proto::decode_fused(r.frame, ids, o)) fused.push_back(o);
+    }
+  }
+  check(fused.size() == classical_seq.size() && !fused.empty(),
+        "one fused frame per accepted classical frame (" + std::to_string(fused.size()) + " fused, " +
+            std::to_string(classical_seq.size()) + " classical)");
+  const double sat = 4.095e-3;  // AccelSigma uint12 LSB 1e-6 saturates here
+  std::uint64_t compared = 0, saturated = 0, nonfinite = 0, no_truth = 0, over = 0;
+  double sum_z2 = 0, max_z = 0;
+  std::uint32_t worst_seq = 0;
+  for (std::size_t i = 0; i < std::min(fused.size(), classical_seq.size()); ++i) {
+    const hal::FusedOutput& o = fused[i];
+    const auto it = ct.find(classical_seq[i]);
+    if (it == ct.end()) {
+      no_truth++;
+      continue;
+    }
+    if (!std::isfinite(o.accel) || !std::isfinite(o.accel_sigma) || o.accel_sigma <= 0) {
+      nonfinite++;
+      continue;
+    }
+    if (o.accel_sigma >= sat - 0.5e-6) {
+      saturated++;
+      continue;
+    }
+    const double z = (o.accel - it->second.a) / o.accel_sigma;
+    compared++;
+    sum_z2 += z * z;
+    if (std::fabs(z) > max_abs_z) over++;
+    if (std::fabs(z) > max_z) {
+      max_z = std::fabs(z);
+      worst_seq = classical_seq[i];
+    }
+  }
+  const double mean_z2 = compared ? sum_z2 / static_cast<double>(compared) : 0;
+  const double share = fused.empty() ? 0 : static_cast<double>(compared) / static_cast<double>(fused.size());
+  measure("fused_vs_truth_compared", static_cast<double>(compared), "frames");
+  measure("fused_vs_truth_sigma_saturated", static_cast<double>(saturated), "frames");
+  measure("fused_vs_truth_mean_z2", mean_z2, "");
+  measure("fused_vs_truth_max_abs_z", max_z, "");
+  check(no_truth == 0 && nonfinite == 0, "every fused frame has a truth sample and a finite value (" +
+                                             std::to_string(no_truth) + " without truth, " +
+                                             std::to_string(nonfinite) + " not finite)");
+  check(share >= min_compared, "fused frames compared with the truth: " + std::to_string(compared) + " of " +
+                                   std::to_string(fused.size()) + " (" + fmt(share) + " >= " + fmt(min_compared) +
+                                   ")");
+  check(compared > 0 && mean_z2 <= max_mean_z2,
+        "fused error within its own sigma: mean z^2 " + fmt(mean_z2) + " <= " + fmt(max_mean_z2));
+  check(compared > 0 && over == 0, "every fused frame |z| <= " + fmt(max_abs_z) + " (max " + fmt(max_z) +
+                                       " at sample " + std::to_string(worst_seq) + ", " + std::to_string(over) +
+                                       " over)");
+  return failures ? 1 : 0;
+}
+
+// ---------------------------------------------------------------------------
+// The allocation counter's snapshots (tests/hil/alloc_count.cpp): the first
+// and the last snapshot of FILE, per thread. The loop thread (tid == pid)
+// and every thread not named in --allow must not have allocated in between.
+// Not vacuous: the counter must have seen the daemon's start-up allocations
+// on the loop thread (it was really preloaded), and both snapshots must exist.
+int alloc_check(const std::string& path, long pid, const std::vector<std::string>& allow) {
+  struct Thread {
+    std::string name;
+    std::uint64_t first = 0, last = 0;
+    bool in_first = false;
+  };
+  std::map<long, Thread> th;
+  std::ifstream f(path);
+  std::string line;
+  int snapshots = 0, complete = 0;
+  std::map<long, std::pair<std::string, std::uint64_t>> cur;
+  bool first_done = false;
+  while (std::getline(f, line)) {
+    std::istringstream is(line);
+    std::string tag;
+    is >> tag;
+    if (tag == "snapshot") {
+      snapshots++;
+      cur.clear();
+    } else if (tag == "thread") {
+      long tid = 0;
+      std::string name;
+      std::uint64_t n = 0;
+      if (is >> tid >> name >> n) cur[tid] = {name, n};
+    } else if (tag == "end") {
+      complete++;
+      for (const auto& [tid, v] : cur) {
+        Thread& t = th[tid];
+        if (v.first != "?") t.name = v.first;  // an exited thread shows "?"
+        if (!first_done) {
+          t.first = v.second;
+          t.in_first = true;
+        }
+        t.last = v.second;
+      }
+      first_done = true;
+    }
+  }
+  check(snapshots >= 2 && complete == snapshots, "allocation snapshots: " + std::to_string(complete) + " complete of " +
+                                                     std::to_string(snapshots) + " (>= 2)");
+  const auto main_it = th.find(pid);
+  check(main_it != th.end() && main_it->second.in_first && main_it->second.first > 0,
+        "the counter saw the loop thread's start-up allocations (" +
+            std::to_string(main_it == th.end() ? 0 : main_it->second.first) + ")");
+  for (const auto& [tid, t] : th) {
+    const std::uint64_t d = t.last - t.first;
+    const bool is_loop = tid == pid;
+    const std::string who = (is_loop ? std::string("loop thread ") : std::string("thread ")) + t.name + " (" +
+                            std::to_string(tid) + ")";
+    measure("steady_state_allocations_" + (is_loop ? std::string("loop") : t.name), static_cast<double>(d), "calls");
+    const bool allowed = !is_loop && std::find(allow.begin(), allow.end(), t.name) != allow.end();
+    if (allowed) {
+      std::printf("check: note %s: %llu allocations in the steady state (allowed: not the loop)\n", who.c_str(),
+                  static_cast<unsigned long long>(d));
+    } else {
+      check(d == 0, who + ": " + std::to_string(d) + " allocations between the snapshots (" +
+                        std::to_string(t.first) + " -> " + std::to_string(t.last) + "), expected 0");
+    }
+  }
+  return failures ? 1 : 0;
+}
+
+// ---------------------------------------------------------------------------
+// qfusiond's rx -> fused tx latency against the raw vcan echo of the same boot
+// (both from candump stamps: MEASURE lines of t10 and t20 in FILE).
+int latency_ratio(const std::string& path, double max_p50, double max_p99) {
+  std::map<std::string, double> m;
+  std::ifstream f(path);
+  std::string line;
+  while (std::getline(f, line)) {
+    std::istringstream is(line);
+    std::string tag, k;
+    double v = 0;
+    if (is >> tag >> k >> v && tag == "MEASURE") m[k] = v;
+  }
+  auto get = [&](const char* k) { return m.count(k) ? m.at(k) : 0.0; };
+  const double q50 = get("rx_to_fused_tx_latency_median"), q99 = get("rx_to_fused_tx_latency_p99");
+  const double e50 = get("vcan_echo_latency_median"), e99 = get("vcan_echo_latency_p99");
+  const bool have = q50 > 0 && q99 > 0 && e50 > 0 && e99 > 0;
+  check(have, "latencies of qfusiond and of the raw vcan echo measured in this boot");
+  if (!have) return 1;
+  measure("latency_ratio_p50_qfusiond_over_vcan_echo", q50 / e50, "");
+  measure("latency_ratio_p99_qfusiond_over_vcan_echo", q99 / e99, "");
+  check(q50 / e50 <= max_p50, "added latency, p50: qfusiond " + fmt(q50) + " us / echo " + fmt(e50) + " us = " +
+                                  fmt(q50 / e50) + " <= " + fmt(max_p50));
+  check(q99 / e99 <= max_p99, "added latency, p99: qfusiond " + fmt(q99) + " us / echo " + fmt(e99) + " us = " +
+                                  fmt(q99 / e99) + " <= " + fmt(max_p99));
+  return failures ? 1 : 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"qfusion-hil-check: HIL assertions"};
   app.require_subcommand(1);
   std::string cfg, truth, capture, stats, name = "latency", ids = "0x200,0x210", a, b;
-  double min_accept = 0.8, max_fused_rms = 3e-3, max_bias_err = 1.5e-3, min_ratio = 5.0;
+  double min_accept = 0.8, min_compared = 0.9, max_fused_rms = 3e-3, max_bias_err = 1.5e-3, min_ratio = 5.0;
   std::vector<std::string> expects;
   unsigned bit = 0;
   int min_last = 0;
@@ -398,6 +613,7 @@ int main(int argc, char** argv) {
   n->add_option("--capture", capture)->required();
   n->add_option("--stats", stats)->required();
   n->add_option("--min-accepted", min_accept);
+  n->add_option("--min-paired", min_compared, "share of the shots that must be paired with their truth");
   n->add_option("--max-fused-rms", max_fused_rms);
   n->add_option("--max-bias-error", max_bias_err);
   n->add_option("--min-ratio", min_ratio);
@@ -418,8 +634,32 @@ int main(int argc, char** argv) {
   sm->add_option("--ids", ids);
   sm->add_option("a", a)->required();
   sm->add_option("b", b)->required();
+  double max_mean_z2 = 12.0, max_abs_z = 6.0, min_fused_compared = 0.5;
+  auto* fu = app.add_subcommand("fused", "fused output against the truth, bounded by its own sigma");
+  fu->add_option("--config", cfg)->required();
+  fu->add_option("--truth", truth)->required();
+  fu->add_option("--capture", capture)->required();
+  fu->add_option("--max-mean-z2", max_mean_z2)->capture_default_str();
+  fu->add_option("--max-abs-z", max_abs_z)->capture_default_str();
+  fu->add_option("--min-compared", min_fused_compared, "share of the fused frames compared")->capture_default_str();
+  std::string alloc_file;
+  long pid = 0;
+  std::vector<std::string> allow;
+  auto* al = app.add_subcommand("alloc", "no allocation between the first and last counter snapshot");
+  al->add_option("--file", alloc_file)->required();
+  al->add_option("--pid", pid, "the daemon's pid (= its loop thread's tid)")->required();
+  al->add_option("--allow", allow, "thread name allowed to allocate (not the loop)");
+  std::string measurements;
+  double max_p50 = 2.0, max_p99 = 4.0;
+  auto* lr = app.add_subcommand("latency-ratio", "qfusiond's latency against the raw vcan echo");
+  lr->add_option("--measurements", measurements)->required();
+  lr->add_option("--max-p50", max_p50)->capture_default_str();
+  lr->add_option("--max-p99", max_p99)->capture_default_str();
   CLI11_PARSE(app, argc, argv);
-  if (*n) return nominal(cfg, truth, capture, stats, min_accept, max_fused_rms, max_bias_err, min_ratio);
+  if (*fu) return fused_check(cfg, truth, capture, max_mean_z2, max_abs_z, min_fused_compared);
+  if (*al) return alloc_check(alloc_file, pid, allow);
+  if (*lr) return latency_ratio(measurements, max_p50, max_p99);
+  if (*n) return nominal(cfg, truth, capture, stats, min_accept, min_compared, max_fused_rms, max_bias_err, min_ratio);
   if (*s) return stats_check(stats, expects);
   if (*h) return health_check(cfg, capture, bit, min_last);
   if (*l) return latency(capture, req, rep, name);

@@ -56,7 +56,9 @@ start_qfusiond() {
   cfg=$1; stats=$2; shift 2
   before=$(can_receivers "$HIL_CAN_IF")
   # The VM runs everything as root: --allow-root (capabilities are still dropped).
-  qfusiond --config "$cfg" --backend linux --allow-root --stats "$stats" "$@" 2> "$HIL_TMP/qfusiond.err" &
+  # QF_ALLOC_COUNT=FILE: with the allocation counter preloaded (snapshots to FILE).
+  env ${QF_ALLOC_COUNT:+LD_PRELOAD=$ALLOC_SO QFUSION_ALLOC_COUNT_FILE=$QF_ALLOC_COUNT} \
+    qfusiond --config "$cfg" --backend linux --allow-root --stats "$stats" "$@" 2> "$HIL_TMP/qfusiond.err" &
   QF_PID=$!
   bg_add $QF_PID
   wait_for more_receivers "$HIL_CAN_IF" "$before" || die "qfusiond did not bind its CAN socket"
@@ -89,3 +91,51 @@ proc_cpu_ticks() { awk '{print $14 + $15}' "/proc/$1/stat"; }
 
 # proc_rss_kb PID
 proc_rss_kb() { awk '/^VmRSS:/ {print $2}' "/proc/$1/status"; }
+
+# The LD_PRELOAD allocation counter (tests/hil/alloc_count.cpp).
+ALLOC_SO=/usr/bin/libqfusion_hil_alloc_count.so
+
+# alloc_snapshot PID FILE: the preloaded counter appends a per-thread
+# snapshot to FILE on SIGUSR1; returns once it is complete.
+snapshots_in() { [ "$(grep -c '^end' "$1" 2>/dev/null)" -ge "$2" ]; }
+alloc_snapshot() {
+  n=$(grep -c '^end' "$2" 2>/dev/null)
+  kill -USR1 "$1" || return 1
+  wait_for snapshots_in "$2" $((n + 1))
+}
+
+# wait_status_sets FILE N: N status sets (4 frames of id 210 each) are in
+# the capture (at most ~20 s): the warm-up marker of the allocation check.
+has_status_sets() { [ "$(count_id "$1" 210)" -ge $(($2 * 4)) ]; }
+wait_status_sets() { wait_for has_status_sets "$1" "$2" || wait_for has_status_sets "$1" "$2"; }
+
+# measure_vcan_echo DIR: the raw vcan reference for the latency ratio: a
+# minimal echo process (one recvmsg, one write per frame, SCHED_FIFO like
+# qfusiond) at 200 Hz; latency from a candump capture, the same method as
+# for qfusiond's classical -> fused latency. MEASURE lines to /tmp/measure.txt.
+measure_vcan_echo() {
+  start_candump "$HIL_CAN_IF" "$1/echo.log"
+  ebefore=$(can_receivers "$HIL_CAN_IF")
+  qfusion-hil-echo server "$HIL_CAN_IF" 0x7E0 0x7E8 --fifo 50 &
+  E=$!
+  bg_add $E
+  wait_for more_receivers "$HIL_CAN_IF" "$ebefore" || die "echo server did not bind"
+  qfusion-hil-echo client "$HIL_CAN_IF" 0x7E0 1000 200 || die "echo client failed"
+  wait_quiet "$1/echo.log" || echo "hil-test: capture still growing"
+  stop $E
+  stop $CANDUMP_PID
+  qfusion-hil-check latency --capture "$1/echo.log" --request 0x7E0 --reply 0x7E8 --name vcan_echo_latency \
+    > "$1/echo.txt"
+  erc=$?
+  cat "$1/echo.txt"
+  grep '^MEASURE' "$1/echo.txt" >> /tmp/measure.txt
+  return $erc
+}
+
+# softnet_drops: frames the kernel dropped before any socket (per-CPU input
+# backlog full: /proc/net/softnet_stat column 2, hex), summed over CPUs.
+softnet_drops() {
+  s=0
+  for h in $(awk '{print $2}' /proc/net/softnet_stat); do s=$((s + 0x$h)); done
+  echo $s
+}

@@ -2,29 +2,61 @@
 # plays a 25 s scenario in real time; qfusiond's output frames (candump) are
 # checked against the scenario's truth; the recorded session is replayed
 # with qfusion-replay and must give bit-identical frames. Also measures
-# qfusiond's CPU use, RSS and the rx -> fused tx latency.
+# qfusiond's CPU use, RSS and the rx -> fused tx latency, bounds that latency
+# against the raw vcan echo of this boot (t10), and checks with a preloaded
+# allocation counter that no thread of qfusiond allocates once warmed up.
 . "$HIL_DATA/lib.sh"
 CFG=$HIL_DATA/hil.toml
 T=$HIL_TMP
+rc=0
+# The counter itself first: every allocation entry point must be seen.
+LD_PRELOAD=$ALLOC_SO qfusion-hil-alloc-probe || rc=1
 start_candump "$HIL_CAN_IF" "$T/capture.log"
+QF_ALLOC_COUNT=$T/alloc.txt
 start_qfusiond "$CFG" "$T/stats.txt" --record "$T/rec"
-qfusion-sim-feed --config "$CFG" --gpio-pull "$SIM_PULL" --truth "$T/truth.txt" || die "feeder failed"
+QF_ALLOC_COUNT=
+qfusion-sim-feed --config "$CFG" --gpio-pull "$SIM_PULL" --truth "$T/truth.txt" &
+FEED=$!
+bg_add $FEED
+# Warm-up: two shots through the whole path (fused frames, status sets,
+# recording files opened and written); then the steady state is counted.
+wait_status_sets "$T/capture.log" 2 || die "no status sets after warm-up"
+alloc_snapshot $QF_PID "$T/alloc.txt" || die "no allocation snapshot (counter not preloaded?)"
+wait $FEED || die "feeder failed"
 wait_quiet "$T/capture.log" || echo "hil-test: capture still growing"
+alloc_snapshot $QF_PID "$T/alloc.txt" || die "no allocation snapshot at the end"
 RSS=$(proc_rss_kb $QF_PID)
 stop $QF_PID || die "qfusiond exited with $?"
 stop $CANDUMP_PID
 sed 's/^/  /' "$T/qfusiond.err"
 echo "MEASURE qfusiond_rss_at_end $RSS KiB" | tee -a /tmp/measure.txt
-rc=0
+# Edges the feeder wrote > 100 ms late (host stalls under TCG): each one
+# can look like a missed cycle to the trigger rules; named, not hidden.
+awk '$1 == "end" {print "MEASURE feeder_late_edges " $11 " edges, max " $13 " ms"}' "$T/truth.txt" \
+  | tee -a /tmp/measure.txt
 qfusion-hil-check nominal --config "$CFG" --truth "$T/truth.txt" --capture "$T/capture.log" \
   --stats "$T/stats.txt" > "$T/nominal.txt" || rc=1
 cat "$T/nominal.txt"
 grep '^MEASURE' "$T/nominal.txt" >> /tmp/measure.txt
-# Latency ratio against the raw vcan echo of this boot (t10).
-awk '$2 == "rx_to_fused_tx_latency_median" {q = $3} $2 == "vcan_echo_latency_median" {e = $3}
-     END { if (e > 0) printf "MEASURE latency_ratio_qfusiond_over_vcan_echo %.3f\n", q / e }' /tmp/measure.txt \
-  | tee -a /tmp/measure.txt
-grep -E '^(cpu_s|wall_s|maxrss_kb|latency_|stamps_|socket_drops|can_max_batch|rt_)' "$T/stats.txt" | sed 's/^/  stats: /'
+# Loop and recorder alike: nothing allocates after warm-up (no checkpoint
+# writer in this run: t30 has one).
+qfusion-hil-check alloc --file "$T/alloc.txt" --pid $QF_PID > "$T/alloc_check.txt" || rc=1
+cat "$T/alloc_check.txt"
+grep '^MEASURE' "$T/alloc_check.txt" >> /tmp/measure.txt
+# Added latency against the raw vcan echo of this boot (t10; measured here
+# if t10 was not selected). Ratios of p50 and of p99, not absolute times:
+# TCG on a shared host stretches both alike. Seen in this VM: p50 ratio
+# 1.19-1.46, p99 ratio up to 2.3 (host load 9 on 2 cores moves the echo's
+# p50 from 180 to 470 us, its p99 from ~0.6 to 3.5 ms). Bounds 2.0 and 4.0
+# leave ~40 % margin over the worst seen; a 1 ms stall per fused frame
+# (p50 > 3x on a quiet host and under load) fails both.
+grep -q ' vcan_echo_latency_median ' /tmp/measure.txt || measure_vcan_echo "$T" || rc=1
+qfusion-hil-check latency-ratio --measurements /tmp/measure.txt --max-p50 2.0 --max-p99 4.0 \
+  > "$T/ratio.txt" || rc=1
+cat "$T/ratio.txt"
+grep '^MEASURE' "$T/ratio.txt" >> /tmp/measure.txt
+grep -E '^(cpu_s|wall_s|maxrss_kb|latency_|stamps_|socket_drops|can_max_batch|rt_|shots_|trigger_)' "$T/stats.txt" \
+  | sed 's/^/  stats: /'
 echo "recording: $(wc -l < "$T/rec/can.log") frames, $(grep -vc '^#' "$T/rec/gpio.log") edge/health records"
 # Replay: the recording through qfusion-replay must give the frames qfusiond
 # transmitted (both as captured on the bus and as qfusiond recorded them).

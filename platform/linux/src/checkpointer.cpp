@@ -1,5 +1,6 @@
 #include "qfusion/linux/checkpointer.hpp"
 
+#include <pthread.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -34,6 +35,7 @@ bool Checkpointer::start(const CheckpointerConfig& cfg, std::string& error) {
   next_ns_ = 0;
   stop_.store(false);
   th_ = std::thread([this] { run(); });
+  pthread_setname_np(th_.native_handle(), "qf-checkpoint");  // per-thread views (top -H, the HIL allocation count)
   started_ = true;
   return true;
 }

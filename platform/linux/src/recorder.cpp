@@ -1,5 +1,6 @@
 #include "qfusion/linux/recorder.hpp"
 
+#include <pthread.h>
 #include <sys/stat.h>
 
 #include <cerrno>
@@ -44,6 +45,7 @@ bool Recorder::start(const std::string& dir, const std::string& iface, bool reco
   }
   stop_.store(false);
   th_ = std::thread([this] { run(); });
+  pthread_setname_np(th_.native_handle(), "qf-recorder");  // per-thread views (top -H, the HIL allocation count)
   started_ = true;
   return true;
 }
