@@ -650,7 +650,7 @@ int main(int argc, char** argv) {
   al->add_option("--pid", pid, "the daemon's pid (= its loop thread's tid)")->required();
   al->add_option("--allow", allow, "thread name allowed to allocate (not the loop)");
   std::string measurements;
-  double max_p50 = 2.0, max_p99 = 4.0;
+  double max_p50 = 2.5, max_p99 = 4.0;
   auto* lr = app.add_subcommand("latency-ratio", "qfusiond's latency against the raw vcan echo");
   lr->add_option("--measurements", measurements)->required();
   lr->add_option("--max-p50", max_p50)->capture_default_str();

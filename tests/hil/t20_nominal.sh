@@ -45,13 +45,13 @@ cat "$T/alloc_check.txt"
 grep '^MEASURE' "$T/alloc_check.txt" >> /tmp/measure.txt
 # Added latency against the raw vcan echo of this boot (t10; measured here
 # if t10 was not selected). Ratios of p50 and of p99, not absolute times:
-# TCG on a shared host stretches both alike. Seen in this VM: p50 ratio
-# 1.19-1.46, p99 ratio up to 2.3 (host load 9 on 2 cores moves the echo's
-# p50 from 180 to 470 us, its p99 from ~0.6 to 3.5 ms). Bounds 2.0 and 4.0
-# leave ~40 % margin over the worst seen; a 1 ms stall per fused frame
-# (p50 > 3x on a quiet host and under load) fails both.
+# TCG on a shared host stretches both paths alike. Seen on this 2-core host
+# at load 8-10 (echo p50 375-470 us, p99 3.5-9.7 ms): p50 ratio 0.95-1.59,
+# p99 ratio 0.35-2.36 (quiet host, earlier: p50 1.19-1.22). Bounds 2.5 and
+# 4.0 are ~1.6x and ~1.7x the worst seen; a 1 ms stall per fused frame plus
+# 20 ms every 50th (the check's failure test) gave 9.2 and 7.1.
 grep -q ' vcan_echo_latency_median ' /tmp/measure.txt || measure_vcan_echo "$T" || rc=1
-qfusion-hil-check latency-ratio --measurements /tmp/measure.txt --max-p50 2.0 --max-p99 4.0 \
+qfusion-hil-check latency-ratio --measurements /tmp/measure.txt --max-p50 2.5 --max-p99 4.0 \
   > "$T/ratio.txt" || rc=1
 cat "$T/ratio.txt"
 grep '^MEASURE' "$T/ratio.txt" >> /tmp/measure.txt
