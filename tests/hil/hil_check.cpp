@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstring>
 #include <cstdio>
+#include <deque>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -155,7 +156,10 @@ int nominal(const std::string& cfg_path, const std::string& truth_path, const st
   proto::StatusAssembler sa(ids);
   bool have_c = false;
   std::uint32_t last_c = 0;
-  hal::TimeNs last_c_t = 0;
+  // Classical frames not answered yet, oldest first: the n-th fused frame
+  // answers the n-th classical frame (one each, checked below), also when
+  // qfusiond falls behind and answers K after K+1 is on the bus.
+  std::deque<std::pair<std::uint32_t, hal::TimeNs>> unanswered;
   bool have_r = false;
   std::uint32_t shot = 0;
   std::uint8_t last_counter = 0;
@@ -172,7 +176,7 @@ int nominal(const std::string& cfg_path, const std::string& truth_path, const st
       if (dec.decode(f, r.t, hal::TimeSource::Kernel, 0, ev) == proto::Reject::None) {
         have_c = true;
         last_c = ev.classical.seq;
-        last_c_t = r.t;
+        unanswered.emplace_back(ev.classical.seq, r.t);
         n_classical++;
       }
     } else if (f.id == ids.readout[0]) {
@@ -188,12 +192,15 @@ int nominal(const std::string& cfg_path, const std::string& truth_path, const st
       hal::FusedOutput o;
       if (!proto::decode_fused(f, ids, o) || !have_c) continue;
       n_fused++;
-      lat_us.push_back(static_cast<double>(r.t - last_c_t) * 1e-3);
-      auto it = ct.find(last_c);
+      if (unanswered.empty()) continue;  // more fused than classical frames: the count check fails
+      const auto [c_seq, c_t] = unanswered.front();
+      unanswered.pop_front();
+      lat_us.push_back(static_cast<double>(r.t - c_t) * 1e-3);
+      auto it = ct.find(c_seq);
       if (it == ct.end()) continue;
       const double e = o.accel - it->second.a;
       fused_err.push_back(e);
-      const double t_rel = static_cast<double>(last_c) / cfg.engine.classical.rate_hz;
+      const double t_rel = static_cast<double>(c_seq) / cfg.engine.classical.rate_hz;
       if (t_rel > cfg.sim.duration_s / 2) {
         fused_err_late.push_back(e);
         raw_err_late.push_back(it->second.accel - it->second.a);
@@ -570,8 +577,8 @@ int alloc_check(const std::string& path, long pid, const std::vector<std::string
 
 // ---------------------------------------------------------------------------
 // qfusiond's rx -> fused tx latency against the raw vcan echo of the same boot
-// (both from candump stamps: MEASURE lines of t10 and t20 in FILE).
-int latency_ratio(const std::string& path, double max_p50, double max_p99) {
+// (both from candump stamps: MEASURE lines in FILE; ECHO names the echo's).
+int latency_ratio(const std::string& path, const std::string& echo, double max_p50, double max_p99) {
   std::map<std::string, double> m;
   std::ifstream f(path);
   std::string line;
@@ -583,9 +590,9 @@ int latency_ratio(const std::string& path, double max_p50, double max_p99) {
   }
   auto get = [&](const char* k) { return m.count(k) ? m.at(k) : 0.0; };
   const double q50 = get("rx_to_fused_tx_latency_median"), q99 = get("rx_to_fused_tx_latency_p99");
-  const double e50 = get("vcan_echo_latency_median"), e99 = get("vcan_echo_latency_p99");
+  const double e50 = get((echo + "_median").c_str()), e99 = get((echo + "_p99").c_str());
   const bool have = q50 > 0 && q99 > 0 && e50 > 0 && e99 > 0;
-  check(have, "latencies of qfusiond and of the raw vcan echo measured in this boot");
+  check(have, "latencies of qfusiond and of the raw vcan echo (" + echo + ") measured in this boot");
   if (!have) return 1;
   measure("latency_ratio_p50_qfusiond_over_vcan_echo", q50 / e50, "");
   measure("latency_ratio_p99_qfusiond_over_vcan_echo", q99 / e99, "");
@@ -653,12 +660,14 @@ int main(int argc, char** argv) {
   double max_p50 = 2.5, max_p99 = 4.0;
   auto* lr = app.add_subcommand("latency-ratio", "qfusiond's latency against the raw vcan echo");
   lr->add_option("--measurements", measurements)->required();
+  std::string echo_name = "vcan_echo_latency";
+  lr->add_option("--echo", echo_name, "name of the echo's latency MEASURE lines")->capture_default_str();
   lr->add_option("--max-p50", max_p50)->capture_default_str();
   lr->add_option("--max-p99", max_p99)->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   if (*fu) return fused_check(cfg, truth, capture, max_mean_z2, max_abs_z, min_fused_compared);
   if (*al) return alloc_check(alloc_file, pid, allow);
-  if (*lr) return latency_ratio(measurements, max_p50, max_p99);
+  if (*lr) return latency_ratio(measurements, echo_name, max_p50, max_p99);
   if (*n) return nominal(cfg, truth, capture, stats, min_accept, min_compared, max_fused_rms, max_bias_err, min_ratio);
   if (*s) return stats_check(stats, expects);
   if (*h) return health_check(cfg, capture, bit, min_last);

@@ -109,27 +109,37 @@ alloc_snapshot() {
 has_status_sets() { [ "$(count_id "$1" 210)" -ge $(($2 * 4)) ]; }
 wait_status_sets() { wait_for has_status_sets "$1" "$2" || wait_for has_status_sets "$1" "$2"; }
 
-# measure_vcan_echo DIR: the raw vcan reference for the latency ratio: a
-# minimal echo process (one recvmsg, one write per frame, SCHED_FIFO like
-# qfusiond) at 200 Hz; latency from a candump capture, the same method as
-# for qfusiond's classical -> fused latency. MEASURE lines to /tmp/measure.txt.
-measure_vcan_echo() {
-  start_candump "$HIL_CAN_IF" "$1/echo.log"
+# start_echo_server: the raw vcan reference, a minimal echo process (one
+# recvmsg, one write per frame, SCHED_FIFO like qfusiond) answering 0x7E0
+# with 0x7E8; waits until it is bound. Sets ECHO_PID.
+start_echo_server() {
   ebefore=$(can_receivers "$HIL_CAN_IF")
   qfusion-hil-echo server "$HIL_CAN_IF" 0x7E0 0x7E8 --fifo 50 &
-  E=$!
-  bg_add $E
+  ECHO_PID=$!
+  bg_add $ECHO_PID
   wait_for more_receivers "$HIL_CAN_IF" "$ebefore" || die "echo server did not bind"
+}
+
+# echo_latency CAPTURE NAME DIR: request -> reply latency of the echo from a
+# candump capture (the same method as qfusiond's classical -> fused latency);
+# MEASURE lines also to /tmp/measure.txt.
+echo_latency() {
+  qfusion-hil-check latency --capture "$1" --request 0x7E0 --reply 0x7E8 --name "$2" > "$3/$2.txt"
+  erc=$?
+  cat "$3/$2.txt"
+  grep '^MEASURE' "$3/$2.txt" >> /tmp/measure.txt
+  return $erc
+}
+
+# measure_vcan_echo DIR: the echo alone, 1000 frames at 200 Hz.
+measure_vcan_echo() {
+  start_candump "$HIL_CAN_IF" "$1/echo.log"
+  start_echo_server
   qfusion-hil-echo client "$HIL_CAN_IF" 0x7E0 1000 200 || die "echo client failed"
   wait_quiet "$1/echo.log" || echo "hil-test: capture still growing"
-  stop $E
+  stop $ECHO_PID
   stop $CANDUMP_PID
-  qfusion-hil-check latency --capture "$1/echo.log" --request 0x7E0 --reply 0x7E8 --name vcan_echo_latency \
-    > "$1/echo.txt"
-  erc=$?
-  cat "$1/echo.txt"
-  grep '^MEASURE' "$1/echo.txt" >> /tmp/measure.txt
-  return $erc
+  echo_latency "$1/echo.log" vcan_echo_latency "$1"
 }
 
 # softnet_drops: frames the kernel dropped before any socket (per-CPU input

@@ -3,8 +3,9 @@
 # checked against the scenario's truth; the recorded session is replayed
 # with qfusion-replay and must give bit-identical frames. Also measures
 # qfusiond's CPU use, RSS and the rx -> fused tx latency, bounds that latency
-# against the raw vcan echo of this boot (t10), and checks with a preloaded
-# allocation counter that no thread of qfusiond allocates once warmed up.
+# against a raw vcan echo running at the same time, and checks with a
+# preloaded allocation counter that no thread of qfusiond allocates once
+# warmed up.
 . "$HIL_DATA/lib.sh"
 CFG=$HIL_DATA/hil.toml
 T=$HIL_TMP
@@ -12,21 +13,29 @@ rc=0
 # The counter itself first: every allocation entry point must be seen.
 LD_PRELOAD=$ALLOC_SO qfusion-hil-alloc-probe || rc=1
 start_candump "$HIL_CAN_IF" "$T/capture.log"
+start_echo_server
 QF_ALLOC_COUNT=$T/alloc.txt
 start_qfusiond "$CFG" "$T/stats.txt" --record "$T/rec"
 QF_ALLOC_COUNT=
 qfusion-sim-feed --config "$CFG" --gpio-pull "$SIM_PULL" --truth "$T/truth.txt" &
 FEED=$!
 bg_add $FEED
+# The latency reference alongside (24 s of the 25 s scenario at 200 Hz, on
+# ids qfusiond's kernel filter does not take): both paths see the same host.
+qfusion-hil-echo client "$HIL_CAN_IF" 0x7E0 4800 200 &
+ECHO_CLIENT=$!
+bg_add $ECHO_CLIENT
 # Warm-up: two shots through the whole path (fused frames, status sets,
 # recording files opened and written); then the steady state is counted.
 wait_status_sets "$T/capture.log" 2 || die "no status sets after warm-up"
 alloc_snapshot $QF_PID "$T/alloc.txt" || die "no allocation snapshot (counter not preloaded?)"
 wait $FEED || die "feeder failed"
+wait $ECHO_CLIENT || die "echo client failed"
 wait_quiet "$T/capture.log" || echo "hil-test: capture still growing"
 alloc_snapshot $QF_PID "$T/alloc.txt" || die "no allocation snapshot at the end"
 RSS=$(proc_rss_kb $QF_PID)
 stop $QF_PID || die "qfusiond exited with $?"
+stop $ECHO_PID
 stop $CANDUMP_PID
 sed 's/^/  /' "$T/qfusiond.err"
 echo "MEASURE qfusiond_rss_at_end $RSS KiB" | tee -a /tmp/measure.txt
@@ -43,16 +52,16 @@ grep '^MEASURE' "$T/nominal.txt" >> /tmp/measure.txt
 qfusion-hil-check alloc --file "$T/alloc.txt" --pid $QF_PID > "$T/alloc_check.txt" || rc=1
 cat "$T/alloc_check.txt"
 grep '^MEASURE' "$T/alloc_check.txt" >> /tmp/measure.txt
-# Added latency against the raw vcan echo of this boot (t10; measured here
-# if t10 was not selected). Ratios of p50 and of p99, not absolute times:
-# TCG on a shared host stretches both paths alike. Seen on this 2-core host
-# at load 8-10 (echo p50 375-470 us, p99 3.5-9.7 ms): p50 ratio 0.95-1.59,
-# p99 ratio 0.35-2.36 (quiet host, earlier: p50 1.19-1.22). Bounds 2.5 and
-# 4.0 are ~1.6x and ~1.7x the worst seen; a 1 ms stall per fused frame plus
-# 20 ms every 50th (the check's failure test) gave 9.2 and 7.1.
-grep -q ' vcan_echo_latency_median ' /tmp/measure.txt || measure_vcan_echo "$T" || rc=1
-qfusion-hil-check latency-ratio --measurements /tmp/measure.txt --max-p50 2.5 --max-p99 4.0 \
-  > "$T/ratio.txt" || rc=1
+# Added latency against the raw vcan echo that ran alongside, from the same
+# capture. Ratios of p50 and of p99, not absolute times: TCG on a shared host
+# stretches both paths alike, and measured at the same time they see the
+# same stalls (an echo measured apart, in t10, gave p99 ratios 0.35-5.1 on
+# this host: its p99 and qfusiond's came from different host loads).
+# Bounds: see the measurements in docs/linux-backend.md; a 1 ms stall per
+# fused frame plus 20 ms every 50th (the check's failure test) must fail.
+echo_latency "$T/capture.log" vcan_echo_alongside_latency "$T" || rc=1
+qfusion-hil-check latency-ratio --measurements /tmp/measure.txt --echo vcan_echo_alongside_latency \
+  --max-p50 2.5 --max-p99 4.0 > "$T/ratio.txt" || rc=1
 cat "$T/ratio.txt"
 grep '^MEASURE' "$T/ratio.txt" >> /tmp/measure.txt
 grep -E '^(cpu_s|wall_s|maxrss_kb|latency_|stamps_|socket_drops|can_max_batch|rt_|shots_|trigger_)' "$T/stats.txt" \

@@ -20,11 +20,13 @@ FAULTS="--fault bad-crc@800 --fault bad-crc@1300 --fault bad-crc@3100
         --fault missing-trigger@6 --fault orphan-readout@9
         --fault double-trigger@12 --fault double-trigger@15
         --fault burst@2200:3000"
-# vcan hands every frame to the CPU's input backlog; a burst at SCHED_FIFO 80
-# can outrun ksoftirqd, and what overflows the backlog (default 1000) is lost
-# before any socket. A backlog that holds the whole burst makes every loss a
-# counted socket drop; the backlog's own drops are counted below anyway.
-echo 10000 > /proc/sys/net/core/netdev_max_backlog || die "cannot raise netdev_max_backlog"
+# vcan hands every frame to the CPU's input backlog; when the burst at
+# SCHED_FIFO 80 outruns the softirq (deferred to ksoftirqd on a busy CPU),
+# what overflows the backlog (netdev_max_backlog, 1000) is lost before any
+# socket. The kernel counts it (/proc/net/softnet_stat): part of the exact
+# accounting below. (A larger backlog is no cure: the burst then reaches the
+# sockets at ksoftirqd's pace, which qfusiond keeps up with, and nothing
+# overflows its socket queue.)
 BACKLOG0=$(softnet_drops)
 start_candump "$HIL_CAN_IF" "$T/capture.log"
 STATE_DIRECTORY=$T/state:$T; export STATE_DIRECTORY   # checkpoints to $T/state; stats and recording in $T
@@ -96,5 +98,4 @@ qfusion-replay --config "$CFG" --candump "$T/rec/can.log" --gpio "$T/rec/gpio.lo
 qfusion-hil-check same --ids 0x200,0x210 "$T/capture.log" "$T/replay.log" || rc=1
 echo "MEASURE fault_run_socket_drops $DROPS frames" | tee -a /tmp/measure.txt
 echo "MEASURE fault_run_backlog_drops $BACKLOG frames" | tee -a /tmp/measure.txt
-echo 1000 > /proc/sys/net/core/netdev_max_backlog
 exit $rc
