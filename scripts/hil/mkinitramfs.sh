@@ -6,7 +6,8 @@
 #   /bin/*                    busybox-static and its applets
 #   /usr/bin/*                can-utils (candump, cansend, cangen), libgpiod tools,
 #                             and every --bin FILE (qfusiond, qfusion-sim-feed,
-#                             qfusion-replay, probes), each with the shared
+#                             qfusion-replay, probes, the LD_PRELOAD allocation
+#                             counter .so), each with the shared
 #                             libraries ldd reports and the dynamic loader
 #   /hil-tests/NAME           every --test FILE (run in name order by /init)
 #   /hil-data/NAME            every --data FILE (configs, expected values)

@@ -56,9 +56,11 @@ grep '^MEASURE' "$T/alloc_check.txt" >> /tmp/measure.txt
 # capture. Ratios of p50 and of p99, not absolute times: TCG on a shared host
 # stretches both paths alike, and measured at the same time they see the
 # same stalls (an echo measured apart, in t10, gave p99 ratios 0.35-5.1 on
-# this host: its p99 and qfusiond's came from different host loads).
-# Bounds: see the measurements in docs/linux-backend.md; a 1 ms stall per
-# fused frame plus 20 ms every 50th (the check's failure test) must fail.
+# this host: the two p99s came from different host loads). Seen alongside
+# (2-core host, load 1.5-8): p50 ratio 1.26-1.70, p99 ratio 1.13-2.03.
+# Bounds 2.5 and 4.0: ~1.5x and ~2x the worst seen, for TCG noise; a 1 ms
+# stall per fused frame plus 20 ms every 50th (the failure test) gave
+# 5.4-5.7 (p50) and 5.0-6.5 (p99).
 echo_latency "$T/capture.log" vcan_echo_alongside_latency "$T" || rc=1
 qfusion-hil-check latency-ratio --measurements /tmp/measure.txt --echo vcan_echo_alongside_latency \
   --max-p50 2.5 --max-p99 4.0 > "$T/ratio.txt" || rc=1
