@@ -3,6 +3,7 @@
 // readout seq matching against the assembler's trigger seqs, capacity.
 #include <catch2/catch.hpp>
 
+#include <limits>
 #include <vector>
 
 #include "qfusion/protocol/event_assembler.hpp"
@@ -54,6 +55,24 @@ TEST_CASE("quantise_can_time floors to microseconds") {
   CHECK(quantise_can_time(1000) == 1000);
   CHECK(quantise_can_time(123456789) == 123456000);
   CHECK(quantise_can_time(-1) == -1000);
+  CHECK(quantise_can_time(-1000) == -1000);
+  CHECK(quantise_can_time(-1001) == -2000);
+}
+
+TEST_CASE("quantise_can_time at the ends of the int64 range (hostile stamps) stays defined") {
+  // Found by fuzz_assembler: the floor of INT64_MIN overflowed (UBSan in the
+  // asan and fuzz presets). The lowest stamps go to the lowest representable
+  // multiple of 1 us; the highest floor normally.
+  constexpr hal::TimeNs kMin = std::numeric_limits<hal::TimeNs>::min();
+  constexpr hal::TimeNs kMax = std::numeric_limits<hal::TimeNs>::max();
+  const hal::TimeNs lowest = kMin + 808;  // -9223372036854775000; INT64_MIN = that - 808
+  CHECK(lowest % kCanTimeQuantumNs == 0);
+  CHECK(quantise_can_time(kMin) == lowest);
+  CHECK(quantise_can_time(kMin + 1) == lowest);
+  CHECK(quantise_can_time(lowest) == lowest);
+  CHECK(quantise_can_time(lowest + 1) == lowest);
+  CHECK(quantise_can_time(lowest - 1) == lowest);
+  CHECK(quantise_can_time(kMax) == kMax - kMax % kCanTimeQuantumNs);
 }
 
 TEST_CASE("assembler orders by time, then classical < edge < other frames, then arrival") {

@@ -16,9 +16,13 @@ bool match_time_ok(hal::TimeNs t) { return t >= -kMaxMatchTime && t <= kMaxMatch
 }  // namespace
 
 hal::TimeNs quantise_can_time(hal::TimeNs t) {
-  hal::TimeNs r = t % kCanTimeQuantumNs;
-  if (r < 0) r += kCanTimeQuantumNs;
-  return t - r;
+  const hal::TimeNs r = t % kCanTimeQuantumNs;  // in (-quantum, quantum), the sign of t
+  if (r >= 0) return t - r;
+  // Negative t: the floor is t - r - quantum, except within one quantum of
+  // INT64_MIN (hostile stamps), where it is not representable and the lowest
+  // representable multiple, t - r, is taken instead.
+  const hal::TimeNs up = t - r;  // no overflow: r < 0 moves t towards zero
+  return up < std::numeric_limits<hal::TimeNs>::min() + kCanTimeQuantumNs ? up : up - kCanTimeQuantumNs;
 }
 
 int order_rank(const FrameIds& ids, bool is_edge, const CanFrame& f) {
