@@ -10,7 +10,8 @@
 // Checked: never a crash or UB; the buffer holds at most kCapacity items and a
 // push is refused only when it is full; every released item is at or below
 // the watermark it was popped with; rising edges are accepted, glitches or
-// backwards, nothing else; accepted triggers carry strictly increasing seqs;
+// backwards, nothing else; each trigger's seq is the last one + 1 + the
+// cycles counted missing in between;
 // decoded events are finite; the decoder's and the trigger rule's counters
 // add up; and a second assembler fed the same input releases the same items
 // (the replay property the daemon relies on).
@@ -71,11 +72,12 @@ struct Digest {
 };
 
 struct Run {
-  explicit Run(const protocol::TriggerConfig& c) : as(ids, c), enc(ids) {}
+  explicit Run(const protocol::TriggerConfig& c) : as(ids, c), enc(ids), first_seq(c.first_seq) {}
 
   protocol::FrameIds ids{};
   EventAssembler as;
   protocol::Encoder enc;
+  std::uint32_t first_seq = 0;
   Digest digest{};
   hal::TimeNs now = 0;
   std::uint64_t pushed = 0;
@@ -135,11 +137,15 @@ struct Run {
         QF_FUZZ_CHECK(it.has_event && it.event.kind == hal::InputEvent::Kind::Trigger,
                       "an accepted trigger without its event");
         const std::uint32_t seq = it.event.trigger.seq;
-        // Seqs only grow, except across a gap of 2^31 cycles or more (a
-        // centuries-long jump of a hostile log), which wraps the 32-bit seq.
+        // Each trigger's seq is the previous one + 1 + the cycles counted
+        // missing in between (mod 2^32: 2^32 cycles of a hostile log wrap
+        // it); the first one is first_seq.
         const std::uint64_t missing = as.trigger_counters().missing;
-        const bool huge_gap = missing - missing_at_last_trigger >= (1ull << 31);
-        QF_FUZZ_CHECK(!have_trigger || huge_gap || seq > last_trigger_seq, "trigger seq did not increase");
+        const auto expected = have_trigger
+                                  ? static_cast<std::uint32_t>(last_trigger_seq + 1u +
+                                                               static_cast<std::uint32_t>(missing - missing_at_last_trigger))
+                                  : first_seq;
+        QF_FUZZ_CHECK(seq == expected, "trigger seq is not the last + 1 + the cycles counted missing");
         have_trigger = true;
         last_trigger_seq = seq;
         missing_at_last_trigger = missing;
