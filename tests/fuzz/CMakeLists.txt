@@ -17,9 +17,14 @@ set(QFUSION_FUZZ_SECONDS 30 CACHE STRING "Seconds each fuzz target runs in its c
 # random seeds.
 set(QFUSION_FUZZ_SEED 1 CACHE STRING "libFuzzer -seed for the ctest runs (0: random)")
 
+# Every fuzz target, for the fuzz build preset (which builds only this): a
+# new target cannot be left out of the build while its ctests expect it.
+add_custom_target(qfusion-fuzzers)
+
 function(qfusion_add_fuzzer name)
   cmake_parse_arguments(ARG "" "DICT" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
+  add_dependencies(qfusion-fuzzers ${name})
   target_link_libraries(${name} PRIVATE qfusion::warnings ${ARG_LIBS})
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
 
