@@ -132,24 +132,41 @@ bool load_truth(const std::string& path, std::map<std::uint32_t, ClassicalTruth>
 }
 
 // ---------------------------------------------------------------------------
+// What a comparison with the truth reads: the daemon's configuration, the
+// scenario's truth and the bus capture. False, with a message, when one of
+// them cannot be read.
+struct TruthInputs {
+  qfusion::config::DaemonConfig cfg;
+  std::map<std::uint32_t, ClassicalTruth> ct;
+  std::map<std::uint32_t, ShotTruth> st;
+  std::vector<proto::CandumpRecord> cap;
+};
+
+bool load_truth_inputs(const std::string& cfg_path, const std::string& truth_path, const std::string& cap_path,
+                       TruthInputs& in) {
+  const auto cr = qfusion::config::load_config_file(cfg_path, in.cfg);
+  if (!cr.ok) {
+    std::fprintf(stderr, "hil-check: %s", cr.message().c_str());
+    return false;
+  }
+  if (!load_truth(truth_path, in.ct, in.st)) {
+    std::fprintf(stderr, "hil-check: cannot read %s\n", truth_path.c_str());
+    return false;
+  }
+  return load_capture(cap_path, in.cap);
+}
+
+// ---------------------------------------------------------------------------
 int nominal(const std::string& cfg_path, const std::string& truth_path, const std::string& cap_path,
             const std::string& stats_path, double min_accept, double min_compared, double max_fused_rms,
             double max_bias_err, double min_fused_ratio) {
-  qfusion::config::DaemonConfig cfg;
-  const auto cr = qfusion::config::load_config_file(cfg_path, cfg);
-  if (!cr.ok) {
-    std::fprintf(stderr, "hil-check: %s", cr.message().c_str());
-    return 2;
-  }
+  TruthInputs in;
+  if (!load_truth_inputs(cfg_path, truth_path, cap_path, in)) return 2;
+  const qfusion::config::DaemonConfig& cfg = in.cfg;
+  const auto& ct = in.ct;
+  const auto& st = in.st;
+  const auto& cap = in.cap;
   const proto::FrameIds ids = cfg.can.ids;
-  std::map<std::uint32_t, ClassicalTruth> ct;
-  std::map<std::uint32_t, ShotTruth> st;
-  if (!load_truth(truth_path, ct, st)) {
-    std::fprintf(stderr, "hil-check: cannot read %s\n", truth_path.c_str());
-    return 2;
-  }
-  std::vector<proto::CandumpRecord> cap;
-  if (!load_capture(cap_path, cap)) return 2;
   const auto stats = load_stats(stats_path);
 
   proto::Decoder dec(ids);
@@ -432,16 +449,11 @@ int same(const std::string& ids_csv, const std::string& a, const std::string& b)
 // at least --min-compared of the frames must be.
 int fused_check(const std::string& cfg_path, const std::string& truth_path, const std::string& cap_path,
                 double max_mean_z2, double max_abs_z, double min_compared) {
-  qfusion::config::DaemonConfig cfg;
-  if (!qfusion::config::load_config_file(cfg_path, cfg).ok) return 2;
-  std::map<std::uint32_t, ClassicalTruth> ct;
-  std::map<std::uint32_t, ShotTruth> st;
-  if (!load_truth(truth_path, ct, st)) {
-    std::fprintf(stderr, "hil-check: cannot read %s\n", truth_path.c_str());
-    return 2;
-  }
-  std::vector<proto::CandumpRecord> cap;
-  if (!load_capture(cap_path, cap)) return 2;
+  TruthInputs in;
+  if (!load_truth_inputs(cfg_path, truth_path, cap_path, in)) return 2;
+  const qfusion::config::DaemonConfig& cfg = in.cfg;
+  const auto& ct = in.ct;
+  const auto& cap = in.cap;
   const proto::FrameIds ids = cfg.can.ids;
   proto::Decoder dec(ids);
   std::vector<std::uint32_t> classical_seq;  // accepted classical samples, in bus order
