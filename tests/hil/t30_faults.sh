@@ -75,10 +75,21 @@ qfusion-hil-check stats "$T/stats.txt" \
   --expect "decode_accepted==$((SENT - 9))" \
   --expect "decode_frames==$((SENT + BURST - DROPS - BACKLOG))" \
   --expect "decode_reject_out_of_range==$((BURST - DROPS - BACKLOG))" \
-  --expect "socket_drops>0" \
   --expect 'shots_accepted>=10' || rc=1
-# kCanRxOverflow = health bit 4 (protocol::health_flags), and recovery.
-qfusion-hil-check health --config "$CFG" --capture "$T/capture.log" --flag 4 --recovered 3 || rc=1
+# The burst overflows one of the two queues: qfusiond's socket or, when the
+# softirq falls behind the sender, the kernel's backlog before any socket
+# (which run it is depends on host scheduling; seen both ways on an idle
+# host). Only a socket overflow raises kCanRxOverflow (health bit 4).
+if [ $((DROPS + BACKLOG)) -le 0 ]; then
+  echo "check: FAIL the burst overflowed neither the socket nor the backlog"; rc=1
+fi
+if [ "$DROPS" -gt 0 ]; then
+  qfusion-hil-check health --config "$CFG" --capture "$T/capture.log" --flag 4 --recovered 3 || rc=1
+else
+  echo "check: note: the burst was lost in the kernel backlog ($BACKLOG frames), none at the socket:" \
+       "the rx-overflow flag is not exercised in this run (decode-rejects flag and recovery still checked)"
+  qfusion-hil-check health --config "$CFG" --capture "$T/capture.log" --flag 6 --recovered 3 || rc=1
+fi
 [ $rc -eq 0 ] || grep -E '^(decode_|trigger_|engine_|shots_|socket_|can_rx)' "$T/stats.txt" | sed 's/^/  stats: /'
 # The fused output against the truth, within its own sigma (bounds derived
 # in hil_check.cpp, fused_check).
