@@ -4,20 +4,24 @@
 
 namespace qfusion::core {
 
+using state::kConstBias;
+using state::kGmBias;
+using state::kScale;
+
 BiasFilter::BiasFilter(const FilterConfig& cfg) : cfg_(cfg) { reset(); }
 
 void BiasFilter::reset() {
   x_.setZero();
   P_.setZero();
-  P_(0, 0) = cfg_.const_bias_sigma0 * cfg_.const_bias_sigma0;
-  P_(1, 1) = cfg_.gm_sigma * cfg_.gm_sigma;  // stationary Gauss-Markov start
-  P_(2, 2) = cfg_.estimate_scale_factor ? cfg_.scale_factor_sigma0 * cfg_.scale_factor_sigma0 : 0.0;
+  P_(kConstBias, kConstBias) = cfg_.const_bias_sigma0 * cfg_.const_bias_sigma0;
+  P_(kGmBias, kGmBias) = cfg_.gm_sigma * cfg_.gm_sigma;  // stationary Gauss-Markov start
+  P_(kScale, kScale) = cfg_.estimate_scale_factor ? cfg_.scale_factor_sigma0 * cfg_.scale_factor_sigma0 : 0.0;
 }
 
 void BiasFilter::reinflate(double shift) {
-  if (dm::is_finite(shift)) x_(0) += shift;
-  P_(0, 0) += cfg_.const_bias_sigma0 * cfg_.const_bias_sigma0;
-  if (cfg_.estimate_scale_factor) P_(2, 2) += cfg_.scale_factor_sigma0 * cfg_.scale_factor_sigma0;
+  if (dm::is_finite(shift)) x_(kConstBias) += shift;
+  P_(kConstBias, kConstBias) += cfg_.const_bias_sigma0 * cfg_.const_bias_sigma0;
+  if (cfg_.estimate_scale_factor) P_(kScale, kScale) += cfg_.scale_factor_sigma0 * cfg_.scale_factor_sigma0;
   condition();
 }
 
@@ -26,19 +30,19 @@ void BiasFilter::predict(double dt_s) {
   // Exact discretisation: Phi = diag(1, e^{-dt/tau}, 1), and the Gauss-Markov
   // process noise keeps its stationary variance: Qd = sigma^2 (1 - e^{-2dt/tau}).
   const double e = dm::exp(-dt_s / cfg_.gm_tau_s);
-  x_(1) *= e;
-  P_(1, 0) *= e;
-  P_(0, 1) *= e;
-  P_(1, 2) *= e;
-  P_(2, 1) *= e;
-  P_(1, 1) = P_(1, 1) * e * e + cfg_.gm_sigma * cfg_.gm_sigma * (1.0 - e * e);
+  x_(kGmBias) *= e;
+  P_(kGmBias, kConstBias) *= e;
+  P_(kConstBias, kGmBias) *= e;
+  P_(kGmBias, kScale) *= e;
+  P_(kScale, kGmBias) *= e;
+  P_(kGmBias, kGmBias) = P_(kGmBias, kGmBias) * e * e + cfg_.gm_sigma * cfg_.gm_sigma * (1.0 - e * e);
   condition();
 }
 
 BiasFilter::Update BiasFilter::update(double z, double a_ref, double r, double gate_sigma) {
   Update u;
   RowVec H;
-  H << 1.0, 1.0, cfg_.estimate_scale_factor ? a_ref : 0.0;
+  H << 1.0, 1.0, cfg_.estimate_scale_factor ? a_ref : 0.0;  // [b_c, b_gm, s]
   u.innovation = z - (H * x_)(0);
   const Vec PHt = P_ * H.transpose();
   const double s = (H * PHt)(0) + r;
@@ -56,7 +60,9 @@ BiasFilter::Update BiasFilter::update(double z, double a_ref, double r, double g
   return u;
 }
 
-double BiasFilter::bias_variance() const { return P_(0, 0) + 2.0 * P_(0, 1) + P_(1, 1); }
+double BiasFilter::bias_variance() const {
+  return P_(kConstBias, kConstBias) + 2.0 * P_(kConstBias, kGmBias) + P_(kGmBias, kGmBias);
+}
 
 double BiasFilter::measurement_prediction_variance(double a) const {
   RowVec H;
@@ -67,7 +73,7 @@ double BiasFilter::measurement_prediction_variance(double a) const {
 double BiasFilter::bias_variance_rate() const {
   // d/dt of var(b_c + b_gm) under the prediction at dt = 0.
   const double q = cfg_.gm_sigma * cfg_.gm_sigma;
-  const double rate = 2.0 * (q - P_(0, 1) - P_(1, 1)) / cfg_.gm_tau_s;
+  const double rate = 2.0 * (q - P_(kConstBias, kGmBias) - P_(kGmBias, kGmBias)) / cfg_.gm_tau_s;
   return rate > 0.0 ? rate : 0.0;
 }
 
@@ -75,7 +81,7 @@ void BiasFilter::condition() {
   // Symmetric, and no negative variances from round-off.
   const Mat sym = 0.5 * (P_ + P_.transpose());
   P_ = sym;
-  for (int i = 0; i < 3; ++i) {
+  for (int i = 0; i < state::kCount; ++i) {
     if (!(P_(i, i) >= 0.0)) P_(i, i) = 0.0;
   }
 }

@@ -38,14 +38,39 @@ TEST_CASE("BiasFilter reset state", "[filter]") {
   f.reset();
   CHECK(f.state().isZero(0.0));
   const Mat& P = f.covariance();
-  CHECK(P(0, 0) == Approx(cfg.const_bias_sigma0 * cfg.const_bias_sigma0).epsilon(1e-15));
-  CHECK(P(1, 1) == Approx(cfg.gm_sigma * cfg.gm_sigma).epsilon(1e-15));  // stationary GM
-  CHECK(P(2, 2) == Approx(cfg.scale_factor_sigma0 * cfg.scale_factor_sigma0).epsilon(1e-15));
-  CHECK(P(0, 1) == 0.0);
-  CHECK(P(0, 2) == 0.0);
-  CHECK(P(1, 2) == 0.0);
+  using namespace state;
+  CHECK(P(kConstBias, kConstBias) == Approx(cfg.const_bias_sigma0 * cfg.const_bias_sigma0).epsilon(1e-15));
+  CHECK(P(kGmBias, kGmBias) == Approx(cfg.gm_sigma * cfg.gm_sigma).epsilon(1e-15));  // stationary GM
+  CHECK(P(kScale, kScale) == Approx(cfg.scale_factor_sigma0 * cfg.scale_factor_sigma0).epsilon(1e-15));
+  CHECK(P(kConstBias, kGmBias) == 0.0);
+  CHECK(P(kConstBias, kScale) == 0.0);
+  CHECK(P(kGmBias, kScale) == 0.0);
   CHECK(f.bias() == 0.0);
-  CHECK(f.bias_variance() == Approx(P(0, 0) + P(1, 1)).epsilon(1e-15));
+  CHECK(f.bias_variance() == Approx(P(kConstBias, kConstBias) + P(kGmBias, kGmBias)).epsilon(1e-15));
+}
+
+TEST_CASE("BiasFilter named state indices address b_c, b_gm and s", "[filter]") {
+  FilterConfig cfg;
+  cfg.estimate_scale_factor = true;
+  BiasFilter f(cfg);
+  Vec x = Vec::Zero();
+  x(state::kConstBias) = 1e-3;
+  x(state::kGmBias) = 2e-4;
+  x(state::kScale) = 3e-5;
+  Mat P = Mat::Zero();
+  P(state::kConstBias, state::kConstBias) = 4e-6;
+  P(state::kGmBias, state::kGmBias) = 1e-6;
+  P(state::kConstBias, state::kGmBias) = P(state::kGmBias, state::kConstBias) = -5e-7;
+  f.set_state(x, P);
+  CHECK(f.bias() == 1e-3 + 2e-4);
+  CHECK(f.scale_factor() == 3e-5);
+  CHECK(f.bias_variance() == 4e-6 + 2.0 * -5e-7 + 1e-6);
+  // Prediction decays only the Gauss-Markov part.
+  f.predict(cfg.gm_tau_s);
+  CHECK(f.state()(state::kConstBias) == 1e-3);
+  CHECK(f.state()(state::kGmBias) == Approx(2e-4 * std::exp(-1.0)).epsilon(1e-12));
+  CHECK(f.state()(state::kScale) == 3e-5);
+  CHECK(state::flat(state::kGmBias, state::kScale) == 5);  // row-major, as checkpoints store P
 }
 
 TEST_CASE("BiasFilter predict is the exact discretisation", "[filter]") {

@@ -1,7 +1,9 @@
 // Error-state Kalman filter for the classical accelerometer's errors.
 //
-// State x = [b_c, b_gm, s]: random-constant bias, first-order Gauss-Markov
-// bias (tau, sigma) and an optional scale-factor error. The classical model is
+// State x = [b_c, b_gm, s] (filter_state.hpp: state::kConstBias, kGmBias,
+// kScale): random-constant bias and first-order Gauss-Markov bias (tau, sigma),
+// whose sum is the bias b of paper eq 3.6, and an optional scale-factor error.
+// The classical model is
 //   a_c = (1 + s) a + b_c + b_gm + w,
 // so the measurement z = a_c - a_q has H = [1, 1, a_q]. Prediction uses the
 // exact discretisation of the continuous model; the update is Joseph form with
@@ -12,14 +14,16 @@
 #include <Eigen/Core>
 
 #include "qfusion/core/config.hpp"
+#include "qfusion/core/filter_state.hpp"
 
 namespace qfusion::core {
 
 class BiasFilter {
  public:
-  using Vec = Eigen::Matrix<double, 3, 1>;
-  using Mat = Eigen::Matrix<double, 3, 3>;
-  using RowVec = Eigen::Matrix<double, 1, 3>;
+  // Indexed by state::Index (filter_state.hpp).
+  using Vec = Eigen::Matrix<double, state::kCount, 1>;
+  using Mat = Eigen::Matrix<double, state::kCount, state::kCount>;
+  using RowVec = Eigen::Matrix<double, 1, state::kCount>;
 
   struct Update {
     bool applied = false;     // false: rejected by the innovation gate
@@ -39,8 +43,8 @@ class BiasFilter {
   // gate_sigma <= 0 disables the innovation gate.
   Update update(double z, double a_ref, double r, double gate_sigma);
 
-  double bias() const { return x_(0) + x_(1); }
-  double scale_factor() const { return x_(2); }
+  double bias() const { return x_(state::kConstBias) + x_(state::kGmBias); }
+  double scale_factor() const { return x_(state::kScale); }
   double bias_variance() const;                      // var(b_c + b_gm)
   double measurement_prediction_variance(double a) const;  // H P H^T
   // Rate at which the bias variance grows between updates [(m/s^2)^2 / s].
