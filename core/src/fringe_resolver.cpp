@@ -93,26 +93,20 @@ Resolution FringeResolver::resolve(double signal, double atoms, double a_prior,
   Best best;
   double log_l[2 * (2 * kMaxHalfWidth + 1)];
   int count = 0;
-  for (int b = 0; b < 2; ++b) {
-    const int branch = b == 0 ? 1 : -1;
-    const auto n_hat =
-        static_cast<std::int32_t>(dm::round_half_away(model_.fringe_float(a_prior, theta, branch)));
-    for (std::int32_t n = n_hat - half_width; n <= n_hat + half_width; ++n) {
-      const double a = model_.accel(theta, branch, n);
-      const double d = a - a_prior;
-      const double ll = -d * d * (inv_2var > 0.0 ? inv_2var : 1.0);
-      log_l[count++] = ll;
-      if (ll > best.log_l) {
-        best.second = best.log_l;
-        best.log_l = ll;
-        best.a = a;
-        best.branch = static_cast<std::int8_t>(branch);
-        best.n = n;
-      } else if (ll > best.second) {
-        best.second = ll;
-      }
+  for_each_candidate(model_, a_prior, theta, half_width, [&](int branch, std::int32_t n, double a) {
+    const double d = a - a_prior;
+    const double ll = -d * d * (inv_2var > 0.0 ? inv_2var : 1.0);
+    log_l[count++] = ll;
+    if (ll > best.log_l) {
+      best.second = best.log_l;
+      best.log_l = ll;
+      best.a = a;
+      best.branch = static_cast<std::int8_t>(branch);
+      best.n = n;
+    } else if (ll > best.second) {
+      best.second = ll;
     }
-  }
+  });
 
   double others = 0.0;
   bool skipped_best = false;

@@ -12,6 +12,7 @@
 
 #include "qfusion/core/atom_model.hpp"
 #include "qfusion/core/config.hpp"
+#include "qfusion/core/dmath.hpp"
 #include "qfusion/hal/events.hpp"
 
 namespace qfusion::core {
@@ -44,6 +45,22 @@ class FringeResolver {
   double measurement_variance(double signal, double atoms) const;
 
   const AtomModel& model() const { return model_; }
+
+  // The candidates a(s, n) around a prior (eq 3.3): branch s = +1, then
+  // s = -1; for each, n from n_hat(s) - half_width to n_hat(s) + half_width,
+  // n_hat(s) the rounded fringe_float(a_prior, theta, s). Calls
+  // visit(s, n, a(s, n)) for each, in that order. resolve() and the fringe
+  // re-acquisition's bias search (fringe_reacquisition.hpp) both use it.
+  template <class Visit>
+  static void for_each_candidate(const AtomModel& m, double a_prior, double theta, int half_width,
+                                 Visit&& visit) {
+    for (int branch = 1; branch >= -1; branch -= 2) {
+      const auto n_hat = static_cast<std::int32_t>(dm::round_half_away(m.fringe_float(a_prior, theta, branch)));
+      for (std::int32_t n = n_hat - half_width; n <= n_hat + half_width; ++n) {
+        visit(branch, n, m.accel(theta, branch, n));
+      }
+    }
+  }
 
  private:
   AtomModel model_{};
