@@ -10,6 +10,10 @@ set(QFUSION_CORE_SOURCES
   src/nav1d.cpp
   src/config.cpp
   src/counters.cpp
+  src/classical_checks.cpp
+  src/shot_matcher.cpp
+  src/channel_combiner.cpp
+  src/fringe_reacquisition.cpp
   src/engine.cpp
   src/checkpoint.cpp
 )

@@ -15,6 +15,10 @@ qfusion_add_test(qfusion_core_tests
     test_bias_filter.cpp
     test_nav1d.cpp
     test_config.cpp
+    test_classical_checks.cpp
+    test_shot_matcher.cpp
+    test_channel_combiner.cpp
+    test_fringe_reacquisition.cpp
     test_engine.cpp
     test_determinism.cpp
     test_checkpoint.cpp
