@@ -15,6 +15,9 @@ set(QFUSION_CORE_SOURCES
   src/channel_combiner.cpp
   src/fringe_reacquisition.cpp
   src/engine.cpp
+  src/engine_update.cpp
+  src/engine_output.cpp
+  src/engine_checkpoint.cpp
   src/checkpoint.cpp
 )
 

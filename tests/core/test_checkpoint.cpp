@@ -77,13 +77,18 @@ TEST_CASE("crc32 is the IEEE CRC-32 (check value of \"123456789\")", "[checkpoin
 TEST_CASE("a checkpoint round-trips bit-exactly", "[checkpoint]") {
   const EngineSnapshot s = real_snapshot();
   REQUIRE(s.shots_accepted > 40);
-  REQUIRE(s.x[2] != 0.0);  // the scale factor is estimated
+  REQUIRE(s.x[state::kScale] != 0.0);  // the scale factor is estimated
   const Buf b = encode(s);
   EngineSnapshot d;
   REQUIRE(decode_checkpoint(b.data(), b.size(), d) == CheckpointStatus::Ok);
   CHECK(encode(d) == b);
-  for (int i = 0; i < 3; ++i) CHECK(std::bit_cast<std::uint64_t>(d.x[i]) == std::bit_cast<std::uint64_t>(s.x[i]));
-  for (int i = 0; i < 9; ++i) CHECK(std::bit_cast<std::uint64_t>(d.P[i]) == std::bit_cast<std::uint64_t>(s.P[i]));
+  for (int i = 0; i < state::kCount; ++i) {
+    CHECK(std::bit_cast<std::uint64_t>(d.x[i]) == std::bit_cast<std::uint64_t>(s.x[i]));
+    for (int j = 0; j < state::kCount; ++j) {
+      const int k = state::flat(i, j);
+      CHECK(std::bit_cast<std::uint64_t>(d.P[k]) == std::bit_cast<std::uint64_t>(s.P[k]));
+    }
+  }
   CHECK(d.wall_ns == s.wall_ns);
   CHECK(d.sequence == 42u);
   CHECK(d.filter_t_ns == s.filter_t_ns);
@@ -166,16 +171,17 @@ TEST_CASE("impossible values are refused even with a matching CRC", "[checkpoint
     return decode_checkpoint(b.data(), b.size(), d) == CheckpointStatus::BadValue;
   };
   EngineSnapshot s = good;
-  s.x[0] = std::nan("");
+  s.x[state::kConstBias] = std::nan("");
   CHECK(refused(s));
   s = good;
-  s.P[8] = std::numeric_limits<double>::infinity();
+  s.P[state::flat(state::kScale, state::kScale)] = std::numeric_limits<double>::infinity();
   CHECK(refused(s));
   s = good;
-  s.P[4] = -1e-12;  // negative variance
+  s.P[state::flat(state::kGmBias, state::kGmBias)] = -1e-12;  // negative variance
   CHECK(refused(s));
   s = good;
-  s.P[1] = s.P[3] * 2.0 + 1e-9;  // asymmetric
+  s.P[state::flat(state::kConstBias, state::kGmBias)] =
+      s.P[state::flat(state::kGmBias, state::kConstBias)] * 2.0 + 1e-9;  // asymmetric
   CHECK(refused(s));
   s = good;
   s.filter_started = 2;
@@ -304,16 +310,21 @@ TEST_CASE("resume after an outage: estimates kept, covariance propagated by the 
   RecordingSink sink;
   Engine e(cfg, sink);
   REQUIRE(e.resume(s, outage));
-  CHECK(e.filter().bias() == s.x[0] + s.x[1] * std::exp(-outage / cfg.filter.gm_tau_s));
-  CHECK(e.filter().scale_factor() == s.x[2]);
+  using state::flat;
+  using state::kConstBias;
+  using state::kGmBias;
+  using state::kScale;
+  CHECK(e.filter().bias() == s.x[kConstBias] + s.x[kGmBias] * std::exp(-outage / cfg.filter.gm_tau_s));
+  CHECK(e.filter().scale_factor() == s.x[kScale]);
   // Gauss-Markov: var(t) = P11 e^{-2t/tau} + sigma^2 (1 - e^{-2t/tau}); the
   // random constant and the scale factor keep their variance.
   const double ee = std::exp(-2.0 * outage / cfg.filter.gm_tau_s);
   const double q = cfg.filter.gm_sigma * cfg.filter.gm_sigma;
-  CHECK(e.filter().covariance()(1, 1) == Approx(s.P[4] * ee + q * (1.0 - ee)).epsilon(1e-12));
-  CHECK(e.filter().covariance()(0, 0) == s.P[0]);
-  CHECK(e.filter().covariance()(2, 2) == s.P[8]);
-  CHECK(e.filter().covariance()(1, 1) > s.P[4]);  // the outage inflated it
+  const BiasFilter::Mat& P = e.filter().covariance();
+  CHECK(P(kGmBias, kGmBias) == Approx(s.P[flat(kGmBias, kGmBias)] * ee + q * (1.0 - ee)).epsilon(1e-12));
+  CHECK(P(kConstBias, kConstBias) == s.P[flat(kConstBias, kConstBias)]);
+  CHECK(P(kScale, kScale) == s.P[flat(kScale, kScale)]);
+  CHECK(P(kGmBias, kGmBias) > s.P[flat(kGmBias, kGmBias)]);  // the outage inflated it
   const double b_resumed = e.filter().bias();
 
   // The next run: new time base (here 1000 s later on the monotonic clock),

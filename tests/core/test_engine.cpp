@@ -557,8 +557,8 @@ std::vector<double> expected_bias_sigma(const EngineConfig& cfg, double sigma_q,
   const double R = sigma_q * sigma_q + cfg.classical.white_sigma * cfg.classical.white_sigma * wss +
                    cfg.classical.prediction_sigma * cfg.classical.prediction_sigma;
   Eigen::Matrix2d P = Eigen::Matrix2d::Zero();
-  P(0, 0) = cfg.filter.const_bias_sigma0 * cfg.filter.const_bias_sigma0;
-  P(1, 1) = cfg.filter.gm_sigma * cfg.filter.gm_sigma;
+  P(state::kConstBias, state::kConstBias) = cfg.filter.const_bias_sigma0 * cfg.filter.const_bias_sigma0;
+  P(state::kGmBias, state::kGmBias) = cfg.filter.gm_sigma * cfg.filter.gm_sigma;
   const double e = std::exp(-1.0 / cfg.filter.gm_tau_s);
   const Eigen::RowVector2d H(1.0, 1.0);
   std::vector<double> out;
@@ -752,8 +752,8 @@ TEST_CASE("engine restores a checkpointed filter state", "[engine]") {
   Run run{EngineConfig{}};
   BiasFilter::Vec x(1e-3, 2e-4, 0.0);
   BiasFilter::Mat P = BiasFilter::Mat::Zero();
-  P(0, 0) = 1e-8;
-  P(1, 1) = 4e-9;
+  P(state::kConstBias, state::kConstBias) = 1e-8;
+  P(state::kGmBias, state::kGmBias) = 4e-9;
   run.eng.restore_filter(x, P);
   CHECK(run.eng.filter().state() == x);
   CHECK(run.eng.filter().covariance() == P);

@@ -95,8 +95,8 @@ core::EngineSnapshot plausible_snapshot() {
   s.identity = core::identity_of(core::EngineConfig{});
   s.config_hash = core::identity_hash(s.identity);
   s.engine_t_ns = 5'000'000'000;
-  s.x[0] = 2e-3;
-  s.x[1] = 1e-3;
+  s.x[core::state::kConstBias] = 2e-3;
+  s.x[core::state::kGmBias] = 1e-3;
   // A converged filter: b_c and b_gm almost perfectly anti-correlated (only
   // their sum is observed), so P is PSD and nearly singular.
   const double v = 1e-6, c = -0.999999 * 1e-6;
@@ -120,13 +120,13 @@ TEST_CASE("fuzz regression: checkpoints with impossible magnitudes, times or cov
   REQUIRE(round_trip(good) == core::CheckpointStatus::Ok);
 
   core::EngineSnapshot s = good;
-  s.x[0] = 3.241809038188276e+178;
+  s.x[core::state::kConstBias] = 3.241809038188276e+178;
   CHECK(round_trip(s) == core::CheckpointStatus::BadValue);
   s = good;
-  s.x[2] = -1.0;  // 1 + s = 0
+  s.x[core::state::kScale] = -1.0;  // 1 + s = 0
   CHECK(round_trip(s) == core::CheckpointStatus::BadValue);
   s = good;
-  s.P[0] = 1e7;  // a bias sigma above the classical range
+  s.P[core::state::flat(core::state::kConstBias, core::state::kConstBias)] = 1e7;  // a bias sigma above the classical range
   CHECK(round_trip(s) == core::CheckpointStatus::BadValue);
   s = good;
   s.have_trigger = 1;

@@ -46,7 +46,8 @@ struct EngineSnapshot {
   CheckpointIdentity identity{};
   std::uint64_t config_hash = 0;         // identity_hash(identity), shown by tools
 
-  // Bias filter: x = [b_c, b_gm, s], P row-major.
+  // Bias filter: x = [b_c, b_gm, s] indexed by state::Index, P row-major:
+  // P(i, j) at P[state::flat(i, j)] (filter_state.hpp).
   double x[3] = {};
   double P[9] = {};
   std::uint8_t filter_started = 0;

@@ -6,19 +6,26 @@
 // engine counts and reacts to anything else. After construction it does not
 // allocate, throw, or touch the OS: the same event sequence gives the same
 // outputs, bit for bit.
+//
+// The engine orchestrates; each step is its own part (docs/method.md, "How
+// the engine is built"): ClassicalChecks, ShotMatcher, combine_channels,
+// FringeReacquisition, with the BiasFilter, the resolvers and Nav1D.
 #pragma once
 
-#include <array>
 #include <cstdint>
 
 #include "qfusion/core/atom_model.hpp"
 #include "qfusion/core/bias_filter.hpp"
+#include "qfusion/core/channel_combiner.hpp"
 #include "qfusion/core/checkpoint.hpp"
+#include "qfusion/core/classical_checks.hpp"
 #include "qfusion/core/classical_window.hpp"
 #include "qfusion/core/config.hpp"
 #include "qfusion/core/counters.hpp"
+#include "qfusion/core/fringe_reacquisition.hpp"
 #include "qfusion/core/fringe_resolver.hpp"
 #include "qfusion/core/nav1d.hpp"
+#include "qfusion/core/shot_matcher.hpp"
 #include "qfusion/hal/events.hpp"
 #include "qfusion/hal/interfaces.hpp"
 
@@ -26,7 +33,7 @@ namespace qfusion::core {
 
 class Engine {
  public:
-  static constexpr int kMaxPendingShots = 4;
+  static constexpr int kMaxPendingShots = ShotMatcher::kMaxPending;
 
   // An invalid configuration leaves the engine refusing every input (counted
   // in events_unconfigured); check validate(cfg) or configured() first.
@@ -68,13 +75,7 @@ class Engine {
   bool resume(const EngineSnapshot& s, double outage_s);
 
  private:
-  struct PendingShot {
-    bool used = false;
-    hal::ShotTrigger trigger{};
-    std::uint8_t readout_mask = 0;
-    hal::ShotReadout readouts[kMaxChannels]{};
-  };
-
+  // The classical prediction for a shot and the prior it gives the resolvers.
   struct Prior {
     bool ok = false;
     double a_c_raw = 0.0;   // classical prediction before correction
@@ -83,33 +84,32 @@ class Engine {
     double var_prior = 0.0;
   };
 
-  // The last few closed shots, so a readout that comes after its shot closed
-  // is counted as late (shot timed out) or duplicate (shot already used).
-  struct ClosedShot {
-    bool used = false;
-    std::uint32_t seq = 0;
-    bool timed_out = false;
-  };
-  static constexpr int kClosedMemory = 4;
+  // Classical sample, in order (engine.cpp): stream continuity, the checks
+  // (classical_checks.hpp) and their reaction, then the output.
+  std::uint16_t check_stream(const hal::ClassicalSample& s);
+  double condition_classical(const hal::ClassicalSample& s, std::uint16_t& flags, bool& valid);
+  // Output correction (paper eq 3.5 with the scale factor, engine_output.cpp):
+  // a_out = (a_c - b)/(1 + s), sigma^2 = (var(b)(t) + sigma_c^2)/(1 + s)^2.
+  void publish_fused(const hal::ClassicalSample& s, double accel, std::uint16_t flags);
 
-  void remember_closed(std::uint32_t seq, bool timed_out);
-  const ClosedShot* find_closed(std::uint32_t seq) const;
+  // Shot, in order (engine.cpp): close what is due, predict the filter to
+  // the shot centre and form the prior, combine the channels
+  // (channel_combiner.hpp); then (engine_update.cpp) the suspect-prior rule,
+  // the filter update (the paper's step 4, Fig. 2: measurement z = a_c - a_q
+  // of the classical model eq 3.6) and the refusal run
+  // (fringe_reacquisition.hpp); then the status (engine_output.cpp).
   void service_pending(hal::TimeNs now);
-  bool shot_ready(const PendingShot& p) const;
   void process_shot(PendingShot& p);
   void close_missing(PendingShot& p);
   Prior make_prior(hal::TimeNs t0);
-  Resolution resolve_channels(const PendingShot& p, const Prior& prior, std::uint8_t& used_mask) const;
-  Resolution resolve_channel(const PendingShot& p, int ch, const Prior& prior) const;
+  bool refuse_suspect_fit(Resolution& res, std::uint8_t& used_mask);
+  double update_filter(const PendingShot& p, const Prior& prior, Resolution& res, std::uint8_t& used_mask);
+  void track_refusals(const PendingShot& p, const Prior& prior, const Resolution& res);
+  // The bias moved by shift, its variance re-inflated: re-acquire the fringe.
+  void reacquire(double shift);
   void publish_shot(const PendingShot& p, const Prior& prior, const Resolution& res,
                     std::uint8_t used_mask, double innovation);
-  PendingShot* oldest_pending();
   void refresh_output_sigma();
-  // Fault tests on a finite, in-range classical reading (docs/faults.md).
-  enum class Suspect : std::uint8_t { None, Spike, Step, Stuck };
-  Suspect classify_classical(const hal::ClassicalSample& s);
-  void track_refusals(const PendingShot& p, const Prior& prior, const Resolution& res);
-  bool search_bias(double& bias_out) const;
 
   EngineConfig cfg_;
   hal::OutputSink& sink_;
@@ -120,18 +120,15 @@ class Engine {
   BiasFilter filter_{};
   Nav1D nav_{};
   ClassicalRing ring_{};
+  ClassicalChecks checks_{};
+  ShotMatcher shots_{};
+  FringeReacquisition reacq_{};
   EngineCounters counters_{};
-  std::array<PendingShot, kMaxPendingShots> pending_{};
-  int pending_count_ = 0;
-  std::array<ClosedShot, kClosedMemory> closed_{};
-  int closed_next_ = 0;
 
   // Timing in integer nanoseconds, derived once from the configuration.
   hal::TimeNs two_T_ns_ = 0;
   hal::TimeNs max_gap_ns_ = 0;
-  hal::TimeNs readout_timeout_ns_ = 0;
   hal::TimeNs min_trigger_period_ns_ = 0;
-  hal::TimeNs max_latency_ns_ = 0;
   hal::TimeNs aiding_timeout_ns_ = 0;
 
   // Classical stream state.
@@ -156,32 +153,6 @@ class Engine {
   double out_bias_var_rate_ = 0.0;
   double out_inv_gain_ = 1.0;  // 1 / (1 + s)
   double classical_var_ = 0.0;
-
-  // Classical fault tests: the pending jump (spike or step) and the run of
-  // identical readings.
-  static constexpr int kStepConfirm = 5;  // samples a new level must persist (spikes are shorter)
-  int jump_run_ = 0;
-  double jump_level_ = 0.0;
-  double last_raw_accel_ = 0.0;
-  bool jump_ref_ok_ = false;   // the previous reading is a clean reference
-  hal::TimeNs jump_ref_t_ = 0;  // time and counter of the last clean reading
-  std::uint32_t jump_ref_seq_ = 0;
-  hal::TimeNs jump_span_ns_ = 0;  // kStepConfirm + 2 sample periods: longest gap the jump test spans
-  int same_run_ = 0;
-  // Fringe re-acquisition: the current run of refused shots.
-  struct RefusedShot {
-    double a_c_raw = 0.0;  // classical window prediction (uncorrected)
-    double var_c = 0.0;
-    double signal = 0.0;
-    double atoms = 0.0;
-    int channel = 0;
-  };
-  static constexpr int kMaxStreak = 32;
-  std::array<RefusedShot, kMaxStreak> streak_{};
-  int refusal_streak_ = 0;
-  static constexpr int kVindicate = 3;  // fits in a row that clear a suspect prior
-  int suspect_fits_ = 0;
-  bool reacquiring_ = false;
 };
 
 }  // namespace qfusion::core
