@@ -28,7 +28,9 @@ enum class SigmaChoice : std::uint8_t {
 
 // How two quadrature interferometers are combined (paper Fig. 9).
 enum class DualCombine : std::uint8_t {
-  Switch,    // the paper's rule: use the one with |S| < N sqrt(2)/2
+  // The channel nearest the linear part of its fringe, smaller |S/N - offset|/C
+  // (channel_combiner.hpp); for a quadrature pair the paper's |S| < N sqrt(2)/2.
+  Switch,
   Weighted,  // resolve both, fuse by inverse variance
 };
 
