@@ -557,8 +557,10 @@ std::vector<double> expected_bias_sigma(const EngineConfig& cfg, double sigma_q,
   const double R = sigma_q * sigma_q + cfg.classical.white_sigma * cfg.classical.white_sigma * wss +
                    cfg.classical.prediction_sigma * cfg.classical.prediction_sigma;
   Eigen::Matrix2d P = Eigen::Matrix2d::Zero();
-  P(state::kConstBias, state::kConstBias) = cfg.filter.const_bias_sigma0 * cfg.filter.const_bias_sigma0;
-  P(state::kGmBias, state::kGmBias) = cfg.filter.gm_sigma * cfg.filter.gm_sigma;
+  // The test's own two-state model [b_c, b_gm] (no scale factor): indexed
+  // 0, 1 on purpose, independent of the filter's state::Index.
+  P(0, 0) = cfg.filter.const_bias_sigma0 * cfg.filter.const_bias_sigma0;
+  P(1, 1) = cfg.filter.gm_sigma * cfg.filter.gm_sigma;
   const double e = std::exp(-1.0 / cfg.filter.gm_tau_s);
   const Eigen::RowVector2d H(1.0, 1.0);
   std::vector<double> out;
