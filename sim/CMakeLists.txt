@@ -1,29 +1,46 @@
-# The simulated backend (truth scenarios, sensor models, event merger, the
-# runner that scores the engine against the truth) and the qfusion-sim tool.
-add_library(qfusion_sim STATIC
-  src/binomial.cpp
-  src/truth.cpp
-  src/classical_sensor.cpp
-  src/atom_sensor.cpp
-  src/scenario.cpp
-  src/run.cpp
-  src/draws.cpp
-  src/allan.cpp
-  src/allan_study.cpp
-  src/rng.cpp
-  src/profiles.cpp
-  src/montecarlo.cpp
-  src/montecarlo_io.cpp
-  src/faults.cpp
-  src/faults_spec.cpp
-  src/faults_campaign.cpp
+# The simulator in two libraries and the qfusion-sim tool.
+#
+# qfusion_sim_model: the simulated hardware (truth profiles, the classical and
+# atom sensor models, the scenario that merges their events, fault injection,
+# the random streams). What a backend links (qfusiond's simulated backend,
+# qfusion-sim-feed, qfusion-sim-record). Built without exceptions, and it
+# starts no threads; tests/sim/model_symbols.sh checks that its archive holds
+# no studies code, no threads and no throw.
+add_library(qfusion_sim_model STATIC
+  src/model/contract.cpp
+  src/model/rng.cpp
+  src/model/binomial.cpp
+  src/model/truth.cpp
+  src/model/profiles.cpp
+  src/model/classical_sensor.cpp
+  src/model/atom_sensor.cpp
+  src/model/scenario.cpp
+  src/model/faults.cpp
+  src/model/faults_spec.cpp
 )
-add_library(qfusion::sim ALIAS qfusion_sim)
-target_include_directories(qfusion_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(qfusion_sim PUBLIC qfusion::core PRIVATE qfusion::warnings)
+add_library(qfusion::sim_model ALIAS qfusion_sim_model)
+target_include_directories(qfusion_sim_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(qfusion_sim_model PUBLIC qfusion::core PRIVATE qfusion::warnings)
+target_compile_options(qfusion_sim_model PRIVATE -fno-exceptions)
 # -ffp-contract=off comes from the top level: same bits on every architecture.
+
+# qfusion_sim_studies: what drives the engine over the model and scores it
+# (the run scorer, the Figs 3/4 draws, Allan, the Monte Carlo campaigns with
+# their covariance propagator and study table, the fault campaign). Threads
+# and exceptions are allowed here; nothing on a backend's link line uses it.
+add_library(qfusion_sim_studies STATIC
+  src/studies/run.cpp
+  src/studies/draws.cpp
+  src/studies/allan.cpp
+  src/studies/allan_study.cpp
+  src/studies/montecarlo.cpp
+  src/studies/montecarlo_io.cpp
+  src/studies/faults_campaign.cpp
+)
+add_library(qfusion::sim_studies ALIAS qfusion_sim_studies)
+target_link_libraries(qfusion_sim_studies PUBLIC qfusion::sim_model PRIVATE qfusion::warnings)
 
 find_package(CLI11 CONFIG REQUIRED)
 add_executable(qfusion-sim app/main.cpp app/report.cpp app/csv_writer.cpp
   app/cmd_draws.cpp app/cmd_allan.cpp app/cmd_montecarlo.cpp app/cmd_faults.cpp)
-target_link_libraries(qfusion-sim PRIVATE qfusion::sim CLI11::CLI11 qfusion::warnings)
+target_link_libraries(qfusion-sim PRIVATE qfusion::sim_studies CLI11::CLI11 qfusion::warnings)

@@ -10,4 +10,4 @@ target_link_libraries(qfusion_daemon_config
 # The simulated backend's scenario from the same file.
 add_library(qfusion_daemon_sim STATIC src/sim_scenario.cpp)
 add_library(qfusion::daemon_sim ALIAS qfusion_daemon_sim)
-target_link_libraries(qfusion_daemon_sim PUBLIC qfusion::daemon_config qfusion::sim PRIVATE qfusion::warnings)
+target_link_libraries(qfusion_daemon_sim PUBLIC qfusion::daemon_config qfusion::sim_model PRIVATE qfusion::warnings)

@@ -1,34 +1,42 @@
 qfusion_add_test(sim_unit_tests
   SOURCES test_rng.cpp test_binomial.cpp test_truth.cpp test_sensors.cpp test_scenario.cpp
-  LIBS qfusion::sim
+  LIBS qfusion::sim_model
   LABELS sim unit)
 
 qfusion_add_test(sim_end_to_end_tests
   SOURCES test_end_to_end.cpp
-  LIBS qfusion::sim
+  LIBS qfusion::sim_studies
   LABELS sim integration)
 
 qfusion_add_test(sim_results_tests
   SOURCES test_allan.cpp test_draws.cpp
-  LIBS qfusion::sim
+  LIBS qfusion::sim_studies
   LABELS sim unit)
 
 qfusion_add_test(sim_montecarlo_tests
   SOURCES test_montecarlo.cpp test_profiles.cpp
-  LIBS qfusion::sim
+  LIBS qfusion::sim_studies
   LABELS sim integration)
 
 qfusion_add_test(sim_fault_tests
   SOURCES test_faults.cpp
-  LIBS qfusion::sim
+  LIBS qfusion::sim_studies
   LABELS sim integration)
 
 qfusion_add_test(sim_consistency_tests
   SOURCES test_consistency.cpp
-  LIBS qfusion::sim
+  LIBS qfusion::sim_studies
   LABELS sim integration)
 # Under qemu-user (cross presets) 200 runs take minutes: 50 there, with the
 # bounds derived for 50 (the native presets run 200).
 if(CMAKE_CROSSCOMPILING)
   target_compile_definitions(sim_consistency_tests PRIVATE QFUSION_CONSISTENCY_RUNS=50)
 endif()
+
+# The model library (what a backend links) holds no studies code, no threads,
+# no throw: its archive's symbols against the studies library's.
+add_test(NAME sim_model_symbols
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/model_symbols.sh ${CMAKE_NM}
+                 $<TARGET_FILE:qfusion_sim_model> $<TARGET_FILE:qfusion_sim_studies>)
+set_tests_properties(sim_model_symbols PROPERTIES LABELS "sim;unit")
+

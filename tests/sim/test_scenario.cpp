@@ -11,6 +11,7 @@
 #include "qfusion/core/config.hpp"
 #include "qfusion/sim/clock.hpp"
 #include "qfusion/sim/scenario.hpp"
+#include "expect_abort.hpp"
 
 using namespace qfusion;
 using sim::Scenario;
@@ -273,7 +274,11 @@ TEST_CASE("invalid scenario configurations name the field", "[sim][scenario]") {
   c = {};
   c.classical.gm_tau_s = 0.0;
   CHECK(field_of(c) == "classical.gm_tau_s");
-  CHECK_THROWS_AS(Scenario(c), std::invalid_argument);
+  // Programs validate() first; a scenario built from an invalid
+  // configuration anyway aborts with the field and rule.
+  const auto bad = test::run_expecting_abort([&] { const Scenario s(c); });
+  CHECK(bad.aborted);
+  CHECK(bad.stderr_text.find("scenario config: classical.gm_tau_s must be") != std::string::npos);
 }
 
 TEST_CASE("a custom truth profile drives the scenario, odd durations", "[sim][scenario]") {
@@ -288,5 +293,7 @@ TEST_CASE("a custom truth profile drives the scenario, odd durations", "[sim][sc
   for (const auto& e : ev) nc += e.kind == Kind::Classical ? 1 : 0;
   CHECK(nc == 2001);  // 0 .. 10.000 s
   CHECK(sc.shots_total() == 10);
-  CHECK_THROWS_AS(Scenario(cfg, std::make_unique<sim::SineTruth>(sine, 0)), std::invalid_argument);
+  const auto late = test::run_expecting_abort([&] { const Scenario s(cfg, std::make_unique<sim::SineTruth>(sine, 0)); });
+  CHECK(late.aborted);
+  CHECK(late.stderr_text.find("Scenario: truth must start at t_start_ns") != std::string::npos);
 }

@@ -4,10 +4,10 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
-#include <stdexcept>
 #include <vector>
 
 #include "qfusion/sim/truth.hpp"
+#include "expect_abort.hpp"
 
 using namespace qfusion;
 using sim::GaussMarkovTruth;
@@ -185,7 +185,10 @@ TEST_CASE("GM2 truth: deterministic path, monotonic time, odd steps", "[sim][tru
   truth.step_to(t);
   const double tau = static_cast<double>(t - 1'000'000'000) * 1e-9;
   CHECK(truth.state().a == Approx(std::exp(-w * tau) * ((1 + w * tau) * 0.4 + tau * 0.1)).epsilon(1e-13));
-  CHECK_THROWS_AS(truth.advance_to(t - 1), std::invalid_argument);
+  // Stepping backwards is a caller bug: the model library aborts with the reason.
+  const auto back = test::run_expecting_abort([&] { truth.advance_to(t - 1); });
+  CHECK(back.aborted);
+  CHECK(back.stderr_text.find("GaussMarkovTruth: time went backwards") != std::string::npos);
   CHECK(truth.advance_to(t).a == truth.state().a);  // same time: no step, no draw
   // Same seed, same path, whatever the grouping of the calls.
   GaussMarkovTruth x(GaussMarkovTruthConfig{}, 0, 9), y(GaussMarkovTruthConfig{}, 0, 9);
@@ -258,7 +261,9 @@ TEST_CASE("window quadrature: weights, linear exactness, sinusoid", "[sim][truth
     for (int j = 0; j < quad.nodes(); ++j) sum += quad.weight(j);
     CHECK(sum == Approx(1.0).epsilon(1e-15));
   }
-  CHECK_THROWS_AS(sim::WindowQuadrature(two_T, 6), std::invalid_argument);
+  const auto six = test::run_expecting_abort([&] { const sim::WindowQuadrature bad(two_T, 6); });
+  CHECK(six.aborted);
+  CHECK(six.stderr_text.find("WindowQuadrature: substeps must be a multiple of 4") != std::string::npos);
   // a_eff of a sinusoid: (1/T^2) int g(tau) sin(W (t0 + tau) + phi) dtau
   //   = sin(W (t0 + T) + phi) * (2 (1 - cos W T) / (W T)^2).
   // Simpson's error with 8 sub-steps at f = 50 Hz (W T = 0.31): ~(h^4/180) W^4

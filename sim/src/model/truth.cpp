@@ -1,8 +1,8 @@
 #include "qfusion/sim/truth.hpp"
 
-#include <stdexcept>
 
 #include "qfusion/core/dmath.hpp"
+#include "qfusion/sim/contract.hpp"
 
 namespace qfusion::sim {
 
@@ -153,7 +153,7 @@ void GaussMarkovTruth::refill() {
 const TruthPoint& GaussMarkovTruth::step_to(hal::TimeNs t) {
   const hal::TimeNs dt = t - s_.t;
   if (dt == 0) return s_;
-  if (dt < 0) throw std::invalid_argument("GaussMarkovTruth: time went backwards");
+  if (dt < 0) contract_violation("GaussMarkovTruth: time went backwards");
   if (zpos_ + 2 > zlen_) refill();
   const double z1 = z_[zpos_], z2 = z_[zpos_ + 1];
   zpos_ += 2;
@@ -164,7 +164,7 @@ const TruthPoint& GaussMarkovTruth::step_to(hal::TimeNs t) {
 // The same as step_to over every time: each step with dt > 0 takes the next
 // two deviates of the buffer.
 void GaussMarkovTruth::advance(std::span<const hal::TimeNs> times, std::span<TruthPoint> out) {
-  if (out.size() < times.size()) throw std::invalid_argument("GaussMarkovTruth: output span too small");
+  if (out.size() < times.size()) contract_violation("GaussMarkovTruth: output span too small");
   // The nominal step on local copies (the stores to out[] could otherwise
   // alias the coefficients and force reloads); the same arithmetic as
   // step_nominal().
@@ -175,7 +175,7 @@ void GaussMarkovTruth::advance(std::span<const hal::TimeNs> times, std::span<Tru
     if (dt != 0) {
       if (dt < 0) {
         s_ = st;
-        throw std::invalid_argument("GaussMarkovTruth: time went backwards");
+        contract_violation("GaussMarkovTruth: time went backwards");
       }
       if (zpos_ + 2 > zlen_) refill();
       const double z1 = z_[zpos_], z2 = z_[zpos_ + 1];
@@ -225,12 +225,12 @@ TruthPoint SineTruth::exact(hal::TimeNs t) const {
 }
 
 void SineTruth::advance(std::span<const hal::TimeNs> times, std::span<TruthPoint> out) {
-  if (out.size() < times.size()) throw std::invalid_argument("SineTruth: output span too small");
+  if (out.size() < times.size()) contract_violation("SineTruth: output span too small");
   const double w = dm::kTwoPi * cfg_.frequency_hz;
   for (std::size_t i = 0; i < times.size(); ++i) {
     const hal::TimeNs t = times[i];
     const hal::TimeNs dt = t - s_.t;
-    if (dt < 0) throw std::invalid_argument("SineTruth: time went backwards");
+    if (dt < 0) contract_violation("SineTruth: time went backwards");
     if (dt > 0) {
       const double ph = w * ns_to_s(t - t0_) + cfg_.phase_rad;
       const double a1 = cfg_.offset + cfg_.amplitude * dm::sin(ph);
@@ -246,7 +246,7 @@ void SineTruth::advance(std::span<const hal::TimeNs> times, std::span<TruthPoint
 
 WindowQuadrature::WindowQuadrature(hal::TimeNs two_T_ns, int substeps) : two_T_ns_(two_T_ns), m_(substeps) {
   if (substeps < 4 || substeps > kMaxSubsteps || substeps % 4 != 0 || two_T_ns <= 0) {
-    throw std::invalid_argument("WindowQuadrature: substeps must be a multiple of 4 in [4, 64]");
+    contract_violation("WindowQuadrature: substeps must be a multiple of 4 in [4, 64]");
   }
   // Weights c_j g(tau_j) (h/3) / T^2 with tau_j = j h, h = 2T/M. In units of
   // T, tau_j = 2j/M and h = 2/M, so the weight is c_j g_j (2/M) / 3.

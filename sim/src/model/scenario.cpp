@@ -1,11 +1,12 @@
 #include "qfusion/sim/scenario.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <limits>
-#include <stdexcept>
 #include <string>
 
 #include "qfusion/core/dmath.hpp"
+#include "qfusion/sim/contract.hpp"
 
 namespace qfusion::sim {
 
@@ -25,8 +26,10 @@ bool in_range(double x, double lo, double hi) { return finite(x) && x >= lo && x
 const ScenarioConfig& checked(const ScenarioConfig& cfg) {
   const ScenarioError e = validate(cfg);
   if (!e.ok) {
-    throw std::invalid_argument(std::string("scenario config: ") + e.field + " must be " + e.rule + " (got " +
-                                std::to_string(e.value) + ")");
+    // Programs validate() first and report the error themselves.
+    char what[256];
+    std::snprintf(what, sizeof what, "scenario config: %s must be %s (got %f)", e.field, e.rule, e.value);
+    contract_violation(what);
   }
   return cfg;
 }
@@ -136,8 +139,8 @@ Scenario::Scenario(const ScenarioConfig& cfg, std::unique_ptr<TruthProfile> trut
                  derive_seed(cfg.seed, cfg.run_index, Stream::ClassicalBias)),
       atom_(cfg.atom, derive_seed(cfg.seed, cfg.run_index, Stream::AtomNoise)),
       clock_(cfg.t_start_ns) {
-  if (!truth_) throw std::invalid_argument("Scenario: no truth profile");
-  if (truth_->state().t != cfg.t_start_ns) throw std::invalid_argument("Scenario: truth must start at t_start_ns");
+  if (!truth_) contract_violation("Scenario: no truth profile");
+  if (truth_->state().t != cfg.t_start_ns) contract_violation("Scenario: truth must start at t_start_ns");
   t_start_ = cfg.t_start_ns;
   const hal::TimeNs duration = to_ns(cfg.duration_s);
   t_end_ = t_start_ + duration;
@@ -153,7 +156,7 @@ Scenario::Scenario(const ScenarioConfig& cfg, std::unique_ptr<TruthProfile> trut
   if (last_trigger_room >= 0) {
     const hal::TimeNs n = last_trigger_room / shot_period_ns_ + 1;
     if (n > static_cast<hal::TimeNs>(std::numeric_limits<std::uint32_t>::max())) {
-      throw std::invalid_argument("Scenario: more than 2^32 shots");
+      contract_violation("Scenario: more than 2^32 shots");
     }
     n_shots_ = static_cast<std::uint32_t>(n);
   }
@@ -284,7 +287,7 @@ void Scenario::finish_window() {
   hal::ShotReadout r[core::kMaxChannels]{};
   atom_.measure(window_acc_, st, r);
   for (int c = 0; c < channels_; ++c) {
-    if (ro_count_ == ro_.size()) throw std::logic_error("Scenario: readout queue overflow");
+    if (ro_count_ == ro_.size()) contract_violation("Scenario: readout queue overflow");
     r[c].seq = proc_shot_;
     r[c].t_rx = st.t_readout;
     ro_[(ro_head_ + ro_count_) % ro_.size()] = r[c];

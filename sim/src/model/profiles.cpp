@@ -1,9 +1,9 @@
 #include "qfusion/sim/profiles.hpp"
 
-#include <stdexcept>
 #include <utility>
 
 #include "qfusion/core/dmath.hpp"
+#include "qfusion/sim/contract.hpp"
 #include "qfusion/sim/rng.hpp"
 
 namespace qfusion::sim {
@@ -25,7 +25,7 @@ void add_to(TruthPoint& p, const TruthPoint& d) {
 
 VibrationTruth::VibrationTruth(std::unique_ptr<TruthProfile> base, std::vector<Tone> tones)
     : base_(std::move(base)), tones_(std::move(tones)) {
-  if (!base_) throw std::invalid_argument("VibrationTruth: no base profile");
+  if (!base_) contract_violation("VibrationTruth: no base profile");
   t0_ = base_->state().t;
   last_added_ = added(t0_);
 }
@@ -33,7 +33,7 @@ VibrationTruth::VibrationTruth(std::unique_ptr<TruthProfile> base, std::vector<T
 VibrationTruth::VibrationTruth(std::unique_ptr<TruthProfile> base, const VibrationConfig& cfg, std::uint64_t seed)
     : VibrationTruth(std::move(base), [&] {
         if (cfg.tones < 0 || !(cfg.f_min_hz > 0.0) || !(cfg.f_max_hz >= cfg.f_min_hz) || !(cfg.max_amplitude >= 0.0)) {
-          throw std::invalid_argument("VibrationConfig: tones >= 0, 0 < f_min <= f_max, max_amplitude >= 0");
+          contract_violation("VibrationConfig: tones >= 0, 0 < f_min <= f_max, max_amplitude >= 0");
         }
         Xoshiro256pp rng(seed);
         std::vector<Tone> t;
@@ -87,10 +87,10 @@ TruthPoint VibrationTruth::state() const {
 
 SledTruth::SledTruth(std::unique_ptr<TruthProfile> base, const SledConfig& cfg, double duration_s, std::uint64_t seed)
     : base_(std::move(base)) {
-  if (!base_) throw std::invalid_argument("SledTruth: no base profile");
+  if (!base_) contract_violation("SledTruth: no base profile");
   if (!(cfg.accel >= 0.0) || !(cfg.jerk > 0.0) || !(cfg.hold_min_s >= 0.0) || !(cfg.hold_max_s >= cfg.hold_min_s) ||
       !(cfg.coast_min_s >= 0.0) || !(cfg.coast_max_s >= cfg.coast_min_s) || !(duration_s >= 0.0)) {
-    throw std::invalid_argument("SledConfig: accel >= 0, jerk > 0, 0 <= min <= max for holds and coasts");
+    contract_violation("SledConfig: accel >= 0, jerk > 0, 0 <= min <= max for holds and coasts");
   }
   t0_ = base_->state().t;
   Xoshiro256pp rng(seed);
