@@ -33,7 +33,9 @@ add_library(qfusion_sim_studies STATIC
   src/studies/draws.cpp
   src/studies/allan.cpp
   src/studies/allan_study.cpp
-  src/studies/montecarlo.cpp
+  src/studies/covariance_propagator.cpp
+  src/studies/campaign.cpp
+  src/studies/study_table.cpp
   src/studies/montecarlo_io.cpp
   src/studies/faults_campaign.cpp
 )

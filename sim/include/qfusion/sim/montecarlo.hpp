@@ -17,24 +17,11 @@
 // and the RMS is the square root. docs/montecarlo-schema.md names them in the
 // JSON and CSV.
 //
-// The consistency propagator: the filter reports var(b_hat) and
-// FusedOutput::accel_sigma, but no velocity or position sigma, because its
-// state has no navigation error. The propagator is a covariance-only model
-// of the error state x = [e_p, e_v, db_c, db_gm] (navigation errors and the
-// filter's bias errors) driven by the engine's own decisions:
-//   dx/dt = [e_v, db_c + db_gm + w, 0, -db_gm / tau + eta],
-//   w white with density sigma_c^2 dt (the trapezoid of white samples),
-//   eta white with density 2 sigma_gm^2 / tau (the filter's Gauss-Markov model),
-// propagated exactly between events; at every accepted shot (at the window
-// centre, where the filter updates) the engine's gain on the bias states,
-// K = P_b H^T / S with H = [0, 0, 1, 1] and S = H P H^T + R, is applied in
-// Joseph form with the engine's R (recovered from the shot status:
-// R = a_quantum_sigma^2 + var_c, var_c = a_prior_sigma^2 in paper mode and
-// a_prior_sigma^2 (1 + s)^2 - H P H^T in qfusion mode). The navigation
-// errors are not corrected by an update (the engine does not reset its
-// navigation), so their covariance is what the filter's gains imply. It
-// starts from P_b = the filter's initial covariance, e_v = e_p = 0. The
-// scale-factor state is not modelled (its runs are approximate).
+// The sigmas the filter's model predicts (ms_pred) come from the covariance
+// propagator, an independent re-derivation of that model
+// (covariance_propagator.hpp). The code: campaign.cpp runs and reduces,
+// study_table.cpp holds the named studies (study_table.hpp),
+// montecarlo_io.cpp writes the JSON and CSV.
 #pragma once
 
 #include <cstdint>
@@ -44,6 +31,7 @@
 
 #include "qfusion/core/config.hpp"
 #include "qfusion/hal/events.hpp"
+#include "qfusion/sim/covariance_propagator.hpp"
 #include "qfusion/sim/profiles.hpp"
 #include "qfusion/sim/run.hpp"
 #include "qfusion/sim/scenario.hpp"
@@ -80,7 +68,7 @@ struct CampaignOptions {
 
 // Per-bin aggregate fields (ms_at).
 inline constexpr int kAtFields = RunBins::kAtFields;
-enum PredField : int { kPredVelocity = 0, kPredPosition = 1, kPredBias = 2, kPredFields = 3 };
+// kPredVelocity, kPredPosition, kPredBias (ms_pred): covariance_propagator.hpp.
 
 struct FringeTotals {
   std::uint64_t shots = 0;

@@ -1,3 +1,7 @@
+// The Monte Carlo campaign runner (montecarlo.hpp): R runs of a case on a
+// pool of threads, each run into its own buffer, the buffers reduced into
+// the totals strictly in run-index order (bit-identical for any thread
+// count), and a study as its cases one after the other.
 #include "qfusion/sim/montecarlo.hpp"
 
 #include <algorithm>
@@ -11,7 +15,7 @@
 #include <utility>
 
 #include "qfusion/core/dmath.hpp"
-#include "qfusion/sim/classical_sensor.hpp"
+#include "qfusion/sim/covariance_propagator.hpp"
 #include "qfusion/sim/rng.hpp"
 
 namespace qfusion::sim {
@@ -22,186 +26,7 @@ namespace {
 
 hal::TimeNs to_ns(double s) { return static_cast<hal::TimeNs>(dm::round_half_away(s * 1e9)); }
 
-// --- The consistency propagator ----------------------------------------------
-
-// (x - 1 + e^{-x}) / x^2 for x >= 0, cancellation-free.
-double phi2(double x) {
-  if (x < 0.1) return 0.5 - x / 6.0 + x * x / 24.0 - x * x * x / 120.0 + x * x * x * x / 720.0;
-  return (x - one_minus_exp_neg(x)) / (x * x);
-}
-// (1 - e^{-x}) / x.
-double phi1(double x) { return x > 0.0 ? one_minus_exp_neg(x) / x : 1.0; }
-
-class Propagator {
- public:
-  using Mat = double[4][4];
-
-  explicit Propagator(const core::EngineConfig& ec) {
-    beta_ = 1.0 / ec.filter.gm_tau_s;
-    const double dt = 1.0 / ec.classical.rate_hz;
-    qw_ = ec.classical.white_sigma * ec.classical.white_sigma * dt;
-    qeta_ = 2.0 * ec.filter.gm_sigma * ec.filter.gm_sigma * beta_;
-    p0c_ = ec.filter.const_bias_sigma0 * ec.filter.const_bias_sigma0;
-    p0g_ = ec.filter.gm_sigma * ec.filter.gm_sigma;
-    paper_ = ec.mode == core::Mode::Paper;
-  }
-
-  void reset() {
-    for (auto& r : P_) for (double& x : r) x = 0.0;
-    P_[2][2] = p0c_;
-    P_[3][3] = p0g_;
-    t_ns_ = 0;
-  }
-
-  // To time t (ns from the run start), then the engine's update for an
-  // accepted shot with the status sigmas.
-  void update_at(hal::TimeNs t_ns, const hal::ShotStatus& st) {
-    propagate(P_, t_ns - t_ns_);
-    t_ns_ = t_ns;
-    const double hph = P_[2][2] + 2.0 * P_[2][3] + P_[3][3];
-    double var_c = st.a_prior_sigma * st.a_prior_sigma;
-    if (!paper_) {
-      const double g = 1.0 + st.scale_factor;
-      var_c = var_c * g * g - hph;
-      if (var_c < 0.0) var_c = 0.0;
-    }
-    const double r = st.a_quantum_sigma * st.a_quantum_sigma + var_c;
-    const double s = hph + r;
-    if (!(s > 0.0)) return;
-    double k[4] = {0.0, 0.0, (P_[2][2] + P_[2][3]) / s, (P_[3][2] + P_[3][3]) / s};
-    // A = I - K H, H = [0, 0, 1, 1]; P = A P A^T + K r K^T.
-    Mat A{};
-    for (int i = 0; i < 4; ++i) {
-      A[i][i] = 1.0;
-      A[i][2] -= k[i];
-      A[i][3] -= k[i];
-    }
-    Mat AP{};
-    mul(A, P_, AP);
-    for (int i = 0; i < 4; ++i) {
-      for (int j = 0; j < 4; ++j) {
-        double acc = 0.0;
-        for (int m = 0; m < 4; ++m) acc += AP[i][m] * A[j][m];
-        P_[i][j] = acc + k[i] * r * k[j];
-      }
-    }
-    symmetrise(P_);
-  }
-
-  // Variances of [e_v, e_p, bias] at t_ns (>= the last update), from a copy.
-  void sigmas_sq_at(hal::TimeNs t_ns, double out[kPredFields]) {
-    Mat P;
-    for (int i = 0; i < 4; ++i) for (int j = 0; j < 4; ++j) P[i][j] = P_[i][j];
-    propagate(P, t_ns - t_ns_);
-    out[kPredVelocity] = P[1][1];
-    out[kPredPosition] = P[0][0];
-    out[kPredBias] = P[2][2] + 2.0 * P[2][3] + P[3][3];
-  }
-
-  void set_state(hal::TimeNs t_ns, const Mat& P) {
-    for (int i = 0; i < 4; ++i) for (int j = 0; j < 4; ++j) P_[i][j] = P[i][j];
-    t_ns_ = t_ns;
-  }
-  const Mat& P() const { return P_; }
-  hal::TimeNs time_ns() const { return t_ns_; }
-
- private:
-  struct Step {
-    hal::TimeNs h = -1;
-    Mat phi{};
-    Mat q{};
-  };
-
-  static void mul(const Mat& a, const Mat& b, Mat& out) {
-    for (int i = 0; i < 4; ++i) {
-      for (int j = 0; j < 4; ++j) {
-        double acc = 0.0;
-        for (int m = 0; m < 4; ++m) acc += a[i][m] * b[m][j];
-        out[i][j] = acc;
-      }
-    }
-  }
-  static void symmetrise(Mat& P) {
-    for (int i = 0; i < 4; ++i) {
-      for (int j = i + 1; j < 4; ++j) {
-        const double m = 0.5 * (P[i][j] + P[j][i]);
-        P[i][j] = m;
-        P[j][i] = m;
-      }
-    }
-  }
-
-  void propagate(Mat& P, hal::TimeNs h_ns) {
-    if (h_ns <= 0) return;
-    const Step& st = step(h_ns);
-    Mat FP{};
-    mul(st.phi, P, FP);
-    for (int i = 0; i < 4; ++i) {
-      for (int j = 0; j < 4; ++j) {
-        double acc = 0.0;
-        for (int m = 0; m < 4; ++m) acc += FP[i][m] * st.phi[j][m];
-        P[i][j] = acc + st.q[i][j];
-      }
-    }
-    symmetrise(P);
-  }
-
-  const Step& step(hal::TimeNs h_ns) {
-    for (const Step& s : cache_) {
-      if (s.h == h_ns) return s;
-    }
-    Step& s = cache_[next_];
-    next_ = (next_ + 1) % cache_.size();
-    s.h = h_ns;
-    const double h = static_cast<double>(h_ns) * 1e-9;
-    const double b = beta_;
-    for (auto& r : s.phi) for (double& x : r) x = 0.0;
-    for (auto& r : s.q) for (double& x : r) x = 0.0;
-    // x = [e_p, e_v, db_c, db_gm]
-    s.phi[0][0] = 1.0;
-    s.phi[0][1] = h;
-    s.phi[0][2] = h * h / 2.0;
-    s.phi[0][3] = h * h * phi2(b * h);
-    s.phi[1][1] = 1.0;
-    s.phi[1][2] = h;
-    s.phi[1][3] = h * phi1(b * h);
-    s.phi[2][2] = 1.0;
-    s.phi[3][3] = dm::exp(-b * h);
-    // White acceleration noise on e_v.
-    s.q[0][0] = qw_ * h * h * h / 3.0;
-    s.q[0][1] = qw_ * h * h / 2.0;
-    s.q[1][0] = s.q[0][1];
-    s.q[1][1] = qw_ * h;
-    // Gauss-Markov driving noise: q_eta int_0^h u u^T, u(s) = Phi(s) e_gm,
-    // by 8-point Gauss-Legendre on panels of at most 10 s (the integrand is
-    // a low-order polynomial times slow exponentials).
-    static constexpr double kX[4] = {0.1834346424956498, 0.5255324099163290, 0.7966664774136267, 0.9602898564975363};
-    static constexpr double kW[4] = {0.3626837833783620, 0.3137066458778873, 0.2223810344533745, 0.1012285362903763};
-    const int panels = static_cast<int>(h / 10.0) + 1;
-    const double ph = h / panels;
-    for (int pnl = 0; pnl < panels; ++pnl) {
-      const double mid = (pnl + 0.5) * ph;
-      for (int k = 0; k < 4; ++k) {
-        for (int sgn = -1; sgn <= 1; sgn += 2) {
-          const double u = mid + sgn * kX[k] * ph / 2.0;
-          const double w = kW[k] * ph / 2.0 * qeta_;
-          const double v[4] = {u * u * phi2(b * u), u * phi1(b * u), 0.0, dm::exp(-b * u)};
-          for (int i = 0; i < 4; ++i) {
-            for (int j = 0; j < 4; ++j) s.q[i][j] += w * v[i] * v[j];
-          }
-        }
-      }
-    }
-    return s;
-  }
-
-  double beta_ = 0.0, qw_ = 0.0, qeta_ = 0.0, p0c_ = 0.0, p0g_ = 0.0;
-  bool paper_ = false;
-  Mat P_{};
-  hal::TimeNs t_ns_ = 0;
-  std::array<Step, 6> cache_{};
-  std::size_t next_ = 0;
-};
+using Propagator = CovariancePropagator;
 
 // --- One run -------------------------------------------------------------------
 
@@ -221,6 +46,7 @@ struct Snapshot {
   Propagator::Mat P{};
 };
 
+// TODO(issue 11): use core's pick rule
 // The channel whose (s, n) a rejected shot's status carries (see run.hpp
 // judge_shot for accepted shots): one channel, the switch rule's pick (the
 // smaller |normalised signal|), else the sharper of the two.
@@ -325,7 +151,7 @@ void simulate_run(const CaseConfig& c, const CampaignOptions& opt, std::uint64_t
 
 }  // namespace
 
-// ---------------------------------------------------------------------------
+// --- Runs and their reduction ----------------------------------------------------
 
 std::unique_ptr<Scenario> make_scenario(const CaseConfig& c, std::uint64_t run) {
   ScenarioConfig sc = c.scenario;
@@ -347,10 +173,6 @@ std::unique_ptr<Scenario> make_scenario(const CaseConfig& c, std::uint64_t run) 
   }
   return std::make_unique<Scenario>(sc, std::move(truth));
 }
-
-}  // namespace qfusion::sim
-
-namespace qfusion::sim {
 
 double FringeTotals::rms_a_error_right() const {
   return n_right > 0 ? dm::sqrt(sum_sq_a_error_right / static_cast<double>(n_right)) : 0.0;
@@ -516,128 +338,6 @@ CampaignResult run_campaign(const CaseConfig& c, const CampaignOptions& opt) {
   if (opt.on_progress) opt.on_progress(opt.runs, opt.runs);
   res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return res;
-}
-
-// --- Studies -----------------------------------------------------------------
-
-const char* mode_str(core::Mode m) { return m == core::Mode::Paper ? "paper" : "qfusion"; }
-const char* noise_str(core::QuantumNoise n) {
-  switch (n) {
-    case core::QuantumNoise::Acceleration: return "accel";
-    case core::QuantumNoise::Projection: return "projection";
-    case core::QuantumNoise::Detection: return "detection";
-  }
-  return "unknown";
-}
-const char* sigma_str(core::SigmaChoice s) { return s == core::SigmaChoice::Paper ? "paper" : "formula"; }
-const char* dual_str(core::DualCombine d) { return d == core::DualCombine::Switch ? "switch" : "weighted"; }
-const char* profile_str(ProfileKind p) {
-  switch (p) {
-    case ProfileKind::GaussMarkov: return "gm";
-    case ProfileKind::Vibration: return "vibration";
-    case ProfileKind::Sled: return "sled";
-  }
-  return "unknown";
-}
-
-const std::vector<std::string>& study_names() {
-  static const std::vector<std::string> names = {"figs6-8", "fig9", "vibration", "sled", "scale-factor", "jitter"};
-  return names;
-}
-
-namespace {
-
-CaseConfig make_case(const std::string& name, const std::string& label, const ScenarioConfig& sc,
-                     const core::EngineConfig& base, ProfileKind profile) {
-  CaseConfig c;
-  c.name = name;
-  c.label = label;
-  c.scenario = sc;
-  c.engine = engine_config(sc, base);
-  c.profile = profile;
-  return c;
-}
-
-core::EngineConfig base_for(const std::string& mode) {
-  return mode == "paper" ? core::paper_config() : core::EngineConfig{};
-}
-
-}  // namespace
-
-StudyConfig make_study(const std::string& name, std::uint64_t seed, std::uint64_t runs, double duration_s) {
-  StudyConfig st;
-  st.name = name;
-  st.seed = seed;
-  st.runs = runs != 0 ? runs : (name == "figs6-8" ? 1000 : 200);
-  st.duration_s = duration_s > 0.0 ? duration_s : 1000.0;
-  ScenarioConfig sc{};
-  sc.seed = seed;
-  sc.duration_s = st.duration_s;
-  const std::string modes[] = {"paper", "qfusion"};
-  if (name == "figs6-8") {
-    st.title = "Figs 6-8: RMS over runs of the specific-force, velocity and position errors, classical vs fused";
-    for (const auto& m : modes) {
-      st.cases.push_back(make_case(m, m + ", accel noise (sigma_q formula), 1 sensor", sc, base_for(m),
-                                   ProfileKind::GaussMarkov));
-    }
-  } else if (name == "fig9") {
-    st.title = "Fig 9: two quadrature interferometers (phi0 = 0, pi/2): single sensor, switching rule, weighted fusion";
-    const core::QuantumNoise noises[] = {core::QuantumNoise::Acceleration, core::QuantumNoise::Projection,
-                                         core::QuantumNoise::Detection};
-    for (core::QuantumNoise n : noises) {
-      for (const auto& m : modes) {
-        for (const char* how : {"single", "switch", "weighted"}) {
-          ScenarioConfig s = sc;
-          s.atom.noise.model = n;
-          core::EngineConfig base = base_for(m);
-          const std::string h = how;
-          if (h == "single") {
-            s.atom.atom.channels = 1;
-          } else {
-            s.atom.atom.channels = 2;
-            base.dual = h == "switch" ? core::DualCombine::Switch : core::DualCombine::Weighted;
-          }
-          const std::string nm = std::string(noise_str(n)) + "-" + m + "-" + h;
-          st.cases.push_back(make_case(nm, m + ", " + noise_str(n) + " noise, " +
-                                               (h == "single" ? "1 sensor" : "2 sensors, " + h),
-                                       s, base, ProfileKind::GaussMarkov));
-        }
-      }
-    }
-  } else if (name == "vibration") {
-    st.title = "Platform vibration: 3 tones of 5-50 Hz (sum of amplitudes up to 5 m/s^2) on the GM profile";
-    for (const auto& m : modes) {
-      st.cases.push_back(make_case(m, m + ", GM + vibration", sc, base_for(m), ProfileKind::Vibration));
-    }
-  } else if (name == "sled") {
-    st.title = "Rocket sled: sustained +-50 m/s^2 plateaus, ramps at 100 m/s^3, on the GM profile";
-    for (const auto& m : modes) {
-      st.cases.push_back(make_case(m, m + ", sled + GM", sc, base_for(m), ProfileKind::Sled));
-    }
-  } else if (name == "scale-factor") {
-    st.title = "Classical scale-factor error of 100 ppm on the sled profile, with and without the filter's scale-factor state";
-    ScenarioConfig s = sc;
-    s.classical.scale_factor = 100e-6;
-    for (const auto& m : modes) {
-      st.cases.push_back(make_case(m, m + ", 100 ppm, no scale-factor state", s, base_for(m), ProfileKind::Sled));
-    }
-    core::EngineConfig sf = core::EngineConfig{};
-    sf.filter.estimate_scale_factor = true;
-    st.cases.push_back(make_case("qfusion-sf", "qfusion, 100 ppm, scale-factor state", s, sf, ProfileKind::Sled));
-  } else if (name == "jitter") {
-    st.title = "Classical timestamp jitter U(-1 ms, +1 ms) on the GM and sled profiles";
-    ScenarioConfig s = sc;
-    s.classical.timestamp_jitter_s = 1e-3;
-    for (ProfileKind p : {ProfileKind::GaussMarkov, ProfileKind::Sled}) {
-      for (const auto& m : modes) {
-        st.cases.push_back(make_case(m + "-" + profile_str(p), m + ", +-1 ms jitter, " + profile_str(p), s,
-                                     base_for(m), p));
-      }
-    }
-  } else {
-    throw std::invalid_argument("unknown study '" + name + "'");
-  }
-  return st;
 }
 
 StudyResult run_study(const StudyConfig& st, const CampaignOptions& opt) {

@@ -1,0 +1,167 @@
+// The table of Monte Carlo studies (study_table.hpp) and the preset builder
+// over it.
+#include "qfusion/sim/study_table.hpp"
+
+#include <stdexcept>
+#include <string>
+
+namespace qfusion::sim {
+
+const char* mode_str(core::Mode m) { return m == core::Mode::Paper ? "paper" : "qfusion"; }
+const char* noise_str(core::QuantumNoise n) {
+  switch (n) {
+    case core::QuantumNoise::Acceleration: return "accel";
+    case core::QuantumNoise::Projection: return "projection";
+    case core::QuantumNoise::Detection: return "detection";
+  }
+  return "unknown";
+}
+const char* sigma_str(core::SigmaChoice s) { return s == core::SigmaChoice::Paper ? "paper" : "formula"; }
+const char* dual_str(core::DualCombine d) { return d == core::DualCombine::Switch ? "switch" : "weighted"; }
+const char* profile_str(ProfileKind p) {
+  switch (p) {
+    case ProfileKind::GaussMarkov: return "gm";
+    case ProfileKind::Vibration: return "vibration";
+    case ProfileKind::Sled: return "sled";
+  }
+  return "unknown";
+}
+
+namespace {
+
+const std::string kModes[] = {"paper", "qfusion"};
+
+CaseConfig make_case(const std::string& name, const std::string& label, const ScenarioConfig& sc,
+                     const core::EngineConfig& base, ProfileKind profile) {
+  CaseConfig c;
+  c.name = name;
+  c.label = label;
+  c.scenario = sc;
+  c.engine = engine_config(sc, base);
+  c.profile = profile;
+  return c;
+}
+
+core::EngineConfig base_for(const std::string& mode) {
+  return mode == "paper" ? core::paper_config() : core::EngineConfig{};
+}
+
+// --- The cases of each study ---------------------------------------------------
+
+void figs6_8_cases(const ScenarioConfig& sc, std::vector<CaseConfig>& cases) {
+  for (const auto& m : kModes) {
+    cases.push_back(make_case(m, m + ", accel noise (sigma_q formula), 1 sensor", sc, base_for(m), ProfileKind::GaussMarkov));
+  }
+}
+
+void fig9_cases(const ScenarioConfig& sc, std::vector<CaseConfig>& cases) {
+  const core::QuantumNoise noises[] = {core::QuantumNoise::Acceleration, core::QuantumNoise::Projection,
+                                       core::QuantumNoise::Detection};
+  for (core::QuantumNoise n : noises) {
+    for (const auto& m : kModes) {
+      for (const char* how : {"single", "switch", "weighted"}) {
+        ScenarioConfig s = sc;
+        s.atom.noise.model = n;
+        core::EngineConfig base = base_for(m);
+        const std::string h = how;
+        if (h == "single") {
+          s.atom.atom.channels = 1;
+        } else {
+          s.atom.atom.channels = 2;
+          base.dual = h == "switch" ? core::DualCombine::Switch : core::DualCombine::Weighted;
+        }
+        const std::string nm = std::string(noise_str(n)) + "-" + m + "-" + h;
+        cases.push_back(make_case(nm, m + ", " + noise_str(n) + " noise, " + (h == "single" ? "1 sensor" : "2 sensors, " + h),
+                                  s, base, ProfileKind::GaussMarkov));
+      }
+    }
+  }
+}
+
+void vibration_cases(const ScenarioConfig& sc, std::vector<CaseConfig>& cases) {
+  for (const auto& m : kModes) cases.push_back(make_case(m, m + ", GM + vibration", sc, base_for(m), ProfileKind::Vibration));
+}
+
+void sled_cases(const ScenarioConfig& sc, std::vector<CaseConfig>& cases) {
+  for (const auto& m : kModes) cases.push_back(make_case(m, m + ", sled + GM", sc, base_for(m), ProfileKind::Sled));
+}
+
+void scale_factor_cases(const ScenarioConfig& sc, std::vector<CaseConfig>& cases) {
+  ScenarioConfig s = sc;
+  s.classical.scale_factor = 100e-6;
+  for (const auto& m : kModes) {
+    cases.push_back(make_case(m, m + ", 100 ppm, no scale-factor state", s, base_for(m), ProfileKind::Sled));
+  }
+  core::EngineConfig sf = core::EngineConfig{};
+  sf.filter.estimate_scale_factor = true;
+  cases.push_back(make_case("qfusion-sf", "qfusion, 100 ppm, scale-factor state", s, sf, ProfileKind::Sled));
+}
+
+void jitter_cases(const ScenarioConfig& sc, std::vector<CaseConfig>& cases) {
+  ScenarioConfig s = sc;
+  s.classical.timestamp_jitter_s = 1e-3;
+  for (ProfileKind p : {ProfileKind::GaussMarkov, ProfileKind::Sled}) {
+    for (const auto& m : kModes) {
+      cases.push_back(make_case(m + "-" + profile_str(p), m + ", +-1 ms jitter, " + profile_str(p), s, base_for(m), p));
+    }
+  }
+}
+
+// --- The table -------------------------------------------------------------------
+
+constexpr StudyDefinition kStudies[] = {
+    {"figs6-8", "Figs 6-8: RMS over runs of the specific-force, velocity and position errors, classical vs fused",
+     1000, figs6_8_cases},
+    {"fig9",
+     "Fig 9: two quadrature interferometers (phi0 = 0, pi/2): single sensor, switching rule, weighted fusion", 200,
+     fig9_cases},
+    {"vibration", "Platform vibration: 3 tones of 5-50 Hz (sum of amplitudes up to 5 m/s^2) on the GM profile", 200,
+     vibration_cases},
+    {"sled", "Rocket sled: sustained +-50 m/s^2 plateaus, ramps at 100 m/s^3, on the GM profile", 200, sled_cases},
+    {"scale-factor",
+     "Classical scale-factor error of 100 ppm on the sled profile, with and without the filter's scale-factor state",
+     200, scale_factor_cases},
+    {"jitter", "Classical timestamp jitter U(-1 ms, +1 ms) on the GM and sled profiles", 200, jitter_cases},
+};
+
+}  // namespace
+
+std::span<const StudyDefinition> study_table() { return kStudies; }
+
+const StudyDefinition* find_study(std::string_view name) {
+  for (const StudyDefinition& d : kStudies) {
+    if (name == d.name) return &d;
+  }
+  return nullptr;
+}
+
+const std::vector<std::string>& study_names() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> v;
+    for (const StudyDefinition& d : kStudies) v.emplace_back(d.name);
+    return v;
+  }();
+  return names;
+}
+
+StudyConfig make_study(const std::string& name, std::uint64_t seed, std::uint64_t runs, double duration_s) {
+  const StudyDefinition* def = find_study(name);
+  if (def == nullptr) {
+    std::string known;
+    for (const std::string& n : study_names()) known += (known.empty() ? "" : ", ") + n;
+    throw std::invalid_argument("unknown study '" + name + "' (studies: " + known + ")");
+  }
+  StudyConfig st;
+  st.name = name;
+  st.seed = seed;
+  st.runs = runs != 0 ? runs : def->default_runs;
+  st.duration_s = duration_s > 0.0 ? duration_s : 1000.0;
+  st.title = def->title;
+  ScenarioConfig sc{};
+  sc.seed = seed;
+  sc.duration_s = st.duration_s;
+  def->add_cases(sc, st.cases);
+  return st;
+}
+
+}  // namespace qfusion::sim
