@@ -14,7 +14,7 @@ qfusion_add_test(sim_results_tests
   LABELS sim unit)
 
 qfusion_add_test(sim_montecarlo_tests
-  SOURCES test_montecarlo.cpp test_profiles.cpp
+  SOURCES test_montecarlo.cpp test_profiles.cpp test_study_table.cpp test_covariance_propagator.cpp
   LIBS qfusion::sim_studies
   LABELS sim integration)
 
@@ -40,3 +40,8 @@ add_test(NAME sim_model_symbols
                  $<TARGET_FILE:qfusion_sim_model> $<TARGET_FILE:qfusion_sim_studies>)
 set_tests_properties(sim_model_symbols PROPERTIES LABELS "sim;unit")
 
+# The covariance propagator shares no code with the filter it checks.
+add_test(NAME sim_propagator_symbols
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/propagator_symbols.sh ${CMAKE_NM}
+                 $<TARGET_FILE:qfusion_sim_studies>)
+set_tests_properties(sim_propagator_symbols PROPERTIES LABELS "sim;unit")
