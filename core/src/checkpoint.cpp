@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "qfusion/core/dmath.hpp"
+#include "qfusion/core/limits.hpp"
 
 namespace qfusion::core {
 namespace {
@@ -119,15 +120,13 @@ bool flag_ok(std::uint8_t f) { return f <= 1u; }
 // huge bias overflowed the resolver's fringe number, a scale factor near -1
 // divides by 1 + s, times beyond the engine's input range (+-2^62 ns)
 // overflow its differences, a non-PSD covariance gives NaN sigmas.
-constexpr double kMaxBias = 2000.0;     // the classical frame's range [m/s^2]
+constexpr double kMaxBias = kClassicalFullScale;  // the classical frame's range [m/s^2]
 constexpr double kMaxScale = 0.5;
 constexpr double kMaxNavA = 1e4;        // |a_c - b| / (1 + s) <= 4000 / 0.5 [m/s^2]
 constexpr double kMaxNavV = 1e15;       // kMaxNavA over 2^63 ns is 9.2e13 m/s
 constexpr double kMaxNavP = 1e30;       // and 4.3e23 m
-constexpr std::int64_t kMaxAbsTime = (std::int64_t{1} << 62) - 1;
 
 bool within(double v, double bound) { return v >= -bound && v <= bound; }
-bool time_ok(std::int64_t t) { return t >= -kMaxAbsTime && t <= kMaxAbsTime; }
 
 // Positive semi-definite up to 1e-9 of the largest variance: P + eps I has
 // an LDL^T factorisation with positive pivots (P symmetric, diagonal >= 0).
@@ -176,7 +175,7 @@ bool values_ok(const EngineSnapshot& s) {
   const std::int64_t times[] = {s.engine_t_ns, s.filter_t_ns, s.last_accepted_t_ns, s.last_classical_t_ns,
                                 s.last_trigger_t_ns, s.nav_t_ns};
   for (std::int64_t t : times) {
-    if (!time_ok(t)) return false;
+    if (!time_in_range(t)) return false;
   }
   const std::uint8_t flags[] = {s.identity.estimate_scale_factor, s.filter_started, s.have_accepted_shot,
                                 s.have_classical, s.have_trigger, s.nav_started};

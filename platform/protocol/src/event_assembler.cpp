@@ -4,14 +4,14 @@
 #include <limits>
 
 #include "qfusion/core/dmath.hpp"
+#include "qfusion/core/limits.hpp"
 
 namespace qfusion::protocol {
 namespace {
 
-// Stamps beyond +-2^62 ns (146 years) take no part in the time match, so a
-// difference of two never overflows (hostile logs).
-constexpr hal::TimeNs kMaxMatchTime = (hal::TimeNs{1} << 62) - 1;
-bool match_time_ok(hal::TimeNs t) { return t >= -kMaxMatchTime && t <= kMaxMatchTime; }
+// Stamps beyond core::kMaxAbsTimeNs (146 years) take no part in the time
+// match, so a difference of two never overflows (hostile logs).
+bool match_time_ok(hal::TimeNs t) { return core::time_in_range(t); }
 
 }  // namespace
 

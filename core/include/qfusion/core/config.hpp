@@ -5,6 +5,8 @@
 
 #include <cstdint>
 
+#include "qfusion/core/limits.hpp"
+
 namespace qfusion::core {
 
 // Which fusion method runs.
@@ -54,7 +56,7 @@ struct QuantumNoiseConfig {
 struct ClassicalConfig {
   double rate_hz = 200.0;           // nominal sample rate
   double white_sigma = 1.4e-3;      // m/s^2 per sample (eq 3.7)
-  double range = 2000.0;            // |a_c| above this is rejected [m/s^2]
+  double range = kClassicalFullScale;  // |a_c| above this is rejected [m/s^2]
   double max_gap_s = 0.1;           // larger gaps are counted and flagged; shots across them are rejected
   double prediction_sigma = 2e-5;   // m/s^2, interpolation error of the window prediction
   // Spike test: a reading more than this from the previous good one is held

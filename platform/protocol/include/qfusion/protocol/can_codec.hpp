@@ -22,7 +22,8 @@
 // Input frames
 //   Classical sample, id FrameIds::classical (default 0x100):
 //     bytes 0-3  Accel        int32  LSB 1e-6 m/s^2 (1 um/s^2); valid |raw| <= 2'000'000'000
-//                                    (+-2000 m/s^2); INT32_MIN = not available;
+//                                    (+-2000 m/s^2, core::kClassicalFullScale);
+//                                    INT32_MIN = not available;
 //                                    other |raw| > 2e9 rejected OutOfRange
 //     bytes 4-5  SampleCounter uint16 sample counter mod 2^16 (the rolling counter)
 //     byte  6    Status       bit0 saturated, bit1 self-test fail, bit2 over-temp
