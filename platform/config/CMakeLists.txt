@@ -1,6 +1,14 @@
 # qfusiond's configuration: TOML (toml++) -> DaemonConfig, every key validated.
 find_package(tomlplusplus REQUIRED)
-add_library(qfusion_daemon_config STATIC src/daemon_config.cpp)
+add_library(qfusion_daemon_config STATIC
+  src/daemon_config.cpp     # the document, section order, cross-section checks
+  src/toml_reader.cpp       # key-by-key TOML reader (types, ranges, unknown keys)
+  src/engine_section.cpp
+  src/can_section.cpp
+  src/gpio_section.cpp
+  src/runtime_sections.cpp  # loop, realtime, paths, recording
+  src/sim_section.cpp
+)
 add_library(qfusion::daemon_config ALIAS qfusion_daemon_config)
 target_include_directories(qfusion_daemon_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(qfusion_daemon_config

@@ -7,15 +7,15 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <map>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "cmd_results.hpp"
+#include "enum_options.hpp"
+#include "qfusion/sim/json_writer.hpp"
 #include "qfusion/core/counters.hpp"
 #include "qfusion/sim/allan_study.hpp"
-#include "results_json.hpp"
 
 namespace qfusion::sim::app {
 
@@ -24,9 +24,9 @@ namespace {
 struct AllanArgs {
   std::uint64_t seed = 1;
   double hours = 6.0;
-  std::vector<std::string> modes = {"paper", "qfusion"};
-  std::string noise = "accel";
-  std::string sigma = "formula";
+  std::vector<std::string> modes = names_of<core::Mode>();
+  std::string noise = core::to_string(AtomSensorConfig{}.noise.model);
+  std::string sigma = core::to_string(AtomSensorConfig{}.noise.sigma_choice);
   std::string json;
   bool quiet = false;
   bool progress = false;
@@ -62,7 +62,7 @@ class ProgressLine {
   Clock::time_point last_{};
 };
 
-void put_readout(ResultsJson& j, const AllanReadout& r) {
+void put_readout(JsonWriter& j, const AllanReadout& r) {
   j.begin_object();
   j.field("white_found", r.white_found);
   j.field("vrw", r.vrw).field("vrw_per_sqrt_h", r.vrw * 60.0);
@@ -77,7 +77,7 @@ void put_readout(ResultsJson& j, const AllanReadout& r) {
   j.end_object();
 }
 
-void put_curve(ResultsJson& j, const AllanCurve& c, const std::vector<double>* analytic) {
+void put_curve(JsonWriter& j, const AllanCurve& c, const std::vector<double>* analytic) {
   j.begin_object();
   j.field("mean", c.mean).field("samples", c.samples);
   std::vector<double> tau, adev, lo, hi, edf;
@@ -112,15 +112,11 @@ void print_readout(std::FILE* out, const char* what, const AllanCurve& c) {
 }
 
 int run_allan(const AllanArgs& a) {
-  static const std::map<std::string, core::QuantumNoise> kNoise = {
-      {"accel", core::QuantumNoise::Acceleration},
-      {"projection", core::QuantumNoise::Projection},
-      {"detection", core::QuantumNoise::Detection}};
   ScenarioConfig sc{};
   sc.seed = a.seed;
   sc.duration_s = a.hours * 3600.0;
-  sc.atom.noise.model = kNoise.at(a.noise);
-  sc.atom.noise.sigma_choice = a.sigma == "paper" ? core::SigmaChoice::Paper : core::SigmaChoice::Formula;
+  sc.atom.noise.model = enum_of<core::QuantumNoise>(a.noise);
+  sc.atom.noise.sigma_choice = enum_of<core::SigmaChoice>(a.sigma);
   sc.truth.sigma_a = 0.0;
   const ScenarioError se = validate(sc);
   if (!se.ok) {
@@ -136,7 +132,8 @@ int run_allan(const AllanArgs& a) {
   };
   std::vector<ModeResult> results;
   for (const std::string& mode : a.modes) {
-    const core::EngineConfig base = mode == "paper" ? core::paper_config() : core::EngineConfig{};
+    const core::EngineConfig base =
+        enum_of<core::Mode>(mode) == core::Mode::Paper ? core::paper_config() : core::EngineConfig{};
     ProgressLine pl(show, "qfusion-sim allan (" + mode + ", " + std::to_string(static_cast<int>(a.hours)) + " h):");
     const auto t0 = std::chrono::steady_clock::now();
     AllanStudyResult r = run_allan_study(sc, base, [&pl](double f) { pl(f); });
@@ -192,7 +189,7 @@ int run_allan(const AllanArgs& a) {
   }
 
   if (!a.json.empty()) {
-    ResultsJson j;
+    JsonWriter j;
     j.begin_object();
     j.field("study", "allan").field("schema", 1);
     j.key("config").begin_object();
@@ -244,13 +241,13 @@ Subcommand add_allan_command(CLI::App& app) {
   c->add_option("--seed", a->seed, "Campaign seed")->capture_default_str();
   c->add_option("--hours", a->hours, "Simulated duration [h]")->check(CLI::Range(0.01, 1000.0))->capture_default_str();
   c->add_option("--mode", a->modes, "Fusion methods to run (repeatable)")
-      ->check(CLI::IsMember({"paper", "qfusion"}))
+      ->check(is_name_of<core::Mode>())
       ->capture_default_str();
   c->add_option("--noise", a->noise, "Quantum noise model: accel, projection, detection")
-      ->check(CLI::IsMember({"accel", "projection", "detection"}))
+      ->check(is_name_of<core::QuantumNoise>())
       ->capture_default_str();
   c->add_option("--sigma", a->sigma, "sigma_q: formula or the paper's 3.1e-4")
-      ->check(CLI::IsMember({"formula", "paper"}))
+      ->check(is_name_of<core::SigmaChoice>())
       ->capture_default_str();
   c->add_option("--json", a->json, "Write the curves and read-offs to FILE");
   c->add_flag("--quiet", a->quiet, "Print nothing on success");

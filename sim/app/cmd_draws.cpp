@@ -3,15 +3,15 @@
 // noise, resolved by the paper's method and by qfusion's (fresh-start and
 // converged-filter priors); a table on stdout, everything in --json.
 #include <cstdio>
-#include <map>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "cmd_results.hpp"
+#include "enum_options.hpp"
+#include "qfusion/sim/json_writer.hpp"
 #include "qfusion/core/counters.hpp"
 #include "qfusion/sim/draws.hpp"
-#include "results_json.hpp"
 
 namespace qfusion::sim::app {
 
@@ -21,8 +21,8 @@ struct DrawsArgs {
   std::uint64_t seed = 1;
   std::uint64_t draws = 10000;
   std::vector<double> ranges = {10.0, 1000.0};
-  std::string noise = "accel";
-  std::string sigma = "formula";
+  std::string noise = core::to_string(AtomSensorConfig{}.noise.model);
+  std::string sigma = core::to_string(AtomSensorConfig{}.noise.sigma_choice);
   double scale_factor_ppm = 0.0;
   int converged_shots = 1000;
   int bins = 80;
@@ -30,16 +30,7 @@ struct DrawsArgs {
   bool quiet = false;
 };
 
-const char* noise_str(core::QuantumNoise n) {
-  switch (n) {
-    case core::QuantumNoise::Acceleration: return "accel";
-    case core::QuantumNoise::Projection: return "projection";
-    case core::QuantumNoise::Detection: return "detection";
-  }
-  return "?";
-}
-
-void put_stats(ResultsJson& j, const SampleStats& s, const Histogram& h) {
+void put_stats(JsonWriter& j, const SampleStats& s, const Histogram& h) {
   j.begin_object();
   j.field("n", s.n).field("mean", s.mean).field("std", s.std).field("p01", s.p01).field("p99", s.p99);
   j.field("min", s.min).field("max", s.max);
@@ -50,11 +41,11 @@ void put_stats(ResultsJson& j, const SampleStats& s, const Histogram& h) {
   j.end_object();
 }
 
-void put_case(ResultsJson& j, const DrawCaseResult& c) {
+void put_case(JsonWriter& j, const DrawCaseResult& c) {
   j.begin_object();
   j.field("shot_noise", c.shot_noise);
   j.field("prior", to_string(c.prior));
-  j.field("mode", c.prior == DrawPrior::Paper ? "paper" : "qfusion");
+  j.field("mode", core::to_string(c.prior == DrawPrior::Paper ? core::Mode::Paper : core::Mode::QFusion));
   j.field("prior_sigma", c.prior_sigma);
   j.field("draws", c.draws).field("accepted", c.accepted);
   j.key("decisions").begin_object();
@@ -89,18 +80,14 @@ void print_table(std::FILE* out, const std::vector<DrawStudyResult>& studies) {
 }
 
 int run_draws(const DrawsArgs& a) {
-  static const std::map<std::string, core::QuantumNoise> kNoise = {
-      {"accel", core::QuantumNoise::Acceleration},
-      {"projection", core::QuantumNoise::Projection},
-      {"detection", core::QuantumNoise::Detection}};
   std::vector<DrawStudyResult> studies;
   for (double range : a.ranges) {
     DrawStudyConfig cfg{};
     cfg.seed = a.seed;
     cfg.draws = a.draws;
     cfg.range = range;
-    cfg.atom.noise.model = kNoise.at(a.noise);
-    cfg.atom.noise.sigma_choice = a.sigma == "paper" ? core::SigmaChoice::Paper : core::SigmaChoice::Formula;
+    cfg.atom.noise.model = enum_of<core::QuantumNoise>(a.noise);
+    cfg.atom.noise.sigma_choice = enum_of<core::SigmaChoice>(a.sigma);
     cfg.classical.scale_factor = a.scale_factor_ppm * 1e-6;
     cfg.converged_shots = a.converged_shots;
     cfg.histogram_bins = a.bins;
@@ -128,7 +115,7 @@ int run_draws(const DrawsArgs& a) {
     const DrawStudyResult& s0 = studies.front();
     std::printf("qfusion-sim draws: %llu draws per range, seed %llu, noise %s (sigma_q %.3g m/s^2, %s)\n",
                 static_cast<unsigned long long>(a.draws), static_cast<unsigned long long>(a.seed), a.noise.c_str(),
-                s0.sigma_q, a.sigma == "paper" ? "the paper's 3.1e-4" : "1/(k_eff T^2 sqrt N)");
+                s0.sigma_q, enum_of<core::SigmaChoice>(a.sigma) == core::SigmaChoice::Paper ? "the paper's 3.1e-4" : "1/(k_eff T^2 sqrt N)");
     std::printf("  classical a_c = (1 + s) a + b_const + b_gm + w: s %g ppm, b_const %.3g, sigma_gm %.3g, sigma_w %.3g m/s^2\n",
                 a.scale_factor_ppm, s0.config.classical.const_bias, s0.config.classical.gm_sigma,
                 s0.config.classical.white_sigma);
@@ -138,12 +125,12 @@ int run_draws(const DrawsArgs& a) {
   }
 
   if (!a.json.empty()) {
-    ResultsJson j;
+    JsonWriter j;
     j.begin_object();
     j.field("study", "draws").field("schema", 1);
     const DrawStudyResult& s0 = studies.front();
     j.key("config").begin_object();
-    j.field("seed", a.seed).field("draws", a.draws).field("noise", noise_str(s0.config.atom.noise.model));
+    j.field("seed", a.seed).field("draws", a.draws).field("noise", core::to_string(s0.config.atom.noise.model));
     j.field("sigma_choice", a.sigma).field("sigma_q", s0.sigma_q);
     j.field("atoms", s0.config.atom.atom.atoms_nominal);
     j.field("wavelength_m", s0.config.atom.atom.wavelength_m);
@@ -192,10 +179,10 @@ Subcommand add_draws_command(CLI::App& app) {
       ->check(CLI::Range(1e-6, 1e6))
       ->capture_default_str();
   c->add_option("--noise", a->noise, "Shot-noise model: accel (paper eq 3.2), projection, detection")
-      ->check(CLI::IsMember({"accel", "projection", "detection"}))
+      ->check(is_name_of<core::QuantumNoise>())
       ->capture_default_str();
   c->add_option("--sigma", a->sigma, "sigma_q: formula 1/(k_eff T^2 sqrt N) = 6.2e-4 or the paper's 3.1e-4")
-      ->check(CLI::IsMember({"formula", "paper"}))
+      ->check(is_name_of<core::SigmaChoice>())
       ->capture_default_str();
   c->add_option("--scale-factor-ppm", a->scale_factor_ppm, "Classical scale-factor error [ppm]")
       ->check(CLI::Range(-1e5, 1e5))

@@ -15,7 +15,6 @@
 #include <chrono>
 #include <cstdio>
 #include <exception>
-#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -24,6 +23,7 @@
 #include "cmd_montecarlo.hpp"
 #include "cmd_results.hpp"
 #include "csv_writer.hpp"
+#include "enum_options.hpp"
 #include "qfusion/core/config.hpp"
 #include "qfusion/sim/run.hpp"
 #include "qfusion/sim/scenario.hpp"
@@ -37,19 +37,19 @@ constexpr int kExitRuntime = 1;
 constexpr int kExitUsage = 2;
 
 struct RunArgs {
-  std::string mode = "qfusion";
-  std::string noise = "accel";
-  std::string sigma = "formula";
+  std::string mode = core::to_string(core::EngineConfig{}.mode);
+  std::string noise = core::to_string(sim::AtomSensorConfig{}.noise.model);
+  std::string sigma = core::to_string(sim::AtomSensorConfig{}.noise.sigma_choice);
   std::string dual;  // empty: the mode's default
   std::uint64_t seed = 1;
   std::uint64_t run_index = 0;
-  double duration = 1000.0;
+  double duration = sim::ScenarioConfig{}.duration_s;
   int channels = 1;
   double scale_factor_ppm = 0.0;
   bool estimate_scale_factor = false;
-  double sigma_a = 1.0;
-  double corner_hz = 0.1;
-  double detection_sigma = 0.01;
+  double sigma_a = sim::GaussMarkovTruthConfig{}.sigma_a;
+  double corner_hz = sim::GaussMarkovTruthConfig{}.corner_hz;
+  double detection_sigma = sim::AtomSensorConfig{}.noise.detection_sigma;
   std::string csv;
   std::uint64_t csv_every = 1;
   bool quiet = false;
@@ -126,12 +126,8 @@ int cmd_run(const RunArgs& a) {
   sc.truth.corner_hz = a.corner_hz;
   sc.classical.scale_factor = a.scale_factor_ppm * 1e-6;
   sc.atom.atom.channels = a.channels;
-  static const std::map<std::string, core::QuantumNoise> kNoise = {
-      {"accel", core::QuantumNoise::Acceleration},
-      {"projection", core::QuantumNoise::Projection},
-      {"detection", core::QuantumNoise::Detection}};
-  sc.atom.noise.model = kNoise.at(a.noise);
-  sc.atom.noise.sigma_choice = a.sigma == "paper" ? core::SigmaChoice::Paper : core::SigmaChoice::Formula;
+  sc.atom.noise.model = sim::app::enum_of<core::QuantumNoise>(a.noise);
+  sc.atom.noise.sigma_choice = sim::app::enum_of<core::SigmaChoice>(a.sigma);
   sc.atom.noise.detection_sigma = a.detection_sigma;
 
   const sim::ScenarioError se = sim::validate(sc);
@@ -140,8 +136,9 @@ int cmd_run(const RunArgs& a) {
                        fmt_value(se.value) + ")");
   }
 
-  core::EngineConfig base = a.mode == "paper" ? core::paper_config() : core::EngineConfig{};
-  if (!a.dual.empty()) base.dual = a.dual == "switch" ? core::DualCombine::Switch : core::DualCombine::Weighted;
+  core::EngineConfig base =
+      sim::app::enum_of<core::Mode>(a.mode) == core::Mode::Paper ? core::paper_config() : core::EngineConfig{};
+  if (!a.dual.empty()) base.dual = sim::app::enum_of<core::DualCombine>(a.dual);
   base.filter.estimate_scale_factor = a.estimate_scale_factor;
   const core::EngineConfig ec = sim::engine_config(sc, base);
   const core::ConfigError ce = core::validate(ec);
@@ -187,13 +184,13 @@ int main(int argc, char** argv) {
   RunArgs a;
   CLI::App* run = app.add_subcommand("run", "Run one simulated scenario through the engine and a classical-only navigation");
   run->add_option("--mode", a.mode, "Fusion method: the paper's as written, or qfusion's")
-      ->check(CLI::IsMember({"paper", "qfusion"}))
+      ->check(sim::app::is_name_of<core::Mode>())
       ->capture_default_str();
   run->add_option("--noise", a.noise, "Quantum noise model: accel (paper eq 3.2), projection (binomial), detection")
-      ->check(CLI::IsMember({"accel", "projection", "detection"}))
+      ->check(sim::app::is_name_of<core::QuantumNoise>())
       ->capture_default_str();
   run->add_option("--sigma", a.sigma, "sigma_q of the accel model: formula 1/(k_eff T^2 sqrt N) or the paper's 3.1e-4")
-      ->check(CLI::IsMember({"formula", "paper"}))
+      ->check(sim::app::is_name_of<core::SigmaChoice>())
       ->capture_default_str();
   run->add_option("--seed", a.seed, "Campaign seed")->capture_default_str();
   run->add_option("--run-index", a.run_index, "Run index within the campaign (Monte Carlo)")->capture_default_str();
@@ -204,7 +201,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({1, 2}))
       ->capture_default_str();
   run->add_option("--dual", a.dual, "Combining two channels: switch (paper) or weighted [default: the mode's]")
-      ->check(CLI::IsMember({"switch", "weighted"}));
+      ->check(sim::app::is_name_of<core::DualCombine>());
   run->add_option("--scale-factor-ppm", a.scale_factor_ppm, "Classical scale-factor error [ppm]")
       ->check(CLI::Range(-1e5, 1e5))
       ->capture_default_str();

@@ -3,22 +3,9 @@
 #include "qfusion/core/atom_model.hpp"
 #include "qfusion/core/counters.hpp"
 #include "qfusion/core/fringe_resolver.hpp"
+#include "qfusion/core/names.hpp"
 
 namespace qfusion::sim::app {
-
-const char* mode_name(core::Mode m) { return m == core::Mode::Paper ? "paper" : "qfusion"; }
-
-const char* noise_name(core::QuantumNoise n) {
-  switch (n) {
-    case core::QuantumNoise::Acceleration: return "accel";
-    case core::QuantumNoise::Projection: return "projection";
-    case core::QuantumNoise::Detection: return "detection";
-  }
-  return "?";
-}
-
-const char* sigma_name(core::SigmaChoice s) { return s == core::SigmaChoice::Paper ? "paper" : "formula"; }
-const char* dual_name(core::DualCombine d) { return d == core::DualCombine::Switch ? "switch" : "weighted"; }
 
 void print_header(std::FILE* out, const ScenarioConfig& sc, const core::EngineConfig& ec) {
   const auto& a = sc.atom;
@@ -30,8 +17,8 @@ void print_header(std::FILE* out, const ScenarioConfig& sc, const core::EngineCo
   std::fprintf(out, "  run        seed %llu, run index %llu, duration %g s\n",
                static_cast<unsigned long long>(sc.seed), static_cast<unsigned long long>(sc.run_index),
                sc.duration_s);
-  std::fprintf(out, "  method     mode %s, dual %s, estimate scale factor %s\n", mode_name(ec.mode),
-               a.atom.channels > 1 ? dual_name(ec.dual) : "n/a (1 channel)",
+  std::fprintf(out, "  method     mode %s, dual %s, estimate scale factor %s\n", core::to_string(ec.mode),
+               a.atom.channels > 1 ? core::to_string(ec.dual) : "n/a (1 channel)",
                ec.filter.estimate_scale_factor ? "yes" : "no");
   std::fprintf(out, "  truth      Gaussian specific force, sigma_a %g m/s^2, critically damped 2nd-order GM, f_c %g Hz\n",
                sc.truth.sigma_a, sc.truth.corner_hz);
@@ -43,7 +30,7 @@ void print_header(std::FILE* out, const ScenarioConfig& sc, const core::EngineCo
   std::fprintf(out, "  atoms      %d channel(s), lambda %g nm, T %g ms, N %g, %g Hz shots, fringe period %.4f m/s^2\n",
                a.atom.channels, a.atom.wavelength_m * 1e9, a.atom.half_interrogation_s * 1e3, a.atom.atoms_nominal,
                1.0 / a.shot_period_s, m.fringe_period());
-  std::fprintf(out, "  quantum    noise %s", noise_name(a.noise.model));
+  std::fprintf(out, "  quantum    noise %s", core::to_string(a.noise.model));
   switch (a.noise.model) {
     case core::QuantumNoise::Acceleration:
       std::fprintf(out, ", sigma_q %.3g m/s^2 (%s)\n", sigma_q,

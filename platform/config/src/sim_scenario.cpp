@@ -21,7 +21,7 @@ bool scenario_config(const DaemonConfig& c, sim::ScenarioConfig& s, std::string&
   s.atom.atom = c.engine.atom;
   s.atom.noise = c.engine.quantum;
   if (s.atom.noise.model != core::QuantumNoise::Detection && s.atom.noise.detection_sigma == 0.0) {
-    s.atom.noise.detection_sigma = 0.01;  // the simulator's default (unused by this model)
+    s.atom.noise.detection_sigma = sim::AtomSensorConfig{}.noise.detection_sigma;  // unused by this model
   }
   s.atom.shot_period_s = c.sim.shot_period_s;
   s.atom.trigger_offset_s = c.sim.trigger_offset_s;

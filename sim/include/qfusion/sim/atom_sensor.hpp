@@ -23,8 +23,7 @@ struct AtomSensorConfig {
   // The engine's own structs, copied into its EngineConfig (engine_config()),
   // so the simulator and the engine agree on the sensor by construction.
   core::AtomConfig atom{};
-  core::QuantumNoiseConfig noise{core::QuantumNoise::Acceleration, core::SigmaChoice::Formula, 3.1e-4,
-                                 0.01 /* detection sigma = 1/sqrt(N) */};
+  core::QuantumNoiseConfig noise{};  // the engine's defaults (detection sigma 1/sqrt(N))
   double shot_period_s = 1.0;        // trigger n at t_start + n * period + offset
   double trigger_offset_s = 1.3e-3;  // keeps the shot window off the classical sample instants
   double readout_latency_s = 20e-3;  // readout arrives at t_trigger + 2T + latency

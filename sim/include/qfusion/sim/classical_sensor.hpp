@@ -18,23 +18,27 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "qfusion/core/config.hpp"
 #include "qfusion/core/dmath.hpp"
+#include "qfusion/core/limits.hpp"
 #include "qfusion/hal/events.hpp"
 #include "qfusion/sim/rng.hpp"
 
 namespace qfusion::sim {
 
+// The rate, noise and bias model default to what the engine assumes
+// (core::EngineConfig), so a default scenario matches a default engine.
 struct ClassicalSensorConfig {
-  double rate_hz = 200.0;           // samples at t_k = t_start + k / rate (integer ns period)
-  double white_sigma = 1.4e-3;      // sigma of w per sample [m/s^2] (eq 3.7)
+  double rate_hz = core::ClassicalConfig{}.rate_hz;          // samples at t_k = t_start + k / rate (integer ns period)
+  double white_sigma = core::ClassicalConfig{}.white_sigma;  // sigma of w per sample [m/s^2] (eq 3.7)
   double const_bias = 1e-3;         // b_const [m/s^2] (unless drawn)
   bool draw_const_bias = false;     // draw b_const ~ N(0, const_bias_sigma^2) instead
   double const_bias_sigma = 1e-3;   // [m/s^2]
-  double gm_sigma = 1e-3;           // stationary sigma of b_gm [m/s^2]
-  double gm_tau_s = 2000.0;         // correlation time of b_gm [s]
+  double gm_sigma = core::FilterConfig{}.gm_sigma;  // stationary sigma of b_gm [m/s^2]
+  double gm_tau_s = core::FilterConfig{}.gm_tau_s;  // correlation time of b_gm [s]
   double scale_factor = 0.0;        // s [-]
   double quantisation = 0.0;        // LSB [m/s^2]; 0 = off
-  double range = 2000.0;            // saturation |a_c| [m/s^2]
+  double range = core::kClassicalFullScale;  // saturation |a_c| [m/s^2]
   // Timestamp error: each sample is taken on the nominal grid but stamped
   // t + U(-jitter, +jitter) (integer ns, its own random stream); 0 = off.
   double timestamp_jitter_s = 0.0;  // [s], below half the sample period

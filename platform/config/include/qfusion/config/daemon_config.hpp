@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "qfusion/core/config.hpp"
+#include "qfusion/core/names.hpp"
 #include "qfusion/protocol/can_codec.hpp"
 #include "qfusion/protocol/event_assembler.hpp"
 
@@ -21,7 +22,21 @@ namespace qfusion::config {
 
 enum class Backend : std::uint8_t { Linux, Sim };
 
+// The names of [backend] and qfusiond --backend ("auto" is no backend: the
+// configuration resolves it to one of these).
+inline constexpr core::EnumName<Backend> kBackendNames[] = {{Backend::Linux, "linux"}, {Backend::Sim, "sim"}};
+
 const char* to_string(Backend b);
+
+}  // namespace qfusion::config
+
+template <>
+struct qfusion::core::EnumNames<qfusion::config::Backend> {
+  static constexpr std::span<const EnumName<config::Backend>> names{config::kBackendNames};
+  static constexpr std::span<const EnumName<config::Backend>> aliases{};
+};
+
+namespace qfusion::config {
 
 struct CanSettings {
   std::string interface = "vcan0";
@@ -36,7 +51,7 @@ struct GpioSettings {
   std::string chip = "gpiochip0"; // chip name (gpiochipN), path or label
   int line_offset = 0;            // used when line_name is empty
   std::string line_name;          // line name, looked up on the chip
-  double min_cycle_s = 0.2;       // closer edges are glitches (default: engine.timing.min_trigger_period_s)
+  double min_cycle_s = core::TimingConfig{}.min_trigger_period_s;  // closer edges are glitches (default: engine's)
   double cycle_s = 1.0;           // nominal cycle for missing-trigger detection; 0: off
   double missing_factor = 1.5;    // gap > factor * cycle: cycles missed
   int resync_after = 2;           // readouts of this many triggers in a row off by one offset: adopt it; 0: off
@@ -69,6 +84,9 @@ struct RecordingSettings {
   bool outputs = true;            // also record the transmitted frames (out.log)
 };
 
+// The simulated backend's run; the defaults are the simulator's
+// (sim::ScenarioConfig, which this library does not link: a test keeps them
+// equal), but for a shorter duration.
 struct SimSettings {
   std::uint64_t seed = 1;
   std::uint64_t run_index = 0;
