@@ -1,7 +1,9 @@
 # The wire protocol: CAN frame codec, candump and GPIO edge logs, the event
 # assembler shared by qfusiond and qfusion-replay, scenario recording.
 add_library(qfusion_protocol STATIC
-  src/can_codec.cpp
+  src/can_codec.cpp    # reject reasons, CRC
+  src/can_encode.cpp
+  src/can_decode.cpp
   src/candump.cpp
   src/gpio_log.cpp
   src/event_assembler.cpp
