@@ -15,6 +15,7 @@ qfusion_add_test(qfusion_core_tests
     test_bias_filter.cpp
     test_nav1d.cpp
     test_config.cpp
+    test_names.cpp
     test_engine.cpp
     test_determinism.cpp
     test_checkpoint.cpp

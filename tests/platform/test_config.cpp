@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <string>
+#include <vector>
 
 #include "qfusion/config/daemon_config.hpp"
 #include "qfusion/config/sim_scenario.hpp"
@@ -319,4 +320,98 @@ TEST_CASE("all problems are reported together, syntax errors with a line") {
   r = parse("\n\n[loop]\ntick_s = 0\n", c);
   REQUIRE_FALSE(r.ok);
   CHECK(r.errors[0].find("(line 4)") != std::string::npos);
+}
+
+namespace {
+
+// The errors of `text` (which must fail), exactly.
+std::vector<std::string> errors_of(const std::string& text) {
+  DaemonConfig c;
+  const config::ConfigResult r = parse(text, c);
+  REQUIRE_FALSE(r.ok);
+  return r.errors;
+}
+
+}  // namespace
+
+TEST_CASE("enum keys read every canonical name (core/names.hpp)") {
+  for (const auto& n : core::EnumNames<core::Mode>::names) {
+    DaemonConfig c;
+    REQUIRE(parse(std::string("[engine]\nmode = \"") + n.name + "\"\n", c).ok);
+    CHECK(c.engine.mode == n.value);
+  }
+  for (const auto& n : core::EnumNames<core::DualCombine>::names) {
+    DaemonConfig c;
+    REQUIRE(parse(std::string("[engine]\ndual = \"") + n.name + "\"\n", c).ok);
+    CHECK(c.engine.dual == n.value);
+  }
+  for (const auto& n : core::EnumNames<core::QuantumNoise>::names) {
+    DaemonConfig c;
+    // detection needs a sigma; the others ignore it.
+    REQUIRE(parse(std::string("[engine.quantum]\nmodel = \"") + n.name + "\"\ndetection_sigma = 0.01\n", c).ok);
+    CHECK(c.engine.quantum.model == n.value);
+  }
+  for (const auto& n : core::EnumNames<core::SigmaChoice>::names) {
+    DaemonConfig c;
+    REQUIRE(parse(std::string("[engine.quantum]\nsigma_choice = \"") + n.name + "\"\n", c).ok);
+    CHECK(c.engine.quantum.sigma_choice == n.value);
+  }
+  for (const auto& n : config::kBackendNames) {
+    DaemonConfig c;
+    REQUIRE(parse(std::string("backend = \"") + n.name + "\"\n", c).ok);
+    CHECK(c.backend == n.value);
+    CHECK(std::string(config::to_string(n.value)) == n.name);
+  }
+}
+
+TEST_CASE("the old spelling quantum.model = \"acceleration\" is still read") {
+  DaemonConfig c;
+  c.engine.quantum.model = core::QuantumNoise::Detection;
+  const config::ConfigResult r = parse("[engine.quantum]\nmodel = \"acceleration\"\n", c);
+  INFO(r.message());
+  REQUIRE(r.ok);
+  CHECK(c.engine.quantum.model == core::QuantumNoise::Acceleration);
+  DaemonConfig d;
+  REQUIRE(parse("[engine.quantum]\nmodel = \"accel\"\n", d).ok);
+  CHECK(d.engine.quantum.model == core::QuantumNoise::Acceleration);
+}
+
+TEST_CASE("an unknown enum name is refused with the valid names listed") {
+  CHECK(errors_of("[engine.quantum]\nmodel = \"magic\"\n") ==
+        std::vector<std::string>{"engine.quantum.model = \"magic\": must be \"accel\", \"projection\" or \"detection\" "
+                                 "(also read: \"acceleration\" for \"accel\") (line 2)"});
+  // The keys without an alias give the messages they always gave.
+  CHECK(errors_of("[engine]\nmode = \"fast\"\n") ==
+        std::vector<std::string>{"engine.mode = \"fast\": must be \"paper\" or \"qfusion\" (line 2)"});
+  CHECK(errors_of("[engine]\ndual = \"both\"\n") ==
+        std::vector<std::string>{"engine.dual = \"both\": must be \"switch\" or \"weighted\" (line 2)"});
+  CHECK(errors_of("[engine.quantum]\nsigma_choice = 3\n") ==
+        std::vector<std::string>{"engine.quantum.sigma_choice: must be a string: \"formula\" or \"paper\", got an "
+                                 "integer (line 2)"});
+  CHECK(errors_of("backend = \"can\"\n") ==
+        std::vector<std::string>{"backend = \"can\": must be \"linux\", \"sim\" or \"auto\" (linux when "
+                                 "can.interface is set, else sim) (line 1)"});
+}
+
+TEST_CASE("the daemon's defaults are the engine's and the simulator's") {
+  const DaemonConfig c{};
+  const sim::ScenarioConfig s{};
+  CHECK(c.gpio.min_cycle_s == c.engine.timing.min_trigger_period_s);
+  CHECK(c.sim.seed == s.seed);
+  CHECK(c.sim.run_index == s.run_index);
+  CHECK(c.sim.shot_period_s == s.atom.shot_period_s);
+  CHECK(c.sim.trigger_offset_s == s.atom.trigger_offset_s);
+  CHECK(c.sim.readout_latency_s == s.atom.readout_latency_s);
+  CHECK(c.sim.truth_sigma_a == s.truth.sigma_a);
+  CHECK(c.sim.truth_corner_hz == s.truth.corner_hz);
+  CHECK(c.sim.const_bias == s.classical.const_bias);
+  CHECK(c.sim.scale_factor == s.classical.scale_factor);
+  // The scenario's sensors default to what the engine assumes.
+  CHECK(s.classical.rate_hz == c.engine.classical.rate_hz);
+  CHECK(s.classical.white_sigma == c.engine.classical.white_sigma);
+  CHECK(s.classical.range == c.engine.classical.range);
+  CHECK(s.classical.gm_sigma == c.engine.filter.gm_sigma);
+  CHECK(s.classical.gm_tau_s == c.engine.filter.gm_tau_s);
+  CHECK(s.atom.noise.detection_sigma == c.engine.quantum.detection_sigma);
+  CHECK(s.atom.noise.paper_sigma == c.engine.quantum.paper_sigma);
 }

@@ -9,7 +9,7 @@ qfusion_add_test(sim_end_to_end_tests
   LABELS sim integration)
 
 qfusion_add_test(sim_results_tests
-  SOURCES test_allan.cpp test_draws.cpp
+  SOURCES test_allan.cpp test_draws.cpp test_json_writer.cpp
   LIBS qfusion::sim
   LABELS sim unit)
 
