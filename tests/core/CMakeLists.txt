@@ -19,6 +19,7 @@ qfusion_add_test(qfusion_core_tests
     test_shot_matcher.cpp
     test_channel_combiner.cpp
     test_fringe_reacquisition.cpp
+    test_names.cpp
     test_engine.cpp
     test_determinism.cpp
     test_checkpoint.cpp
