@@ -38,7 +38,7 @@ ConfigError validate(const EngineConfig& c) {
             static_cast<double>(c.dual), "dual", "switch or weighted");
   k.require(c.quantum.model == QuantumNoise::Acceleration || c.quantum.model == QuantumNoise::Projection ||
                 c.quantum.model == QuantumNoise::Detection,
-            static_cast<double>(c.quantum.model), "quantum.model", "acceleration, projection or detection");
+            static_cast<double>(c.quantum.model), "quantum.model", "accel, projection or detection");
   k.require(c.quantum.sigma_choice == SigmaChoice::Formula || c.quantum.sigma_choice == SigmaChoice::Paper,
             static_cast<double>(c.quantum.sigma_choice), "quantum.sigma_choice", "formula or paper");
   const auto& a = c.atom;

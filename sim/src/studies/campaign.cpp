@@ -14,6 +14,7 @@
 #include <thread>
 #include <utility>
 
+#include "qfusion/core/channel_combiner.hpp"
 #include "qfusion/core/dmath.hpp"
 #include "qfusion/sim/covariance_propagator.hpp"
 #include "qfusion/sim/rng.hpp"
@@ -46,25 +47,22 @@ struct Snapshot {
   Propagator::Mat P{};
 };
 
-// TODO(issue 11): use core's pick rule
 // The channel whose (s, n) a rejected shot's status carries (see run.hpp
-// judge_shot for accepted shots): one channel, the switch rule's pick (the
-// smaller |normalised signal|), else the sharper of the two.
-int rejected_ref_channel(const Scenario& sc, const core::EngineConfig& ec, const ShotTruth& t) {
+// judge_shot for accepted shots): the engine's pick rule, the channel nearest
+// the linear part of its fringe. For the switch combination that is the
+// channel the engine used; for the weighted one it is the sharper of the two
+// (projection and detection noise are smallest there).
+int rejected_ref_channel(const Scenario& sc, const ShotTruth& t) {
   if (t.channels < 2) return 0;
-  const auto n0 = sc.atom_sensor().model(0).normalised(t.ch[0].signal);
-  const auto n1 = sc.atom_sensor().model(1).normalised(t.ch[1].signal);
-  const double a0 = n0 < 0.0 ? -n0 : n0;
-  const double a1 = n1 < 0.0 ? -n1 : n1;
-  if (ec.dual == core::DualCombine::Switch) return a1 < a0 ? 1 : 0;
-  return a1 < a0 ? 1 : 0;  // weighted: the one nearer the linear part is the sharper (projection/detection)
+  const core::AtomModel models[2] = {sc.atom_sensor().model(0), sc.atom_sensor().model(1)};
+  const double signals[2] = {t.ch[0].signal, t.ch[1].signal};
+  return core::channel_nearest_linear_part(models, signals, 2, 0b11);
 }
 
 class ShotObserver final : public RunObserver {
  public:
-  ShotObserver(const Scenario& sc, const core::EngineConfig& ec, FringeTotals& fr, Propagator* prop,
-               std::vector<Snapshot>* snaps)
-      : sc_(sc), ec_(ec), fr_(fr), prop_(prop), snaps_(snaps) {}
+  ShotObserver(const Scenario& sc, FringeTotals& fr, Propagator* prop, std::vector<Snapshot>* snaps)
+      : sc_(sc), fr_(fr), prop_(prop), snaps_(snaps) {}
 
   void on_shot(const ShotRecord& rec) override {
     const hal::ShotStatus& st = *rec.status;
@@ -73,7 +71,7 @@ class ShotObserver final : public RunObserver {
     if (!accepted && !missing) {
       ++fr_.rejected;
       if (rec.truth != nullptr && st.branch != 0) {
-        const ChannelTruth& ct = rec.truth->ch[rejected_ref_channel(sc_, ec_, *rec.truth)];
+        const ChannelTruth& ct = rec.truth->ch[rejected_ref_channel(sc_, *rec.truth)];
         if (st.branch != ct.branch || st.fringe != ct.n) ++fr_.detected_wrong;
       }
     }
@@ -90,7 +88,6 @@ class ShotObserver final : public RunObserver {
 
  private:
   const Scenario& sc_;
-  const core::EngineConfig& ec_;
   FringeTotals& fr_;
   Propagator* prop_;
   std::vector<Snapshot>* snaps_;
@@ -103,7 +100,7 @@ void simulate_run(const CaseConfig& c, const CampaignOptions& opt, std::uint64_t
   rec.fringes = FringeTotals{};
   snaps.clear();
   prop.reset();
-  ShotObserver obs(*sc, c.engine, rec.fringes, opt.predict ? &prop : nullptr, &snaps);
+  ShotObserver obs(*sc, rec.fringes, opt.predict ? &prop : nullptr, &snaps);
   RunOptions ro;
   ro.checkpoints_s = {};
   ro.observer = &obs;

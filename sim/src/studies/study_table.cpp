@@ -2,22 +2,13 @@
 // over it.
 #include "qfusion/sim/study_table.hpp"
 
+#include "qfusion/core/names.hpp"
+
 #include <stdexcept>
 #include <string>
 
 namespace qfusion::sim {
 
-const char* mode_str(core::Mode m) { return m == core::Mode::Paper ? "paper" : "qfusion"; }
-const char* noise_str(core::QuantumNoise n) {
-  switch (n) {
-    case core::QuantumNoise::Acceleration: return "accel";
-    case core::QuantumNoise::Projection: return "projection";
-    case core::QuantumNoise::Detection: return "detection";
-  }
-  return "unknown";
-}
-const char* sigma_str(core::SigmaChoice s) { return s == core::SigmaChoice::Paper ? "paper" : "formula"; }
-const char* dual_str(core::DualCombine d) { return d == core::DualCombine::Switch ? "switch" : "weighted"; }
 const char* profile_str(ProfileKind p) {
   switch (p) {
     case ProfileKind::GaussMarkov: return "gm";
@@ -70,8 +61,8 @@ void fig9_cases(const ScenarioConfig& sc, std::vector<CaseConfig>& cases) {
           s.atom.atom.channels = 2;
           base.dual = h == "switch" ? core::DualCombine::Switch : core::DualCombine::Weighted;
         }
-        const std::string nm = std::string(noise_str(n)) + "-" + m + "-" + h;
-        cases.push_back(make_case(nm, m + ", " + noise_str(n) + " noise, " + (h == "single" ? "1 sensor" : "2 sensors, " + h),
+        const std::string nm = std::string(core::to_string(n)) + "-" + m + "-" + h;
+        cases.push_back(make_case(nm, m + ", " + core::to_string(n) + " noise, " + (h == "single" ? "1 sensor" : "2 sensors, " + h),
                                   s, base, ProfileKind::GaussMarkov));
       }
     }

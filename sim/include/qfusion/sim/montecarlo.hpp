@@ -146,11 +146,8 @@ struct StudyResult {
 // counts runs over all cases; on_run gets (case index * runs + run)).
 StudyResult run_study(const StudyConfig& st, const CampaignOptions& opt);
 
-// Descriptive names of a case for the JSON (mode, noise, ...).
-const char* mode_str(core::Mode m);
-const char* noise_str(core::QuantumNoise n);
-const char* sigma_str(core::SigmaChoice s);
-const char* dual_str(core::DualCombine d);
+// The name of a case's profile for the JSON (the engine's enums are named
+// in core/names.hpp).
 const char* profile_str(ProfileKind p);
 
 // The JSON document (schema qfusion.montecarlo v1). With run_info false the
