@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "qfusion/core/dmath.hpp"
+#include "qfusion/core/filter_state.hpp"
 #include "qfusion/core/limits.hpp"
 
 namespace qfusion::core {
@@ -130,16 +131,19 @@ bool within(double v, double bound) { return v >= -bound && v <= bound; }
 
 // Positive semi-definite up to 1e-9 of the largest variance: P + eps I has
 // an LDL^T factorisation with positive pivots (P symmetric, diagonal >= 0).
+// P is the row-major 3x3 of the filter state (filter_state.hpp).
 bool psd(const double* P) {
-  const double m = P[0] > P[4] ? (P[0] > P[8] ? P[0] : P[8]) : (P[4] > P[8] ? P[4] : P[8]);
-  if (m == 0.0) return P[1] == 0.0 && P[2] == 0.0 && P[5] == 0.0;
+  const auto at = [P](int i, int j) { return P[state::flat(i, j)]; };
+  const double p00 = at(0, 0), p11 = at(1, 1), p22 = at(2, 2);
+  const double m = p00 > p11 ? (p00 > p22 ? p00 : p22) : (p11 > p22 ? p11 : p22);
+  if (m == 0.0) return at(0, 1) == 0.0 && at(0, 2) == 0.0 && at(1, 2) == 0.0;
   const double eps = 1e-9 * m;
-  const double d0 = P[0] + eps;
-  const double l10 = P[3] / d0, l20 = P[6] / d0;
-  const double d1 = P[4] + eps - l10 * l10 * d0;
+  const double d0 = p00 + eps;
+  const double l10 = at(1, 0) / d0, l20 = at(2, 0) / d0;
+  const double d1 = p11 + eps - l10 * l10 * d0;
   if (!(d1 > 0.0)) return false;
-  const double l21 = (P[7] - l20 * l10 * d0) / d1;
-  const double d2 = P[8] + eps - l20 * l20 * d0 - l21 * l21 * d1;
+  const double l21 = (at(2, 1) - l20 * l10 * d0) / d1;
+  const double d2 = p22 + eps - l20 * l20 * d0 - l21 * l21 * d1;
   return d2 > 0.0;
 }
 
@@ -152,10 +156,10 @@ bool values_ok(const EngineSnapshot& s) {
   for (double v : s.P) {
     if (!dm::is_finite(v)) return false;
   }
-  for (int i = 0; i < 3; ++i) {
-    if (!(s.P[4 * i] >= 0.0)) return false;
+  for (int i = 0; i < state::kCount; ++i) {
+    if (!(s.P[state::flat(i, i)] >= 0.0)) return false;
     for (int j = 0; j < i; ++j) {
-      if (s.P[3 * i + j] != s.P[3 * j + i]) return false;
+      if (s.P[state::flat(i, j)] != s.P[state::flat(j, i)]) return false;
     }
   }
   const double nums[] = {s.identity.half_interrogation_s, s.identity.wavelength_m, s.last_classical_accel,
@@ -163,8 +167,12 @@ bool values_ok(const EngineSnapshot& s) {
   for (double v : nums) {
     if (!dm::is_finite(v)) return false;
   }
-  if (!within(s.x[0], kMaxBias) || !within(s.x[1], kMaxBias) || !within(s.x[2], kMaxScale)) return false;
-  if (!(s.P[0] <= kMaxBias * kMaxBias && s.P[4] <= kMaxBias * kMaxBias && s.P[8] <= kMaxScale * kMaxScale)) {
+  using namespace state;
+  if (!within(s.x[kConstBias], kMaxBias) || !within(s.x[kGmBias], kMaxBias) || !within(s.x[kScale], kMaxScale)) {
+    return false;
+  }
+  if (!(s.P[flat(kConstBias, kConstBias)] <= kMaxBias * kMaxBias && s.P[flat(kGmBias, kGmBias)] <= kMaxBias * kMaxBias &&
+        s.P[flat(kScale, kScale)] <= kMaxScale * kMaxScale)) {
     return false;
   }
   if (!psd(s.P)) return false;
