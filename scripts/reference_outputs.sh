@@ -6,6 +6,7 @@
 #   scripts/reference_outputs.sh record DIR [BUILD_DIR]   write the set into DIR
 #   scripts/reference_outputs.sh compare REF NEW          byte-for-byte; exit 1 on a difference
 #   scripts/reference_outputs.sh check REF [BUILD_DIR]    record into a temporary dir, compare with REF
+#   scripts/reference_outputs.sh daemon DIR QFUSIOND      only the daemon/ set, with a given (older) qfusiond
 #
 # BUILD_DIR defaults to build/host (configured and built here when it is the
 # default). The set, each with fixed seeds:
@@ -17,6 +18,8 @@
 #   replay/...                 the replay outputs of tests/cross's recording, clean and with its
 #                              injected wire faults (bad CRCs, unknown id, repeat, garbage line,
 #                              missing and glitch edges)
+#   daemon/...                 qfusiond --backend sim on platform/examples/qfusiond.toml, 300 s as fast
+#                              as possible: stdout (--print all), --stats (wall_s, cpu_s dropped), --record
 # What a run measures about itself (wall time, speed, peak RSS) is dropped
 # from the record, so two records of the same code compare equal.
 # A few minutes on two cores.
@@ -25,14 +28,23 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 ROOT=$(pwd)
 
-usage() { sed -n '6,8p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '6,9p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 
 build_tools() {
   local build=$1
   if [[ "$build" == build/host ]]; then
     cmake --preset host >/dev/null
   fi
-  cmake --build "$build" --target qfusion-sim qfusion-replay qfusion-sim-record >&2
+  cmake --build "$build" --target qfusion-sim qfusion-replay qfusion-sim-record qfusiond >&2
+}
+
+# The daemon's simulated backend: what it prints, counts and records.
+record_daemon() {
+  local out=$1/daemon qfusiond=$2
+  mkdir -p "$out"
+  "$qfusiond" --config "$ROOT/platform/examples/qfusiond.toml" --backend sim --pacing 0 --duration 300 \
+              --print all --record "$out/rec" --stats "$out/stats.txt" >"$out/stdout.txt" 2>/dev/null
+  sed -i -E '/^(wall_s|cpu_s) /d' "$out/stats.txt"
 }
 
 record() {
@@ -82,6 +94,7 @@ json.dump(d, open(sys.argv[1], "w"), indent=1)' "$j"
     cp "$work/native/$f" "$out/replay/$(echo "$f" | tr / _)"
   done
   rm -rf "$work"
+  record_daemon "$out" "$build/platform/app/qfusiond"
   echo "reference_outputs: $(find "$out" -type f | wc -l) files in $out" >&2
 }
 
@@ -99,7 +112,12 @@ compare() {
     fi
   done < <(cd "$ref" && find . -type f | sed 's|^\./||' | sort)
   while IFS= read -r f; do
-    [[ -f "$ref/$f" ]] || { echo "EXTRA    $f" >&2; bad=$((bad + 1)); }
+    if [[ ! -d "$ref/${f%%/*}" && "$f" == */* ]]; then
+      # A set added after REF was recorded (REF has no such directory).
+      echo "NOT IN REF  $f (its set is newer than the reference)" >&2
+    elif [[ ! -f "$ref/$f" ]]; then
+      echo "EXTRA    $f" >&2; bad=$((bad + 1))
+    fi
   done < <(cd "$new" && find . -type f | sed 's|^\./||' | sort)
   if [[ $bad -ne 0 ]]; then
     echo "reference_outputs: $bad of $n files differ" >&2
@@ -118,5 +136,6 @@ case "${1:-}" in
     record "$tmp/new" "${3:-build/host}"
     compare "$2" "$tmp/new"
     ;;
+  daemon) [[ $# -eq 3 ]] || usage; mkdir -p "$2"; record_daemon "$(cd "$2" && pwd)" "$3" ;;
   *) usage ;;
 esac
