@@ -23,5 +23,5 @@ add_library(qfusion_linux STATIC
 add_library(qfusion::linux ALIAS qfusion_linux)
 target_include_directories(qfusion_linux PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(qfusion_linux
-  PUBLIC qfusion::protocol qfusion::core Threads::Threads
+  PUBLIC qfusion::pipeline qfusion::protocol qfusion::core Threads::Threads
   PRIVATE PkgConfig::LIBGPIOD PkgConfig::LIBCAP qfusion::warnings)

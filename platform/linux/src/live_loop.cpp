@@ -50,9 +50,8 @@ LiveLoop::~LiveLoop() {
 }
 
 bool LiveLoop::setup(std::string& error) {
-  asm_ = std::make_unique<protocol::EventAssembler>(cfg_.ids, cfg_.trigger);
-  out_ = std::make_unique<protocol::OutputStage>(cfg_.ids);
-  engine_ = std::make_unique<core::Engine>(engine_cfg_, *this);
+  pipe_ = std::make_unique<pipeline::Pipeline>(pipeline::PipelineConfig{cfg_.ids, cfg_.trigger, engine_cfg_}, mono_,
+                                               *this, &rec_);
   rx_ = std::make_unique<CanRx[]>(kCanBatch);
   lat_ = std::make_unique<std::int32_t[]>(kLatencySamples);
 
@@ -120,7 +119,7 @@ bool LiveLoop::setup(std::string& error) {
                                     .c_str()
                               : "no gpio",
             rt_.memory_locked ? 1 : 0, rt_.fifo ? 1 : 0, rt_.pinned ? cfg_.rt.cpu : -1);
-  if (!engine_->configured()) rec_.text("warning: engine configuration invalid: every input is refused");
+  if (!pipe_->engine().configured()) rec_.text("warning: engine configuration invalid: every input is refused");
   return true;
 }
 
@@ -130,7 +129,7 @@ int LiveLoop::run() {
   cpu_start_ns_ = cpu_ns();
   epoll_event evs[8];
   while (!stop_) {
-    const int timeout_ms = (cfg_.hold_ns > 0 && asm_->buffered() > 0)
+    const int timeout_ms = (cfg_.hold_ns > 0 && pipe_->buffered() > 0)
                                ? static_cast<int>(std::max<std::int64_t>(1, cfg_.hold_ns / 1'000'000))
                                : -1;
     const int n = epoll_wait(ep_, evs, 8, timeout_ms);
@@ -174,13 +173,12 @@ int LiveLoop::run() {
     if (gpio_ready) on_gpio_ready();
     if (can_ready) on_can_ready();
     const std::int64_t now = mono_now();
-    release(now - cfg_.hold_ns);
-    if (ckpt_ != nullptr) ckpt_->poll(*engine_, now);
+    pipe_->release(now - cfg_.hold_ns);
+    if (ckpt_ != nullptr) ckpt_->poll(pipe_->engine(), now);
   }
   // Clean shutdown: everything buffered, then the engine's pending shots.
-  release(INT64_MAX);
-  engine_->flush();
-  if (ckpt_ != nullptr) ckpt_->finish(*engine_);
+  pipe_->finish();
+  if (ckpt_ != nullptr) ckpt_->finish(pipe_->engine());
   rec_.text("stopped after %.3f s", static_cast<double>(mono_now() - t_start_) * 1e-9);
   rec_.stop();
   return 0;
@@ -196,9 +194,9 @@ void LiveLoop::on_gpio_ready() {
     e.src = hal::TimeSource::Kernel;
     protocol::set_chip(e, cfg_.gpio.chip.c_str());
     // Seq, glitch and missing-trigger rules: the assembler's (shared with replay).
-    while (!asm_->push_edge(e)) {
+    while (!pipe_->push_edge(e)) {
       assembler_full_++;
-      release(INT64_MAX);
+      pipe_->release(INT64_MAX);
     }
   }
 }
@@ -231,9 +229,9 @@ void LiveLoop::on_can_ready() {
       f.dlc = rx.dlc;
       std::memcpy(f.data, rx.data, 8);
       last_input_ = rx.mono_read;
-      while (!asm_->push_frame(f, t, src)) {
+      while (!pipe_->push_frame(f, t, src)) {
         assembler_full_++;
-        release(INT64_MAX);
+        pipe_->release(INT64_MAX);
       }
     }
     if (n < kCanBatch) break;
@@ -241,40 +239,19 @@ void LiveLoop::on_can_ready() {
   if (clock_.update_requested()) clock_.update();
 }
 
-void LiveLoop::release(std::int64_t watermark) {
-  protocol::AssembledItem item;
-  while (asm_->pop(watermark, item)) handle(item);
-}
+void LiveLoop::transmit(const protocol::CanFrame& f) { can_.send(f.id, f.dlc, f.data); }
 
-void LiveLoop::handle(const protocol::AssembledItem& item) {
-  if (item.kind == protocol::AssembledItem::Kind::Frame) {
-    rec_.input_frame(item.t, item.frame);
-  } else {
-    rec_.edge(item.edge);
-  }
-  if (!item.has_event) return;
-  if (item.event.kind == hal::InputEvent::Kind::Classical) current_rx_t_ = item.t;
-  engine_->on_event(item.event);
-  current_rx_t_ = -1;
-}
-
-void LiveLoop::send(const protocol::CanFrame& f) {
-  can_.send(f.id, f.dlc, f.data);
-  rec_.output_frame(mono_now(), f);
-}
-
-void LiveLoop::on_fused(const hal::FusedOutput& out) {
-  send(out_->fused(out));
-  fused_sent_++;
-  if (current_rx_t_ >= 0 && lat_n_ < kLatencySamples) {
-    const std::int64_t d = mono_now() - current_rx_t_;
+void LiveLoop::fused_sent(const hal::FusedOutput&) {
+  const std::int64_t rx_t = pipe_->processing_t();  // the classical frame's rx stamp
+  if (rx_t >= 0 && lat_n_ < kLatencySamples) {
+    const std::int64_t d = mono_now() - rx_t;
     lat_[lat_n_++] = static_cast<std::int32_t>(std::min<std::int64_t>(d, INT32_MAX));
   }
 }
 
 // The environment health flags (what a recording cannot derive); the output
 // stage adds kDecodeRejects from the assembler.
-std::uint16_t LiveLoop::env_health() {
+std::uint16_t LiveLoop::environment_health() {
   namespace hf = protocol::health_flags;
   std::uint16_t h = 0;
   const std::uint8_t b = bus_.take_health();
@@ -293,19 +270,12 @@ std::uint16_t LiveLoop::env_health() {
   last_log_dropped_ = rec_.dropped();
   if (watchdog_flag_) h |= hf::kWatchdog;
   watchdog_flag_ = false;
-  if (!engine_->configured()) h |= hf::kEngineUnconfigured;
+  if (!pipe_->engine().configured()) h |= hf::kEngineUnconfigured;
   if (gpio_lost_) h |= hf::kGpioOverflow;  // edges are being lost for good
   return h;
 }
 
-void LiveLoop::on_shot(const hal::ShotStatus& st) {
-  const std::uint16_t env = env_health();
-  protocol::CanFrame frames[protocol::Encoder::kStatusFrames];
-  const int n = out_->status(st, engine_->counters(), *asm_, env, frames);
-  for (int i = 0; i < n; ++i) send(frames[i]);
-  // One health record per set (replay gives the n-th record to the n-th set).
-  rec_.edge(protocol::health_record(mono_now(), out_->last_health(), asm_->frames_processed()));
-  status_sets_sent_++;
+void LiveLoop::shot_sent(const hal::ShotStatus& st) {
   if (cfg_.print_shots)
     rec_.text("shot %u %s fringe %d bias %.6e", st.seq, core::to_string(st.decision), st.fringe, st.bias);
 }
@@ -338,10 +308,10 @@ LatencyStats LiveLoop::classical_latency() const {
 
 std::string LiveLoop::stats_text() const {
   std::ostringstream o;
-  const auto& dc = asm_->decode_counters();
-  const auto& ec = engine_->counters();
+  const auto& dc = pipe_->assembler().decode_counters();
+  const auto& ec = pipe_->engine().counters();
   const auto& cc = can_.counters();
-  const auto& tc = asm_->trigger_counters();
+  const auto& tc = pipe_->assembler().trigger_counters();
   const auto& bc = bus_.counters();
   o << "backend linux\n";
   o << "wall_s " << static_cast<double>(mono_now() - t_start_) * 1e-9 << "\n";
@@ -371,16 +341,16 @@ std::string LiveLoop::stats_text() const {
   o << "trigger_edges " << tc.edges << "\ntrigger_accepted " << tc.accepted << "\ntrigger_glitches " << tc.glitches
     << "\ntrigger_missing " << tc.missing << "\ntrigger_backwards " << tc.backwards << "\ntrigger_falling "
     << tc.falling << "\ntrigger_readout_mismatches " << tc.readout_mismatches << "\ntrigger_resyncs " << tc.resyncs
-    << "\ntrigger_readout_offset " << asm_->readout_offset() << "\n";
-  o << "assembler_full " << assembler_full_ << "\nassembler_overflows " << asm_->overflows() << "\n";
+    << "\ntrigger_readout_offset " << pipe_->assembler().readout_offset() << "\n";
+  o << "assembler_full " << assembler_full_ << "\nassembler_overflows " << pipe_->assembler().overflows() << "\n";
   o << "engine_classical_accepted " << ec.classical_accepted << "\nengine_classical_seq_gaps " << ec.classical_seq_gaps
     << "\nengine_triggers_accepted " << ec.triggers_accepted << "\nengine_trigger_glitches " << ec.trigger_glitches
     << "\nengine_readouts_matched " << ec.readouts_matched << "\nengine_readouts_no_trigger "
     << ec.readouts_no_trigger << "\nengine_readouts_duplicate " << ec.readouts_duplicate << "\n";
   for (int d = 0; d < static_cast<int>(hal::ShotDecision::kCount); ++d)
     o << "shots_" << core::to_string(static_cast<hal::ShotDecision>(d)) << " " << ec.shots[d] << "\n";
-  o << "fused_sent " << fused_sent_ << "\nstatus_sets_sent " << status_sets_sent_ << "\n";
-  o << "bias " << engine_->filter().bias() << "\n";
+  o << "fused_sent " << pipe_->fused_sent() << "\nstatus_sets_sent " << pipe_->status_sets_sent() << "\n";
+  o << "bias " << pipe_->engine().filter().bias() << "\n";
   o << "log_dropped " << rec_.dropped() << "\nlog_written " << rec_.written() << "\n";
   const LatencyStats l = classical_latency();
   o << "latency_count " << l.count << "\nlatency_min_us " << l.min_us << "\nlatency_median_us " << l.median_us

@@ -19,6 +19,8 @@
 
 #include <cstdint>
 
+#include "qfusion/hal/interfaces.hpp"
+
 namespace qfusion::linux_backend {
 
 using Ns = std::int64_t;
@@ -35,6 +37,13 @@ struct ClockPair {
 ClockPair read_clock_pair();
 Ns mono_now();
 Ns real_now();
+
+// The Linux backend's hal::Clock: CLOCK_MONOTONIC (the simulated backend's
+// is sim::VirtualClock).
+class MonotonicClock final : public hal::Clock {
+ public:
+  hal::TimeNs now() const override { return mono_now(); }
+};
 
 // The best (smallest-gap) of `tries` pairs.
 ClockPair best_clock_pair(int tries);

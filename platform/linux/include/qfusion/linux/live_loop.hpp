@@ -4,12 +4,12 @@
 //   a timerfd watchdog (1 s: clock re-estimate, input watchdog, duration),
 //   a signalfd (SIGINT / SIGTERM: clean shutdown).
 // Each wakeup drains every ready fd to EAGAIN into fixed arrays, maps CAN
-// stamps onto CLOCK_MONOTONIC, pushes everything into the shared protocol::EventAssembler (the one place
-// that orders frames and edges and decodes them, also used by qfusion-replay),
-// pops in time order, records each processed item (off-thread, Recorder) and
-// feeds the engine. The engine's outputs come back through hal::OutputSink
-// and go out as CAN frames (protocol::OutputStage, shared with qfusion-replay),
-// one write() each. Trigger numbering, glitch and missing-trigger rules live
+// stamps onto CLOCK_MONOTONIC and pushes everything into the shared
+// pipeline::Pipeline (assembler -> engine -> output stage, the data path of
+// the simulated backend too), which pops in time order, records each
+// processed item (off-thread, Recorder), feeds the engine and hands the
+// outputs back as CAN frames (Port::transmit), one write() each, stamped by
+// a MonotonicClock. Trigger numbering, glitch and missing-trigger rules live
 // in the assembler (protocol::TriggerConfig), so live and replay agree.
 // Nothing in the loop allocates: every buffer is sized in setup().
 #pragma once
@@ -21,7 +21,6 @@
 #include <vector>
 
 #include "qfusion/core/engine.hpp"
-#include "qfusion/hal/interfaces.hpp"
 #include "qfusion/linux/bus_state.hpp"
 #include "qfusion/linux/can_socket.hpp"
 #include "qfusion/linux/checkpointer.hpp"
@@ -29,9 +28,9 @@
 #include "qfusion/linux/gpio_trigger.hpp"
 #include "qfusion/linux/recorder.hpp"
 #include "qfusion/linux/rt_setup.hpp"
+#include "qfusion/pipeline/pipeline.hpp"
 #include "qfusion/protocol/can_codec.hpp"
 #include "qfusion/protocol/event_assembler.hpp"
-#include "qfusion/protocol/output_stage.hpp"
 
 namespace qfusion::linux_backend {
 
@@ -60,7 +59,7 @@ struct LatencyStats {
   double min_us = 0, median_us = 0, p99_us = 0, max_us = 0, mean_us = 0;
 };
 
-class LiveLoop final : public hal::OutputSink {
+class LiveLoop final : public pipeline::Port {
  public:
   LiveLoop(const LiveConfig& cfg, const core::EngineConfig& engine_cfg);
   ~LiveLoop() override;
@@ -75,16 +74,18 @@ class LiveLoop final : public hal::OutputSink {
   // Periodic checkpoints from the loop (poll each wakeup, a last one at a
   // clean stop); attach after setup(), resume through engine() before run().
   void attach_checkpointer(Checkpointer* c) { ckpt_ = c; }
-  core::Engine& engine() { return *engine_; }
+  core::Engine& engine() { return pipe_->engine(); }
 
   // Stats as "key value" lines (also printed at exit).
   std::string stats_text() const;
   const RtReport& rt_report() const { return rt_; }
   LatencyStats classical_latency() const;
 
-  // hal::OutputSink
-  void on_fused(const hal::FusedOutput& out) override;
-  void on_shot(const hal::ShotStatus& st) override;
+  // pipeline::Port
+  void transmit(const protocol::CanFrame& f) override;
+  std::uint16_t environment_health() override;
+  void fused_sent(const hal::FusedOutput& out) override;
+  void shot_sent(const hal::ShotStatus& st) override;
 
  private:
   static constexpr std::size_t kCanBatch = 256;
@@ -94,10 +95,6 @@ class LiveLoop final : public hal::OutputSink {
   void on_can_ready();
   void on_gpio_ready();
   void on_tick();
-  void release(std::int64_t watermark);
-  void handle(const protocol::AssembledItem& item);
-  void send(const protocol::CanFrame& f);
-  std::uint16_t env_health();
 
   LiveConfig cfg_;
   core::EngineConfig engine_cfg_;
@@ -107,9 +104,8 @@ class LiveLoop final : public hal::OutputSink {
   BusMonitor bus_;
   Recorder rec_;
   RtReport rt_{};
-  std::unique_ptr<protocol::EventAssembler> asm_;
-  std::unique_ptr<protocol::OutputStage> out_;
-  std::unique_ptr<core::Engine> engine_;
+  MonotonicClock mono_;
+  std::unique_ptr<pipeline::Pipeline> pipe_;
 
   Checkpointer* ckpt_ = nullptr;
 
@@ -129,11 +125,9 @@ class LiveLoop final : public hal::OutputSink {
   std::uint64_t ticks_ = 0;
   std::uint64_t user_stamps_ = 0, kernel_stamps_ = 0, hw_stamps_ = 0;
   std::uint64_t assembler_full_ = 0;
-  std::uint64_t fused_sent_ = 0, status_sets_sent_ = 0;
   std::uint64_t max_batch_ = 0;
 
   // Latency (kernel rx stamp of a classical frame -> after its fused frame's write).
-  std::int64_t current_rx_t_ = -1;   // rx stamp of the classical frame being processed
   std::unique_ptr<std::int32_t[]> lat_;
   std::size_t lat_n_ = 0;
 

@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "qfusion/linux/spsc_queue.hpp"
+#include "qfusion/pipeline/pipeline.hpp"
 #include "qfusion/protocol/can_codec.hpp"
 #include "qfusion/protocol/gpio_log.hpp"
 
@@ -33,12 +34,12 @@ struct LogRecord {
   char text[160] = {};
 };
 
-class Recorder {
+class Recorder final : public pipeline::Record {
  public:
   static constexpr std::size_t kQueue = 8192;
 
   Recorder() = default;
-  ~Recorder();
+  ~Recorder() override;
   Recorder(const Recorder&) = delete;
   Recorder& operator=(const Recorder&) = delete;
 
@@ -52,6 +53,16 @@ class Recorder {
   void edge(const protocol::GpioEdge& e);
   void output_frame(std::int64_t t, const protocol::CanFrame& f);
   void text(const char* fmt, ...) __attribute__((format(printf, 2, 3)));
+
+  // pipeline::Record, the same records through the pipeline's calls.
+  void item(const protocol::AssembledItem& it) override {
+    if (it.kind == protocol::AssembledItem::Kind::Frame) input_frame(it.t, it.frame);
+    else edge(it.edge);
+  }
+  void output(std::int64_t t, const protocol::CanFrame& f) override { output_frame(t, f); }
+  void health(std::int64_t t, std::uint16_t flags, std::uint64_t frames_before) override {
+    edge(protocol::health_record(t, flags, frames_before));
+  }
 
   bool recording() const { return recording_; }
   std::uint64_t dropped() const { return q_.dropped(); }

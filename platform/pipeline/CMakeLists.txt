@@ -1,0 +1,7 @@
+# The data path both backends share (library qfusion_pipeline): assembler ->
+# engine -> output stage -> recording -> counters. A backend brings the
+# events, the clock and the wire; see include/qfusion/pipeline/pipeline.hpp.
+add_library(qfusion_pipeline STATIC src/pipeline.cpp)
+add_library(qfusion::pipeline ALIAS qfusion_pipeline)
+target_include_directories(qfusion_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(qfusion_pipeline PUBLIC qfusion::protocol qfusion::core PRIVATE qfusion::warnings)

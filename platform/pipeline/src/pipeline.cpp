@@ -1,0 +1,50 @@
+#include "qfusion/pipeline/pipeline.hpp"
+
+#include <cstdint>
+
+namespace qfusion::pipeline {
+
+Pipeline::Pipeline(const PipelineConfig& cfg, const hal::Clock& clock, Port& port, Record* record)
+    : clock_(clock), port_(port), record_(record), asm_(cfg.ids, cfg.trigger), out_(cfg.ids), engine_(cfg.engine, *this) {}
+
+void Pipeline::release(hal::TimeNs watermark) {
+  protocol::AssembledItem item;
+  while (asm_.pop(watermark, item)) handle(item);
+}
+
+void Pipeline::finish() {
+  release(INT64_MAX);
+  engine_.flush();
+}
+
+void Pipeline::handle(const protocol::AssembledItem& item) {
+  if (record_ != nullptr) record_->item(item);
+  if (!item.has_event) return;
+  processing_t_ = item.t;
+  engine_.on_event(item.event);
+  processing_t_ = -1;
+}
+
+void Pipeline::send(const protocol::CanFrame& f) {
+  port_.transmit(f);
+  if (record_ != nullptr) record_->output(clock_.now(), f);
+}
+
+void Pipeline::on_fused(const hal::FusedOutput& out) {
+  send(out_.fused(out));
+  fused_sent_++;
+  port_.fused_sent(out);
+}
+
+void Pipeline::on_shot(const hal::ShotStatus& st) {
+  const std::uint16_t env = port_.environment_health();
+  protocol::CanFrame frames[protocol::Encoder::kStatusFrames];
+  const int n = out_.status(st, engine_.counters(), asm_, env, frames);
+  for (int i = 0; i < n; ++i) send(frames[i]);
+  // One health record per set (replay gives the n-th record to the n-th set).
+  if (record_ != nullptr) record_->health(clock_.now(), out_.last_health(), asm_.frames_processed());
+  status_sets_sent_++;
+  port_.shot_sent(st);
+}
+
+}  // namespace qfusion::pipeline
