@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "load_config.hpp"
 #include "qfusion/config/daemon_config.hpp"
 #include "qfusion/core/counters.hpp"
 #include "qfusion/protocol/candump.hpp"
@@ -105,11 +106,7 @@ int main(int argc, char** argv) {
   }
 
   config::DaemonConfig cfg;
-  const config::ConfigResult cr = config::load_config_file(config_path, cfg);
-  if (!cr.ok) {
-    std::fprintf(stderr, "qfusion-replay: invalid configuration:\n%s", cr.message().c_str());
-    return 2;
-  }
+  if (!app::load_config_or_report("qfusion-replay", config_path, cfg)) return 2;
   if (iface.empty()) iface = cfg.can.interface;
 
   protocol::Recording rec;

@@ -49,6 +49,7 @@
 #include "qfusion/linux/can_socket.hpp"
 #include "qfusion/linux/clock_map.hpp"
 #include "qfusion/protocol/can_codec.hpp"
+#include "load_config.hpp"
 #include "qfusion/config/daemon_config.hpp"
 #include "qfusion/config/sim_scenario.hpp"
 #include "qfusion/sim/scenario.hpp"
@@ -166,13 +167,7 @@ int main(int argc, char** argv) {
   }
 
   qfusion::config::DaemonConfig cfg;
-  if (!config_path.empty()) {
-    const auto r = qfusion::config::load_config_file(config_path, cfg);
-    if (!r.ok) {
-      std::cerr << "qfusion-sim-feed: " << r.message();
-      return 2;
-    }
-  }
+  if (!qfusion::app::load_config_or_report("qfusion-sim-feed", config_path, cfg)) return 2;
   if (duration_opt->count() > 0) {
     if (!(std::isfinite(duration) && duration > 0.0)) {
       std::cerr << "qfusion-sim-feed: --duration " << duration << ": must be a duration > 0 s\n";
@@ -290,12 +285,7 @@ int main(int argc, char** argv) {
 
   hal::InputEvent ev;
   while (scenario.next(ev)) {
-    hal::TimeNs t = 0;
-    switch (ev.kind) {
-      case hal::InputEvent::Kind::Classical: t = ev.classical.t; break;
-      case hal::InputEvent::Kind::Trigger: t = ev.trigger.t; break;
-      case hal::InputEvent::Kind::Readout: t = ev.readout.t_rx; break;
-    }
+    const hal::TimeNs t = hal::event_time(ev);
     const lb::Ns at = wall(t);
     service_later(at);
     service_pulldown(at);

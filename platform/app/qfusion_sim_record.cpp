@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "load_config.hpp"
 #include "qfusion/config/daemon_config.hpp"
 #include "qfusion/config/sim_scenario.hpp"
 #include "qfusion/protocol/recording.hpp"
@@ -50,11 +51,7 @@ int main(int argc, char** argv) {
   }
 
   config::DaemonConfig cfg;
-  const config::ConfigResult cr = config::load_config_file(config_path, cfg);
-  if (!cr.ok) {
-    std::fprintf(stderr, "qfusion-sim-record: invalid configuration:\n%s", cr.message().c_str());
-    return 2;
-  }
+  if (!app::load_config_or_report("qfusion-sim-record", config_path, cfg)) return 2;
   if (seed >= 0) cfg.sim.seed = static_cast<std::uint64_t>(seed);
   if (duration_opt->count() > 0) {
     if (!(std::isfinite(duration) && duration > 0.0)) {

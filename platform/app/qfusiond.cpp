@@ -8,10 +8,9 @@
 // linux: SocketCAN + libgpiod + epoll real-time loop (platform/linux,
 //        docs/linux-backend.md), outputs as CAN frames.
 // sim:   (the default when the configuration names no hardware) a
-//        sim::Scenario from [sim], turned into the same CAN frames and edges,
-//        through the same assembler, engine and output stage, paced in real
-//        time (sim.pacing = 1), faster, or as fast as possible (0); outputs
-//        printed and, with --record, recorded like a live session.
+//        sim::Scenario from [sim] through the same pipeline (platform/simulated,
+//        docs/linux-backend.md), paced or as fast as possible; outputs printed
+//        and, with --record, recorded like a live session.
 // SIGINT / SIGTERM stop either backend cleanly (pending shots are flushed,
 // the recording is closed, a last checkpoint is written). With a state
 // directory the engine resumes from DIR/checkpoint (docs/checkpoints.md).
@@ -25,7 +24,6 @@
 #include <sys/resource.h>
 #include <sys/signalfd.h>
 #include <sys/stat.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -37,8 +35,8 @@
 #include <memory>
 #include <string>
 
+#include "load_config.hpp"
 #include "qfusion/config/daemon_config.hpp"
-#include "qfusion/config/sim_scenario.hpp"
 #include "qfusion/core/engine.hpp"
 #include "qfusion/linux/checkpoint_file.hpp"
 #include "qfusion/linux/checkpointer.hpp"
@@ -46,10 +44,7 @@
 #include "qfusion/linux/live_loop.hpp"
 #include "qfusion/linux/path_policy.hpp"
 #include "qfusion/linux/privileges.hpp"
-#include "qfusion/protocol/event_assembler.hpp"
-#include "qfusion/protocol/output_stage.hpp"
-#include "qfusion/protocol/recording.hpp"
-#include "qfusion/sim/scenario.hpp"
+#include "qfusion/simulated/sim_backend.hpp"
 
 #ifndef QFUSION_VERSION
 #define QFUSION_VERSION "0.0.0"
@@ -62,8 +57,6 @@ namespace lb = qfusion::linux_backend;
 
 constexpr int kExitRuntime = 1;
 constexpr int kExitUsage = 2;
-
-enum class Print { None, Shots, All };
 
 lb::LiveConfig live_config(const config::DaemonConfig& c) {
   lb::LiveConfig l;
@@ -121,176 +114,49 @@ class StatsFile {
   std::FILE* f_ = nullptr;
 };
 
-// ---------------------------------------------------------------------------
-// The sim backend: scenario -> wire frames / edges -> assembler -> engine ->
-// output stage, exactly the live data path without the kernel.
-class SimBackend final : public hal::OutputSink {
+// What the daemon lends the simulated backend's run: the checkpointer and
+// the SIGINT / SIGTERM signalfd.
+class SimRunControl final : public simulated::RunControl {
  public:
-  SimBackend(const config::DaemonConfig& cfg, Print print)
-      : cfg_(cfg), print_(print), asm_(cfg.can.ids, cfg.trigger()), out_(cfg.can.ids), enc_(cfg.can.ids) {}
-
-  int run(StatsFile& stats_file, int sig_fd, lb::Checkpointer* ckpt) {
-    sim::ScenarioConfig sc;
-    std::string serr;
-    if (!config::scenario_config(cfg_, sc, serr)) {
-      std::fprintf(stderr, "qfusiond: %s\n", serr.c_str());
-      return kExitUsage;
-    }
-    sim::Scenario scenario(sc);
-    core::Engine engine(cfg_.engine, *this);
-    engine_ = &engine;
-    if (!engine.configured()) {
-      const core::ConfigError e = core::validate(cfg_.engine);
-      std::fprintf(stderr, "qfusiond: %s = %g: %s\n", config::engine_key(e.field).c_str(), e.value, e.rule);
-      return kExitUsage;
-    }
-    if (ckpt != nullptr) std::fprintf(stderr, "qfusiond: %s\n", ckpt->resume(engine).c_str());
-    if (cfg_.recording.enabled) {
-      const std::string d = cfg_.recording.dir;
-      std::string err;
-      if (mkdir_p(d, err) &&
-          !writer_.open(d + "/can.log", d + "/gpio.log", cfg_.recording.outputs ? d + "/out.log" : "", "sim0", err)) {
-        std::fprintf(stderr, "qfusiond: --record %s: %s\n", d.c_str(), err.c_str());
-        return kExitRuntime;
-      }
-      if (!err.empty()) {
-        std::fprintf(stderr, "qfusiond: --record %s: %s\n", d.c_str(), err.c_str());
-        return kExitRuntime;
-      }
-      recording_ = true;
-    }
-    const double pacing = cfg_.sim.pacing;
-    std::fprintf(stderr, "qfusiond: sim backend, %g s scenario (seed %llu), %s\n", sc.duration_s,
-                 static_cast<unsigned long long>(sc.seed),
-                 pacing > 0 ? (pacing == 1.0 ? "real time" : "paced") : "as fast as possible");
-    const lb::Ns t0 = lb::mono_now();
-    const lb::Ns cpu0 = cpu_ns();
-    hal::InputEvent ev;
-    std::uint64_t n = 0;
-    bool stopped = false;
-    while (scenario.next(ev)) {
-      hal::TimeNs t = 0;
-      if (ev.kind == hal::InputEvent::Kind::Classical) t = ev.classical.t;
-      else if (ev.kind == hal::InputEvent::Kind::Trigger) t = ev.trigger.t;
-      else t = ev.readout.t_rx;
-      if (pacing > 0) {
-        const lb::Ns at = t0 + static_cast<lb::Ns>(static_cast<double>(t - scenario.t_start()) / pacing);
-        timespec ts{static_cast<time_t>(at / 1'000'000'000),  // 32-bit time_t on armhf
-                     static_cast<decltype(ts.tv_nsec)>(at % 1'000'000'000)};
-        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-        }
-      }
-      if (ckpt != nullptr && ((n & 63) == 0 || pacing > 0)) ckpt->poll(engine, lb::mono_now());
-      if ((++n & 63) == 0 || pacing > 0) {
-        signalfd_siginfo si{};
-        if (::read(sig_fd, &si, sizeof si) == static_cast<ssize_t>(sizeof si)) {
-          std::fprintf(stderr, "qfusiond: signal %u: shutting down\n", si.ssi_signo);
-          stopped = true;
-          break;
-        }
-      }
-      feed(ev, t);
-    }
-    engine.flush();
-    if (ckpt != nullptr) ckpt->finish(engine);
-    if (recording_) {
-      std::string err;
-      if (!writer_.close(err)) std::fprintf(stderr, "qfusiond: recording: %s\n", err.c_str());
-    }
-    const auto& c = engine.counters();
-    const double bias_true = scenario.classical_sensor().bias();
-    std::fprintf(stdout,
-                 "summary: %s after %.1f s simulated: %llu fused outputs, %llu shots (%llu accepted), "
-                 "bias %.6e m/s^2 (truth %.6e), sigma %.2e\n",
-                 stopped ? "stopped" : "done", static_cast<double>(last_t_ - scenario.t_start()) * 1e-9,
-                 static_cast<unsigned long long>(fused_), static_cast<unsigned long long>(c.shots_total()),
-                 static_cast<unsigned long long>(c.shot_count(hal::ShotDecision::Accepted)), engine.filter().bias(),
-                 bias_true, std::sqrt(engine.filter().bias_variance()));
-    std::fflush(stdout);
-    std::string stats = "backend sim\nwall_s " + std::to_string(static_cast<double>(lb::mono_now() - t0) * 1e-9) +
-                        "\ncpu_s " + std::to_string(static_cast<double>(cpu_ns() - cpu0) * 1e-9) + "\nfused_sent " +
-                        std::to_string(fused_) + "\nstatus_sets_sent " + std::to_string(out_.status_sets()) +
-                        "\nshots_Accepted " + std::to_string(c.shot_count(hal::ShotDecision::Accepted)) +
-                        "\nbias " + std::to_string(engine.filter().bias()) + "\nbias_truth " +
-                        std::to_string(bias_true) + "\ntrigger_readout_mismatches " +
-                        std::to_string(asm_.trigger_counters().readout_mismatches) + "\ntrigger_resyncs " +
-                        std::to_string(asm_.trigger_counters().resyncs) + "\n";
-    if (!stats_file.write(stats)) return kExitRuntime;
-    return 0;
+  SimRunControl(lb::Checkpointer* ckpt, int sig_fd) : ckpt_(ckpt), sig_fd_(sig_fd) {}
+  void start(core::Engine& engine) override {
+    if (ckpt_ != nullptr) std::fprintf(stderr, "qfusiond: %s\n", ckpt_->resume(engine).c_str());
   }
-
-  void on_fused(const hal::FusedOutput& o) override {
-    const protocol::CanFrame f = out_.fused(o);
-    fused_++;
-    if (recording_) writer_.output(o.t, f);
-    if (print_ == Print::All)
-      std::fprintf(stdout, "fused t=%.6f accel=%.6e sigma=%.2e bias=%.6e v=%.6e p=%.6e flags=0x%02x\n",
-                   static_cast<double>(o.t) * 1e-9, o.accel, o.accel_sigma, o.bias, o.velocity, o.position, o.flags);
+  void poll(const core::Engine& engine) override {
+    if (ckpt_ != nullptr) ckpt_->poll(engine, lb::mono_now());
   }
-
-  void on_shot(const hal::ShotStatus& st) override {
-    protocol::CanFrame frames[protocol::Encoder::kStatusFrames];
-    const int n = out_.status(st, engine_->counters(), asm_, 0, frames);
-    if (recording_) {
-      for (int i = 0; i < n; ++i) writer_.output(last_t_, frames[i]);
-      writer_.health(last_t_, out_.last_health(), asm_.frames_processed());
-    }
-    if (print_ != Print::None)
-      std::fprintf(stdout, "shot %4u t=%.3f %-20s fringe %6d p_wrong %.1e bias %.6e +- %.1e\n", st.seq,
-                   static_cast<double>(st.t_trigger) * 1e-9, core::to_string(st.decision), st.fringe, st.p_wrong,
-                   st.bias, st.bias_sigma);
+  bool stop_requested() override {
+    signalfd_siginfo si{};
+    if (::read(sig_fd_, &si, sizeof si) != static_cast<ssize_t>(sizeof si)) return false;
+    std::fprintf(stderr, "qfusiond: signal %u: shutting down\n", si.ssi_signo);
+    return true;
+  }
+  void finish(const core::Engine& engine) override {
+    if (ckpt_ != nullptr) ckpt_->finish(engine);
   }
 
  private:
-  static lb::Ns cpu_ns() {
-    timespec ts{};
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return static_cast<lb::Ns>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-  }
-  static bool mkdir_p(const std::string& d, std::string& err) {
-    if (::mkdir(d.c_str(), 0755) < 0 && errno != EEXIST) {
-      err = std::strerror(errno);
-      return false;
-    }
-    return true;
-  }
-
-  void feed(const hal::InputEvent& ev, hal::TimeNs t) {
-    last_t_ = t;
-    protocol::AssembledItem item;
-    switch (ev.kind) {
-      case hal::InputEvent::Kind::Classical:
-        item = asm_.process_frame(enc_.classical(ev.classical), t, hal::TimeSource::Simulated);
-        break;
-      case hal::InputEvent::Kind::Readout:
-        item = asm_.process_frame(enc_.readout(ev.readout), t, hal::TimeSource::Simulated);
-        break;
-      case hal::InputEvent::Kind::Trigger: {
-        protocol::GpioEdge e{};
-        e.t = t;
-        e.line = static_cast<std::uint32_t>(cfg_.gpio.line_offset);
-        e.type = protocol::EdgeType::Rising;
-        e.src = hal::TimeSource::Simulated;
-        protocol::set_chip(e, "sim");
-        item = asm_.process_edge(e);
-        break;
-      }
-    }
-    if (recording_) writer_.item(item);
-    if (item.has_event) engine_->on_event(item.event);
-  }
-
-  const config::DaemonConfig& cfg_;
-  Print print_;
-  protocol::EventAssembler asm_;
-  protocol::OutputStage out_;
-  protocol::Encoder enc_;
-  protocol::RecordingWriter writer_;
-  bool recording_ = false;
-  core::Engine* engine_ = nullptr;
-  std::uint64_t fused_ = 0;
-  hal::TimeNs last_t_ = 0;
+  lb::Checkpointer* ckpt_;
+  int sig_fd_;
 };
+
+int run_sim(const config::DaemonConfig& cfg, simulated::Print print, StatsFile& stats_file, lb::Checkpointer* ckpt) {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  const int sfd = signalfd(-1, &set, SFD_NONBLOCK | SFD_CLOEXEC);
+  if (sfd < 0) {
+    std::fprintf(stderr, "qfusiond: signalfd: %s\n", std::strerror(errno));
+    return kExitRuntime;
+  }
+  SimRunControl control(ckpt, sfd);
+  simulated::SimBackend sim(cfg, print);
+  int rc = sim.run(control);
+  ::close(sfd);
+  if (rc == simulated::kRunOk && !stats_file.write(sim.stats_text())) rc = kExitRuntime;
+  return rc;
+}
 
 int run_linux(const config::DaemonConfig& cfg, StatsFile& stats_file, lb::Checkpointer* ckpt) {
   lb::LiveLoop loop(live_config(cfg), cfg.engine);
@@ -390,14 +256,7 @@ int main(int argc, char** argv) {
   }
 
   config::DaemonConfig cfg;
-  if (!config_path.empty()) {
-    const config::ConfigResult r = config::load_config_file(config_path, cfg);
-    if (!r.ok) {
-      std::fprintf(stderr, "qfusiond: %s", r.message().c_str());
-      if (!r.message().empty() && r.message().back() != '\n') std::fputc('\n', stderr);
-      return kExitUsage;
-    }
-  }
+  if (!app::load_config_or_report("qfusiond", config_path, cfg)) return kExitUsage;
   if (!backend.empty()) cfg.backend = backend == "linux" ? config::Backend::Linux : config::Backend::Sim;
   if (!record_dir.empty()) {
     cfg.recording.enabled = true;
@@ -475,17 +334,8 @@ int main(int argc, char** argv) {
 
   if (cfg.backend == config::Backend::Linux) return run_linux(cfg, stats_file, ckpt.get());
 
-  sigset_t set;
-  sigemptyset(&set);
-  sigaddset(&set, SIGINT);
-  sigaddset(&set, SIGTERM);
-  const int sfd = signalfd(-1, &set, SFD_NONBLOCK | SFD_CLOEXEC);
-  if (sfd < 0) {
-    std::fprintf(stderr, "qfusiond: signalfd: %s\n", std::strerror(errno));
-    return kExitRuntime;
-  }
-  SimBackend sim(cfg, print == "all" ? Print::All : print == "none" ? Print::None : Print::Shots);
-  const int rc = sim.run(stats_file, sfd, ckpt.get());
-  ::close(sfd);
-  return rc;
+  const simulated::Print p = print == "all" ? simulated::Print::All
+                            : print == "none" ? simulated::Print::None
+                                              : simulated::Print::Shots;
+  return run_sim(cfg, p, stats_file, ckpt.get());
 }
