@@ -19,6 +19,7 @@ qfusion_add_test(qfusion_core_tests
     test_determinism.cpp
     test_checkpoint.cpp
     test_fuzz_regressions.cpp
+    test_health.cpp
   LIBS qfusion::core qfusion_test_support
   LABELS core)
 

@@ -327,12 +327,12 @@ TEST_CASE("a reduced fault campaign meets the goals", "[faults][campaign]") {
 
 TEST_CASE("the health level summarises the flags, worst first", "[faults][health]") {
   using namespace hal::fused_flags;
-  CHECK(hal::health_of(kBiasConverged) == hal::Health::Ok);
-  CHECK(hal::health_of(0) == hal::Health::Degraded);
-  CHECK(hal::health_of(kBiasConverged | kClassicalSuspect) == hal::Health::Degraded);
-  CHECK(hal::health_of(kBiasConverged | kReacquiring) == hal::Health::ClassicalOnly);
-  CHECK(hal::health_of(kBiasConverged | kNoQuantumAiding) == hal::Health::ClassicalOnly);
-  CHECK(hal::health_of(kBiasConverged | kNoQuantumAiding | kHeld) == hal::Health::Fault);
-  CHECK(hal::health_of(kClassicalGap) == hal::Health::Fault);
-  CHECK(hal::health_of(kClassicalSaturated) == hal::Health::Fault);
+  CHECK(core::health_of(kBiasConverged) == core::Health::Ok);
+  CHECK(core::health_of(0) == core::Health::Degraded);
+  CHECK(core::health_of(kBiasConverged | kClassicalSuspect) == core::Health::Degraded);
+  CHECK(core::health_of(kBiasConverged | kReacquiring) == core::Health::ClassicalOnly);
+  CHECK(core::health_of(kBiasConverged | kNoQuantumAiding) == core::Health::ClassicalOnly);
+  CHECK(core::health_of(kBiasConverged | kNoQuantumAiding | kHeld) == core::Health::Fault);
+  CHECK(core::health_of(kClassicalGap) == core::Health::Fault);
+  CHECK(core::health_of(kClassicalSaturated) == core::Health::Fault);
 }

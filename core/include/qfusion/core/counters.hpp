@@ -1,4 +1,5 @@
-// Every input the engine refuses or drops is counted by reason.
+// Every input the engine refuses or drops is counted by reason; the health
+// level that summarises a fused output's flags.
 #pragma once
 
 #include <cstdint>
@@ -56,5 +57,22 @@ struct EngineCounters {
 };
 
 const char* to_string(hal::ShotDecision d);
+
+// Health level, a summary of the flags of a fused output (worst first wins):
+//   Fault          the classical reading is held, saturated or missing;
+//   ClassicalOnly  no quantum aiding (none accepted recently, or re-acquiring);
+//   Degraded       bias not converged or a suspect classical reading;
+//   Ok             otherwise.
+// Estimator policy (what the flags mean for a user), so it lives here and
+// not in the HAL, which only carries the flags.
+enum class Health : std::uint8_t { Ok = 0, Degraded = 1, ClassicalOnly = 2, Fault = 3 };
+
+constexpr Health health_of(std::uint16_t flags) {
+  using namespace hal::fused_flags;
+  if (flags & (kHeld | kClassicalSaturated | kClassicalGap)) return Health::Fault;
+  if (flags & (kNoQuantumAiding | kReacquiring)) return Health::ClassicalOnly;
+  if (!(flags & kBiasConverged) || (flags & kClassicalSuspect)) return Health::Degraded;
+  return Health::Ok;
+}
 
 }  // namespace qfusion::core

@@ -66,21 +66,6 @@ inline constexpr std::uint16_t kReacquiring = 1u << 6;      // fringe tracking r
 inline constexpr std::uint16_t kClassicalSuspect = 1u << 7; // spike, step or stuck reading detected
 }  // namespace fused_flags
 
-// Health level, a summary of the flags (worst first wins):
-//   Fault          the classical reading is held, saturated or missing;
-//   ClassicalOnly  no quantum aiding (none accepted recently, or re-acquiring);
-//   Degraded       bias not converged or a suspect classical reading;
-//   Ok             otherwise.
-enum class Health : std::uint8_t { Ok = 0, Degraded = 1, ClassicalOnly = 2, Fault = 3 };
-
-constexpr Health health_of(std::uint16_t flags) {
-  using namespace fused_flags;
-  if (flags & (kHeld | kClassicalSaturated | kClassicalGap)) return Health::Fault;
-  if (flags & (kNoQuantumAiding | kReacquiring)) return Health::ClassicalOnly;
-  if (!(flags & kBiasConverged) || (flags & kClassicalSuspect)) return Health::Degraded;
-  return Health::Ok;
-}
-
 // One fused output per accepted classical sample.
 struct FusedOutput {
   TimeNs t = 0;

@@ -1,5 +1,14 @@
 // The small interfaces a backend implements (after ArduPilot's AP_HAL split):
 // the engine and the tools see only these, never a device.
+//   Clock        linux_backend::MonotonicClock, sim::VirtualClock; the shared
+//                pipeline (platform/pipeline) stamps its outputs with it.
+//   EventSource  sim::Scenario, sim::FaultInjector; the simulated backend,
+//                protocol::WireFeed and the scenario recorder read one.
+//   OutputSink   pipeline::Pipeline (qfusiond, both backends), the replay
+//                tool, the simulator's runs and the tests.
+// The Linux backend's inputs are file descriptors drained in batches
+// (CanSocket, GpioTrigger): raw frames and edges, not HAL events, since the
+// assembler that turns them into events is shared with the replay tool.
 #pragma once
 
 #include "qfusion/hal/events.hpp"
@@ -34,28 +43,13 @@ constexpr TimeNs event_time(const InputEvent& ev) {
   return 0;
 }
 
-// Anything that yields input events in timestamp order: the simulated
-// backend, a log replay, or the Linux drivers.
+// Anything that yields input events in timestamp order: a scenario, with or
+// without injected faults.
 class EventSource {
  public:
   virtual ~EventSource() = default;
   // Writes the next event and returns true, or returns false at the end.
   virtual bool next(InputEvent& out) = 0;
-};
-
-// Classical accelerometer source (a CAN driver, or the simulator).
-class ClassicalSource {
- public:
-  virtual ~ClassicalSource() = default;
-  virtual bool poll(ClassicalSample& out) = 0;
-};
-
-// Interferometer source: triggers and readouts.
-class ShotSource {
- public:
-  virtual ~ShotSource() = default;
-  virtual bool poll_trigger(ShotTrigger& out) = 0;
-  virtual bool poll_readout(ShotReadout& out) = 0;
 };
 
 // Where the engine's outputs go (CAN frames, a CSV file, a test recorder).
