@@ -5,6 +5,5 @@ add_library(qfusion_platform_sim STATIC src/sim_backend.cpp)
 add_library(qfusion::platform_sim ALIAS qfusion_platform_sim)
 target_include_directories(qfusion_platform_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(qfusion_platform_sim
-  # issue 11: -> qfusion_sim_model after the sim split
-  PUBLIC qfusion::pipeline qfusion::daemon_config qfusion::sim
+  PUBLIC qfusion::pipeline qfusion::daemon_config qfusion::sim_model
   PRIVATE qfusion::daemon_sim qfusion::warnings)
