@@ -6,7 +6,7 @@ qfusion_add_test(platform_protocol_tests
 
 qfusion_add_test(platform_replay_tests
   SOURCES test_replay.cpp
-  LIBS qfusion::protocol qfusion::sim_model qfusion_test_support
+  LIBS qfusion::pipeline qfusion::protocol qfusion::sim_model qfusion_test_support
   LABELS platform integration)
 
 qfusion_add_test(platform_dbc_tests

@@ -1,11 +1,13 @@
-// A simulated session, run the way qfusiond runs it (frames and edges through
-// the EventAssembler, the engine, the OutputStage, recorded as it goes), then
+// A simulated session, run through qfusiond's own data path (pipeline::Pipeline:
+// frames and edges through the EventAssembler, the engine, the OutputStage,
+// recorded as it goes), then
 // replayed from the recording files with protocol::Replayer: the engine
 // outputs and the transmitted frames must be bit-identical. Also with
 // injected wire faults and health records, with the time-merge fallback, and
 // against the same events fed to an engine directly.
 #include <catch2/catch.hpp>
 
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -15,6 +17,7 @@
 #include <vector>
 
 #include "qfusion/core/engine.hpp"
+#include "qfusion/pipeline/pipeline.hpp"
 #include "qfusion/protocol/output_stage.hpp"
 #include "qfusion/protocol/recording.hpp"
 #include "qfusion/protocol/replay.hpp"
@@ -27,6 +30,7 @@ using namespace qfusion::protocol;
 namespace hal = qfusion::hal;
 namespace core = qfusion::core;
 namespace sim = qfusion::sim;
+namespace pipeline = qfusion::pipeline;
 namespace fs = std::filesystem;
 using qfusion::testsupport::RecordingSink;
 using qfusion::testsupport::same_bits;
@@ -62,46 +66,67 @@ bool same_frame(const CanFrame& a, const CanFrame& b) {
   return a.id == b.id && a.dlc == b.dlc && std::memcmp(a.data, b.data, 8) == 0;
 }
 
-// What qfusiond does with its input (hold 0): push, release all, record each
-// processed item, engine, OutputStage, one health record per status set.
-class LivePipeline final : public hal::OutputSink {
+// The clock the live run stamps its outputs with: the receive time of the
+// input item last processed, the time the replay gives each output frame
+// (the daemon's own clock is CLOCK_MONOTONIC, which a replay cannot know).
+class ItemClock final : public hal::Clock {
  public:
-  LivePipeline(const core::EngineConfig& cfg, const TriggerConfig& trig, RecordingWriter* w)
-      : asm_(kIds, trig), out_(kIds), engine_(cfg, *this), w_(w) {}
+  hal::TimeNs now() const override { return t_; }
+  void set(hal::TimeNs t) { t_ = t; }
+
+ private:
+  hal::TimeNs t_ = 0;
+};
+
+// qfusiond's data path (pipeline::Pipeline, hold 0: push, release all) with
+// what a backend lends it: the recording files, the transmitted frames, an
+// environment health that changes now and then.
+class LiveRun final : public pipeline::Port, public pipeline::Record {
+ public:
+  LiveRun(const core::EngineConfig& cfg, const TriggerConfig& trig, RecordingWriter* w)
+      : w_(w), pipe_(pipeline::PipelineConfig{kIds, trig, cfg}, clock_, *this, this) {}
 
   void receive_item(const WireItem& wi) {
-    receive(asm_, wi, [&](const AssembledItem& it) {
-      if (w_ != nullptr) w_->item(it);
-      now_ = it.t;
-      if (it.has_event) engine_.on_event(it.event);
-    });
+    const bool pushed = wi.is_edge ? pipe_.push_edge(wi.edge) : pipe_.push_frame(wi.frame, wi.t, hal::TimeSource::Kernel);
+    refused += pushed ? 0 : 1;
+    pipe_.release(INT64_MAX);
   }
-  void finish() { engine_.flush(); }
+  void finish() { pipe_.finish(); }
+  void stop_recording() { w_ = nullptr; }
+  const pipeline::Pipeline& pipe() const { return pipe_; }
 
-  void on_fused(const hal::FusedOutput& o) override {
-    frames.push_back({now_, out_.fused(o)});
-    sink.on_fused(o);
-  }
-  void on_shot(const hal::ShotStatus& st) override {
-    // Environment health, as the Linux loop would see it: a bus warning now and then.
+  // pipeline::Port
+  void transmit(const CanFrame&) override { ++transmitted; }
+  std::uint16_t environment_health() override {
+    // As the Linux loop would see it: a bus warning now and then.
     const std::uint16_t env = (sets_ % 7 == 3) ? health_flags::kCanErrorWarning
                                                : (sets_ % 11 == 5 ? health_flags::kRealtimeDegraded : 0);
     ++sets_;
-    CanFrame fr[Encoder::kStatusFrames];
-    const int n = out_.status(st, engine_.counters(), asm_, env, fr);
-    if (w_ != nullptr) w_->health(now_, out_.last_health(), asm_.frames_processed());
-    for (int i = 0; i < n; ++i) frames.push_back({now_, fr[i]});
-    sink.on_shot(st);
+    return env;
+  }
+  void fused_sent(const hal::FusedOutput& o) override { sink.on_fused(o); }
+  void shot_sent(const hal::ShotStatus& st) override { sink.on_shot(st); }
+
+  // pipeline::Record
+  void item(const AssembledItem& it) override {
+    clock_.set(it.t);
+    if (w_ != nullptr) w_->item(it);
+  }
+  void output(hal::TimeNs t, const CanFrame& f) override { frames.push_back({t, f}); }
+  void health(hal::TimeNs t, std::uint16_t flags, std::uint64_t frames_before) override {
+    if (w_ != nullptr) w_->health(t, flags, frames_before);
   }
 
-  EventAssembler asm_;
-  OutputStage out_;
-  core::Engine engine_;
-  RecordingWriter* w_;
-  hal::TimeNs now_ = 0;
-  std::uint64_t sets_ = 0;
-  std::vector<TimedFrame> frames;
+  std::vector<TimedFrame> frames;   // as recorded (out.log)
+  std::uint64_t transmitted = 0;    // frames put on the wire
+  std::uint64_t refused = 0;        // pushes the assembler refused (full)
   RecordingSink sink;
+
+ private:
+  RecordingWriter* w_;
+  ItemClock clock_;
+  std::uint64_t sets_ = 0;
+  pipeline::Pipeline pipe_;
 };
 
 sim::ScenarioConfig scenario(double duration_s, std::uint64_t seed) {
@@ -122,12 +147,12 @@ TriggerConfig trigger_for(const sim::ScenarioConfig& sc) {
 enum class Faults { None, Some };
 
 // Runs the scenario live (into files) and returns the pipeline.
-std::unique_ptr<LivePipeline> run_live(const sim::ScenarioConfig& sc, const TempDir& dir, Faults faults) {
+std::unique_ptr<LiveRun> run_live(const sim::ScenarioConfig& sc, const TempDir& dir, Faults faults) {
   const core::EngineConfig cfg = sim::engine_config(sc);
   RecordingWriter* w = new RecordingWriter();
   std::string err;
   REQUIRE(w->open(dir.file("can.log"), dir.file("gpio.log"), "", "vcan0", err));
-  auto live = std::make_unique<LivePipeline>(cfg, trigger_for(sc), w);
+  auto live = std::make_unique<LiveRun>(cfg, trigger_for(sc), w);
   sim::Scenario scen(sc);
   WireFeed feed(scen, kIds, "gpiochip0", 0);
   WireItem wi;
@@ -157,7 +182,9 @@ std::unique_ptr<LivePipeline> run_live(const sim::ScenarioConfig& sc, const Temp
   live->finish();
   REQUIRE(w->close(err));
   delete w;
-  live->w_ = nullptr;
+  live->stop_recording();
+  REQUIRE(live->refused == 0);
+  REQUIRE(live->transmitted == live->frames.size());
   return live;
 }
 
@@ -181,7 +208,7 @@ ReplayOut run_replay(const sim::ScenarioConfig& sc, const Recording& rec) {
   return out;
 }
 
-void require_identical(const LivePipeline& live, const ReplayOut& rp) {
+void require_identical(const LiveRun& live, const ReplayOut& rp) {
   REQUIRE(rp.sink.fused.size() == live.sink.fused.size());
   REQUIRE(rp.sink.shots.size() == live.sink.shots.size());
   REQUIRE(rp.frames.size() == live.frames.size());
@@ -194,13 +221,13 @@ void require_identical(const LivePipeline& live, const ReplayOut& rp) {
   CHECK(bad_fused == 0);
   CHECK(bad_shots == 0);
   CHECK(bad_frames == 0);
-  const DecodeCounters& a = live.asm_.decode_counters();
+  const DecodeCounters& a = live.pipe().assembler().decode_counters();
   CHECK(a.frames == rp.dc.frames);
   CHECK(a.accepted == rp.dc.accepted);
   for (int r = 0; r < kRejectCount; ++r) CHECK(a.rejected[r] == rp.dc.rejected[r]);
   CHECK(a.classical_gaps == rp.dc.classical_gaps);
   CHECK(a.readout_gaps == rp.dc.readout_gaps);
-  CHECK(std::memcmp(&live.engine_.counters(), &rp.ec, sizeof rp.ec) == 0);
+  CHECK(std::memcmp(&live.pipe().engine().counters(), &rp.ec, sizeof rp.ec) == 0);
 }
 
 }  // namespace
@@ -211,7 +238,7 @@ TEST_CASE("replay of a simulated recording is bit-identical to the live run") {
   const auto live = run_live(sc, dir, Faults::None);
   REQUIRE(live->sink.fused.size() > 20000);
   REQUIRE(live->sink.shots.size() > 100);
-  CHECK(live->engine_.counters().shot_count(hal::ShotDecision::Accepted) > 100);
+  CHECK(live->pipe().engine().counters().shot_count(hal::ShotDecision::Accepted) > 100);
 
   Recording rec;
   std::vector<std::string> errors;
@@ -222,20 +249,20 @@ TEST_CASE("replay of a simulated recording is bit-identical to the live run") {
   const ReplayOut rp = run_replay(sc, rec);
   CHECK(rp.health_used == rec.health.size());
   require_identical(*live, rp);
-  CHECK(live->asm_.decode_counters().rejected_total() == 0);
+  CHECK(live->pipe().assembler().decode_counters().rejected_total() == 0);
 }
 
 TEST_CASE("replay with wire faults and health records is bit-identical") {
   TempDir dir;
   const sim::ScenarioConfig sc = scenario(60.0, 7);
   const auto live = run_live(sc, dir, Faults::Some);
-  const DecodeCounters& dc = live->asm_.decode_counters();
+  const DecodeCounters& dc = live->pipe().assembler().decode_counters();
   CHECK(dc.rejected[static_cast<int>(Reject::BadCrc)] > 0);
   CHECK(dc.rejected[static_cast<int>(Reject::WrongDlc)] > 0);
   CHECK(dc.rejected[static_cast<int>(Reject::BadCounter)] > 0);
   CHECK(dc.rejected[static_cast<int>(Reject::UnknownId)] > 0);
   CHECK(dc.classical_gaps > 0);
-  CHECK(live->asm_.trigger_counters().glitches == 1);
+  CHECK(live->pipe().assembler().trigger_counters().glitches == 1);
 
   Recording rec;
   std::vector<std::string> errors;
