@@ -87,7 +87,8 @@ class LiveRun final : public pipeline::Port, public pipeline::Record {
       : w_(w), pipe_(pipeline::PipelineConfig{kIds, trig, cfg}, clock_, *this, this) {}
 
   void receive_item(const WireItem& wi) {
-    const bool pushed = wi.is_edge ? pipe_.push_edge(wi.edge) : pipe_.push_frame(wi.frame, wi.t, hal::TimeSource::Kernel);
+    const bool pushed =
+        wi.is_edge ? pipe_.push_edge(wi.edge) : pipe_.push_frame(wi.frame, wi.t, hal::TimeSource::Kernel);
     refused += pushed ? 0 : 1;
     pipe_.release(INT64_MAX);
   }
