@@ -151,7 +151,7 @@ int run_sim(const config::DaemonConfig& cfg, simulated::Print print, StatsFile& 
     return kExitRuntime;
   }
   SimRunControl control(ckpt, sfd);
-  simulated::SimBackend sim(cfg, print);
+  simulated::SimBackend sim(cfg, print, "qfusiond");
   int rc = sim.run(control);
   ::close(sfd);
   if (rc == simulated::kRunOk && !stats_file.write(sim.stats_text())) rc = kExitRuntime;

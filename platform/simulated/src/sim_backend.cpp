@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <utility>
 
 #include "qfusion/config/sim_scenario.hpp"
 #include "qfusion/protocol/wire_feed.hpp"
@@ -44,8 +45,12 @@ pipeline::PipelineConfig pipeline_config(const config::DaemonConfig& c) {
 
 }  // namespace
 
-SimBackend::SimBackend(const config::DaemonConfig& cfg, Print print)
-    : cfg_(cfg), print_(print), pipe_(pipeline_config(cfg), clock_, *this, this), enc_(cfg.can.ids) {}
+SimBackend::SimBackend(const config::DaemonConfig& cfg, Print print, std::string program)
+    : cfg_(cfg),
+      print_(print),
+      prog_(std::move(program)),
+      pipe_(pipeline_config(cfg), clock_, *this, this),
+      enc_(cfg.can.ids) {}
 
 bool SimBackend::open_recording() {
   if (!cfg_.recording.enabled) return true;
@@ -53,11 +58,11 @@ bool SimBackend::open_recording() {
   std::string err;
   if (mkdir_p(d, err) &&
       !writer_.open(d + "/can.log", d + "/gpio.log", cfg_.recording.outputs ? d + "/out.log" : "", "sim0", err)) {
-    std::fprintf(stderr, "qfusiond: --record %s: %s\n", d.c_str(), err.c_str());
+    std::fprintf(stderr, "%s: --record %s: %s\n", prog_.c_str(), d.c_str(), err.c_str());
     return false;
   }
   if (!err.empty()) {
-    std::fprintf(stderr, "qfusiond: --record %s: %s\n", d.c_str(), err.c_str());
+    std::fprintf(stderr, "%s: --record %s: %s\n", prog_.c_str(), d.c_str(), err.c_str());
     return false;
   }
   recording_ = true;
@@ -68,20 +73,20 @@ int SimBackend::run(RunControl& control) {
   sim::ScenarioConfig sc;
   std::string serr;
   if (!config::scenario_config(cfg_, sc, serr)) {
-    std::fprintf(stderr, "qfusiond: %s\n", serr.c_str());
+    std::fprintf(stderr, "%s: %s\n", prog_.c_str(), serr.c_str());
     return kRunBadConfig;
   }
   sim::Scenario scenario(sc);
   core::Engine& engine = pipe_.engine();
   if (!engine.configured()) {
     const core::ConfigError e = core::validate(cfg_.engine);
-    std::fprintf(stderr, "qfusiond: %s = %g: %s\n", config::engine_key(e.field).c_str(), e.value, e.rule);
+    std::fprintf(stderr, "%s: %s = %g: %s\n", prog_.c_str(), config::engine_key(e.field).c_str(), e.value, e.rule);
     return kRunBadConfig;
   }
   control.start(engine);
   if (!open_recording()) return kRunFailed;
   const double pacing = cfg_.sim.pacing;
-  std::fprintf(stderr, "qfusiond: sim backend, %g s scenario (seed %llu), %s\n", sc.duration_s,
+  std::fprintf(stderr, "%s: sim backend, %g s scenario (seed %llu), %s\n", prog_.c_str(), sc.duration_s,
                static_cast<unsigned long long>(sc.seed),
                pacing > 0 ? (pacing == 1.0 ? "real time" : "paced") : "as fast as possible");
   const std::int64_t t0 = read_ns(CLOCK_MONOTONIC);
@@ -106,7 +111,7 @@ int SimBackend::run(RunControl& control) {
   control.finish(engine);
   if (recording_) {
     std::string err;
-    if (!writer_.close(err)) std::fprintf(stderr, "qfusiond: recording: %s\n", err.c_str());
+    if (!writer_.close(err)) std::fprintf(stderr, "%s: recording: %s\n", prog_.c_str(), err.c_str());
   }
   const auto& c = engine.counters();
   const auto accepted = static_cast<unsigned long long>(c.shot_count(hal::ShotDecision::Accepted));

@@ -37,7 +37,9 @@ constexpr int kRunBadConfig = 2;   // the scenario or the engine refuses the con
 
 class SimBackend final : public pipeline::Port, public pipeline::Record {
  public:
-  SimBackend(const config::DaemonConfig& cfg, Print print);
+  // program: the prefix of the messages on stderr (the caller's name, e.g.
+  // "qfusiond"); the summary and printed outputs on stdout have none.
+  SimBackend(const config::DaemonConfig& cfg, Print print, std::string program);
 
   int run(RunControl& control);
   // "key value" lines of the run (after run() returned kRunOk).
@@ -60,6 +62,7 @@ class SimBackend final : public pipeline::Port, public pipeline::Record {
 
   const config::DaemonConfig& cfg_;
   Print print_;
+  std::string prog_;
   sim::VirtualClock clock_;
   pipeline::Pipeline pipe_;
   protocol::Encoder enc_;
