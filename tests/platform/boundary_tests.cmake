@@ -7,7 +7,7 @@ qfusion_add_test(platform_resync_tests
 
 qfusion_add_test(platform_boundary_tests
   SOURCES test_trigger_resync.cpp test_config_boundary.cpp
-  LIBS qfusion::protocol qfusion::daemon_config qfusion::daemon_sim qfusion::sim_model qfusion_test_support
+  LIBS qfusion::pipeline qfusion::protocol qfusion::daemon_config qfusion::daemon_sim qfusion::sim_model qfusion_test_support
   LABELS platform integration)
 target_compile_definitions(platform_boundary_tests PRIVATE
   QFUSION_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/platform/examples/qfusiond.toml")

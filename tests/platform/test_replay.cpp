@@ -17,13 +17,13 @@
 #include <vector>
 
 #include "qfusion/core/engine.hpp"
-#include "qfusion/pipeline/pipeline.hpp"
 #include "qfusion/protocol/output_stage.hpp"
 #include "qfusion/protocol/recording.hpp"
 #include "qfusion/protocol/replay.hpp"
 #include "qfusion/protocol/wire_feed.hpp"
 #include "qfusion/sim/scenario.hpp"
 #include "bit_equal.hpp"
+#include "live_run.hpp"
 #include "recording_sink.hpp"
 
 using namespace qfusion::protocol;
@@ -32,7 +32,9 @@ namespace core = qfusion::core;
 namespace sim = qfusion::sim;
 namespace pipeline = qfusion::pipeline;
 namespace fs = std::filesystem;
+using qfusion::testsupport::LiveRun;
 using qfusion::testsupport::RecordingSink;
+using qfusion::testsupport::TimedFrame;
 using qfusion::testsupport::same_bits;
 
 namespace {
@@ -57,78 +59,14 @@ struct TempDir {
   std::string file(const char* name) const { return (path / name).string(); }
 };
 
-struct TimedFrame {
-  hal::TimeNs t;
-  CanFrame f;
-};
-
 bool same_frame(const CanFrame& a, const CanFrame& b) {
   return a.id == b.id && a.dlc == b.dlc && std::memcmp(a.data, b.data, 8) == 0;
 }
 
-// The clock the live run stamps its outputs with: the receive time of the
-// input item last processed, the time the replay gives each output frame
-// (the daemon's own clock is CLOCK_MONOTONIC, which a replay cannot know).
-class ItemClock final : public hal::Clock {
- public:
-  hal::TimeNs now() const override { return t_; }
-  void set(hal::TimeNs t) { t_ = t; }
-
- private:
-  hal::TimeNs t_ = 0;
-};
-
-// qfusiond's data path (pipeline::Pipeline, hold 0: push, release all) with
-// what a backend lends it: the recording files, the transmitted frames, an
-// environment health that changes now and then.
-class LiveRun final : public pipeline::Port, public pipeline::Record {
- public:
-  LiveRun(const core::EngineConfig& cfg, const TriggerConfig& trig, RecordingWriter* w)
-      : w_(w), pipe_(pipeline::PipelineConfig{kIds, trig, cfg}, clock_, *this, this) {}
-
-  void receive_item(const WireItem& wi) {
-    const bool pushed =
-        wi.is_edge ? pipe_.push_edge(wi.edge) : pipe_.push_frame(wi.frame, wi.t, hal::TimeSource::Kernel);
-    refused += pushed ? 0 : 1;
-    pipe_.release(INT64_MAX);
-  }
-  void finish() { pipe_.finish(); }
-  void stop_recording() { w_ = nullptr; }
-  const pipeline::Pipeline& pipe() const { return pipe_; }
-
-  // pipeline::Port
-  void transmit(const CanFrame&) override { ++transmitted; }
-  std::uint16_t environment_health() override {
-    // As the Linux loop would see it: a bus warning now and then.
-    const std::uint16_t env = (sets_ % 7 == 3) ? health_flags::kCanErrorWarning
-                                               : (sets_ % 11 == 5 ? health_flags::kRealtimeDegraded : 0);
-    ++sets_;
-    return env;
-  }
-  void fused_sent(const hal::FusedOutput& o) override { sink.on_fused(o); }
-  void shot_sent(const hal::ShotStatus& st) override { sink.on_shot(st); }
-
-  // pipeline::Record
-  void item(const AssembledItem& it) override {
-    clock_.set(it.t);
-    if (w_ != nullptr) w_->item(it);
-  }
-  void output(hal::TimeNs t, const CanFrame& f) override { frames.push_back({t, f}); }
-  void health(hal::TimeNs t, std::uint16_t flags, std::uint64_t frames_before) override {
-    if (w_ != nullptr) w_->health(t, flags, frames_before);
-  }
-
-  std::vector<TimedFrame> frames;   // as recorded (out.log)
-  std::uint64_t transmitted = 0;    // frames put on the wire
-  std::uint64_t refused = 0;        // pushes the assembler refused (full)
-  RecordingSink sink;
-
- private:
-  RecordingWriter* w_;
-  ItemClock clock_;
-  std::uint64_t sets_ = 0;
-  pipeline::Pipeline pipe_;
-};
+// Environment health, as the Linux loop would see it: a bus warning now and then.
+std::uint16_t some_warnings(std::uint64_t set) {
+  return (set % 7 == 3) ? health_flags::kCanErrorWarning : (set % 11 == 5 ? health_flags::kRealtimeDegraded : 0);
+}
 
 sim::ScenarioConfig scenario(double duration_s, std::uint64_t seed) {
   sim::ScenarioConfig sc;
@@ -153,7 +91,7 @@ std::unique_ptr<LiveRun> run_live(const sim::ScenarioConfig& sc, const TempDir& 
   RecordingWriter* w = new RecordingWriter();
   std::string err;
   REQUIRE(w->open(dir.file("can.log"), dir.file("gpio.log"), "", "vcan0", err));
-  auto live = std::make_unique<LiveRun>(cfg, trigger_for(sc), w);
+  auto live = std::make_unique<LiveRun>(pipeline::PipelineConfig{kIds, trigger_for(sc), cfg}, w, some_warnings);
   sim::Scenario scen(sc);
   WireFeed feed(scen, kIds, "gpiochip0", 0);
   WireItem wi;

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <string>
 #include <unistd.h>
+#include <utility>
 #include <vector>
 
 #include "qfusion/config/daemon_config.hpp"
@@ -21,6 +22,7 @@
 #include "qfusion/protocol/wire_feed.hpp"
 #include "qfusion/sim/scenario.hpp"
 #include "bit_equal.hpp"
+#include "live_run.hpp"
 #include "recording_sink.hpp"
 
 using namespace qfusion::protocol;
@@ -28,6 +30,7 @@ namespace hal = qfusion::hal;
 namespace config = qfusion::config;
 namespace sim = qfusion::sim;
 namespace fs = std::filesystem;
+using qfusion::testsupport::LiveRun;
 using qfusion::testsupport::RecordingSink;
 using qfusion::testsupport::same_bits;
 
@@ -161,8 +164,9 @@ struct TempDir {
   std::string file(const char* f) const { return (path / f).string(); }
 };
 
-// Live: push each wire item, release all (hold 0), record, engine. Then the
-// replay of the recorded files must give the same outputs bit for bit.
+// Live: qfusiond's pipeline (push each wire item, release all: hold 0),
+// recorded. Then the replay of the recorded files must give the same outputs
+// bit for bit.
 Run run_live_and_replay(const config::DaemonConfig& cfg, EdgeFault fault, hal::TimeNs& t_start) {
   const std::vector<WireItem> items = faulted_wire(cfg, fault, t_start);
   TempDir dir;
@@ -170,18 +174,14 @@ Run run_live_and_replay(const config::DaemonConfig& cfg, EdgeFault fault, hal::T
   std::string err;
   REQUIRE(w.open(dir.file("can.log"), dir.file("gpio.log"), "", "vcan0", err));
   Run live;
-  Replayer lp(cfg.engine, cfg.can.ids, cfg.trigger());
-  lp.set_output_sink(&live.sink);
-  for (const WireItem& wi : items) {
-    receive(lp.assembler(), wi, [&](const AssembledItem& it) {
-      w.item(it);
-      lp.feed(it);
-    });
-  }
+  LiveRun lp(qfusion::pipeline::PipelineConfig{cfg.can.ids, cfg.trigger(), cfg.engine}, &w);
+  for (const WireItem& wi : items) lp.receive_item(wi);
   lp.finish();
   REQUIRE(w.close(err));
-  live.tc = lp.assembler().trigger_counters();
-  live.offset = lp.assembler().readout_offset();
+  REQUIRE(lp.refused == 0);
+  live.sink = std::move(lp.sink);
+  live.tc = lp.pipe().assembler().trigger_counters();
+  live.offset = lp.pipe().assembler().readout_offset();
 
   Recording rec;
   std::vector<std::string> errors;
