@@ -20,7 +20,11 @@ qfusion_add_test(qfusion_core_tests
     test_channel_combiner.cpp
     test_fringe_reacquisition.cpp
     test_names.cpp
-    test_engine.cpp
+    test_engine_shots.cpp
+    test_engine_classical.cpp
+    test_engine_consistency.cpp
+    test_engine_estimation.cpp
+    test_engine_dual.cpp
     test_determinism.cpp
     test_checkpoint.cpp
     test_fuzz_regressions.cpp

@@ -269,7 +269,7 @@ TEST_CASE("qfusion refuses a prior too wide to search and bad readouts", "[resol
   CHECK(nan.decision == ShotDecision::RejectedBadReadout);
   const Resolution bad_prior = qf.resolve(kModel.signal(a), 1e4, std::numeric_limits<double>::infinity(), 1e-6);
   CHECK(bad_prior.decision != ShotDecision::Accepted);
-  // (|S/N| > 1.5 and atoms < 1 are engine-level checks, see test_engine.cpp)
+  // (|S/N| > 1.5 and atoms < 1 are engine-level checks, see test_engine_shots.cpp)
   // atoms <= 0 uses the nominal (header), so the shot is fine.
   const Resolution nominal = qf.resolve(kModel.signal(a), 0.0, a, 1e-6);
   CHECK(nominal.decision == ShotDecision::Accepted);
