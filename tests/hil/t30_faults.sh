@@ -92,7 +92,7 @@ else
 fi
 [ $rc -eq 0 ] || grep -E '^(decode_|trigger_|engine_|shots_|socket_|can_rx)' "$T/stats.txt" | sed 's/^/  stats: /'
 # The fused output against the truth, within its own sigma (bounds derived
-# in hil_check.cpp, fused_check).
+# in hil_check_fused.cpp).
 qfusion-hil-check fused --config "$CFG" --truth "$T/truth.txt" --capture "$T/capture.log" > "$T/fused.txt" || rc=1
 cat "$T/fused.txt"
 grep '^MEASURE' "$T/fused.txt" >> /tmp/measure.txt
