@@ -26,8 +26,12 @@ function(qfusion_core_library target)
   target_include_directories(${target} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(${target} PUBLIC qfusion::hal Eigen3::Eigen PRIVATE qfusion::warnings)
   target_compile_definitions(${target} PUBLIC EIGEN_DONT_VECTORIZE EIGEN_MPL2_ONLY)
+  # -fno-semantic-interposition: the core is position independent, and
+  # without it GCC may not inline one of its own public functions into
+  # another (a shared object's caller could interpose it); nothing does, and
+  # the engine's per-sample steps are such small public methods.
   target_compile_options(${target} PRIVATE -ffp-contract=off -fno-exceptions -fno-rtti
-                         -fno-math-errno)
+                         -fno-math-errno -fno-semantic-interposition)
   set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endfunction()
 
