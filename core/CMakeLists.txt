@@ -6,6 +6,8 @@ set(QFUSION_CORE_SOURCES
   src/atom_model.cpp
   src/fringe_resolver.cpp
   src/classical_window.cpp
+  src/prior_error.cpp
+  src/fringe_tracker.cpp
   src/bias_filter.cpp
   src/nav1d.cpp
   src/config.cpp

@@ -10,9 +10,10 @@ inline double sensitivity(double tau, double T) { return tau <= T ? tau : 2.0 * 
 
 // Adds the contribution of [l, r] (window-relative seconds, inside one half of
 // g and one interpolation segment [ta, tb]) to the weights of the segment's
-// two end samples. Simpson is exact: the integrands are quadratics.
+// two end samples, and to the interpolation lever (integral of g (t - ta)(tb - t)).
+// Simpson is exact: the integrands are at most cubic.
 inline void add_piece(double l, double r, double ta, double tb, double T, double& w_a,
-                      double& w_b) {
+                      double& w_b, double& lever) {
   if (r <= l) return;
   const double m = 0.5 * (l + r);
   const double inv_len = 1.0 / (tb - ta);
@@ -21,6 +22,8 @@ inline void add_piece(double l, double r, double ta, double tb, double T, double
   const double h6 = (r - l) / 6.0;
   w_b += h6 * (gl * ul + 4.0 * gm * um + gr * ur);
   w_a += h6 * (gl * (1.0 - ul) + 4.0 * gm * (1.0 - um) + gr * (1.0 - ur));
+  const double ql = (l - ta) * (tb - l), qm = (m - ta) * (tb - m), qr = (r - ta) * (tb - r);
+  lever += h6 * (gl * ql + 4.0 * gm * qm + gr * qr);
 }
 
 }  // namespace
@@ -43,7 +46,7 @@ WindowPrediction ClassicalRing::predict_window(hal::TimeNs t0, hal::TimeNs two_T
   const double two_T = 2.0 * T;
 
   double w_cur = 0.0;  // weight of sample i, collected from both adjacent segments
-  double accel = 0.0, wsq = 0.0;
+  double accel = 0.0, wsq = 0.0, lever = 0.0;
   std::size_t i = i0;
   for (;; ++i) {
     const BufferedSample& a = at(i);
@@ -57,8 +60,8 @@ WindowPrediction ClassicalRing::predict_window(hal::TimeNs t0, hal::TimeNs two_T
     const double l = ta > 0.0 ? ta : 0.0;
     const double r = tb < two_T ? tb : two_T;
     // Split at the apex of g so each piece is linear in both factors.
-    add_piece(l, r < T ? r : T, ta, tb, T, w_a, w_b);
-    add_piece(l > T ? l : T, r, ta, tb, T, w_a, w_b);
+    add_piece(l, r < T ? r : T, ta, tb, T, w_a, w_b, lever);
+    add_piece(l > T ? l : T, r, ta, tb, T, w_a, w_b, lever);
     w_cur += w_a;
     accel += w_cur * a.accel;
     wsq += w_cur * w_cur;
@@ -72,6 +75,9 @@ WindowPrediction ClassicalRing::predict_window(hal::TimeNs t0, hal::TimeNs two_T
   out.ok = true;
   out.accel = accel * inv_norm;
   out.weight_sq_sum = wsq * inv_norm * inv_norm;
+  out.first = i0;
+  out.last = i;
+  out.interp_lever = lever * inv_norm;
   return out;
 }
 
@@ -92,6 +98,8 @@ WindowPrediction ClassicalRing::nearest(hal::TimeNs time, hal::TimeNs max_gap_ns
   out.ok = true;
   out.accel = s.accel;
   out.weight_sq_sum = 1.0;
+  out.first = pick;
+  out.last = pick;
   return out;
 }
 

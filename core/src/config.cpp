@@ -27,6 +27,8 @@ EngineConfig paper_config() {
   c.mode = Mode::Paper;
   c.dual = DualCombine::Switch;
   c.quantum.model = QuantumNoise::Acceleration;
+  c.filter.estimate_scale_factor = false;  // the paper's filter has no scale-factor state
+  c.fringe.estimate = false;               // nor a fringe estimate: C and O are given
   return c;
 }
 
@@ -67,6 +69,7 @@ ConfigError validate(const EngineConfig& c) {
   k.require(cl.max_gap_s * cl.rate_hz > 1.0, cl.max_gap_s, "classical.max_gap_s",
             "longer than one sample period (1 / classical.rate_hz)");
   k.in_closed(cl.prediction_sigma, 0.0, 1.0, "classical.prediction_sigma", "0 .. 1 m/s^2");
+  k.in_closed(cl.timestamp_sigma_s, 0.0, 1.0, "classical.timestamp_sigma_s", "0 .. 1 s");
   k.in_closed(cl.max_jump, 0.0, 1e6, "classical.max_jump", "0 (off) .. 1e6 m/s^2");
   k.require(cl.stuck_samples >= 0 && cl.stuck_samples <= 1000000, cl.stuck_samples, "classical.stuck_samples",
             "0 (off) .. 1e6");
@@ -89,12 +92,21 @@ ConfigError validate(const EngineConfig& c) {
             "resolver.reacquire_after", "0 (off) or 3 .. 32");
   k.in_open_closed(r.reacquire_range, 0.0, 100.0, "resolver.reacquire_range", "> 0 and <= 100 m/s^2");
 
+  const auto& fr = c.fringe;
+  k.in_open_closed(fr.offset_sigma0, 0.0, 1.0, "fringe.offset_sigma0", "> 0 and <= 1");
+  k.in_open_closed(fr.contrast_sigma0, 0.0, 1.0, "fringe.contrast_sigma0", "> 0 and <= 1");
+  k.in_closed(fr.rate_sigma0, 0.0, 1.0, "fringe.rate_sigma0", "0 .. 1 per s");
+  k.in_closed(fr.drift_sigma, 0.0, 1.0, "fringe.drift_sigma", "0 .. 1 per sqrt(s)");
+  k.in_closed(fr.rate_drift_sigma, 0.0, 1.0, "fringe.rate_drift_sigma", "0 .. 1 per s^1.5");
+  k.in_open_closed(fr.max_phase_sigma, 0.0, 3.0, "fringe.max_phase_sigma", "> 0 and <= 3 rad");
+
   const auto& t = c.timing;
   k.in_open_closed(t.readout_timeout_s, 0.0, 60.0, "timing.readout_timeout_s", "> 0 and <= 60 s");
   k.in_closed(t.min_trigger_period_s, 0.0, 60.0, "timing.min_trigger_period_s", "0 .. 60 s");
   k.in_open_closed(t.max_readout_latency_s, 0.0, 60.0, "timing.max_readout_latency_s", "> 0 and <= 60 s");
   k.require(t.max_readout_latency_s > 2.0 * a.half_interrogation_s, t.max_readout_latency_s,
             "timing.max_readout_latency_s", "longer than the shot (2 * atom.half_interrogation_s)");
+  k.in_closed(t.trigger_sigma_s, 0.0, 1.0, "timing.trigger_sigma_s", "0 .. 1 s");
   k.in_open_closed(t.aiding_timeout_s, 0.0, 1e6, "timing.aiding_timeout_s", "> 0 and <= 1e6 s");
   return k.err;
 }

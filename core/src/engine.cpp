@@ -24,6 +24,13 @@ Engine::Engine(const EngineConfig& cfg, hal::OutputSink& sink) : cfg_(cfg), sink
     models_[ch] = AtomModel(a.wavelength_m, a.half_interrogation_s, a.phi0_rad[ch], a.contrast, a.offset);
     resolvers_[ch] = FringeResolver(models_[ch], cfg_.mode, cfg_.quantum, cfg_.resolver, a.atoms_nominal);
   }
+  track_fringe_ = cfg_.mode == Mode::QFusion && cfg_.fringe.estimate;
+  if (track_fringe_) {
+    for (int ch = 0; ch < a.channels; ++ch) {
+      fringe_[ch] = FringeTracker(a, cfg_.fringe);
+      set_fringe(ch);
+    }
+  }
   filter_ = BiasFilter(cfg_.filter);
   checks_ = ClassicalChecks(cfg_.classical);
   reacq_ = FringeReacquisition(cfg_.mode, cfg_.resolver);
@@ -31,6 +38,8 @@ Engine::Engine(const EngineConfig& cfg, hal::OutputSink& sink) : cfg_(cfg), sink
   max_gap_ns_ = to_ns(cfg_.classical.max_gap_s);
   shots_ = ShotMatcher(a.channels, two_T_ns_, to_ns(cfg_.timing.max_readout_latency_s),
                        to_ns(cfg_.timing.readout_timeout_s));
+  // Two samples past the window: the curvature around it (prior_error.hpp).
+  if (cfg_.mode == Mode::QFusion) shots_.set_lookahead(to_ns(2.5 / cfg_.classical.rate_hz));
   min_trigger_period_ns_ = to_ns(cfg_.timing.min_trigger_period_s);
   aiding_timeout_ns_ = to_ns(cfg_.timing.aiding_timeout_s);
   classical_var_ = cfg_.classical.white_sigma * cfg_.classical.white_sigma;
@@ -58,6 +67,7 @@ void Engine::on_classical(const hal::ClassicalSample& s) {
     return;
   }
   std::uint16_t flags = check_stream(s);
+  if (have_classical_ && flags == 0) classical_jitter_.add(s.t - last_classical_t_);
   bool valid = true;
   const double accel = condition_classical(s, flags, valid);
   have_classical_ = true;
@@ -152,6 +162,7 @@ void Engine::on_trigger(const hal::ShotTrigger& trig) {
     return;
   }
   service_pending(trig.t);
+  if (have_trigger_) trigger_jitter_.add(trig.t - last_trigger_t_);
   if (shots_.open(trig) == nullptr) {
     ++counters_.triggers_overflow;
     return;
@@ -225,8 +236,18 @@ Engine::Prior Engine::make_prior(TimeNs t0) {
     pr.var_c = classical_var_;
   } else {
     wp = ring_.predict_window(t0, two_T_ns_, max_gap_ns_);
+    if (!wp.ok) return pr;
     const double ps = cfg_.classical.prediction_sigma;
-    pr.var_c = classical_var_ * wp.weight_sq_sum + ps * ps;
+    PriorErrorInputs in;
+    in.white_var = classical_var_;
+    in.stamp_var = classical_jitter_.variance(cfg_.classical.timestamp_sigma_s);
+    in.trigger_var = trigger_jitter_.variance(cfg_.timing.trigger_sigma_s);
+    if (!cfg_.filter.estimate_scale_factor) {
+      in.scale_var = cfg_.filter.scale_factor_sigma0 * cfg_.filter.scale_factor_sigma0;
+    }
+    in.accel = wp.accel;
+    pr.errors = window_error(ring_, wp, in);
+    pr.var_c = classical_var_ * wp.weight_sq_sum + ps * ps + pr.errors.total();
   }
   if (!wp.ok) return pr;
   pr.ok = true;
@@ -255,6 +276,7 @@ void Engine::process_shot(PendingShot& p) {
   const double innovation = update_filter(p, prior, shot.res, shot.used_mask);
   ++counters_.shots[static_cast<int>(shot.res.decision)];
   if (!suspect) track_refusals(p, prior, shot.res);
+  if (track_fringe_) track_fringe(p, prior);
   refresh_output_sigma();
   publish_shot(p, prior, shot.res, shot.used_mask, innovation);
   shots_.close(p, false);

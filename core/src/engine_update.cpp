@@ -51,4 +51,26 @@ void Engine::track_refusals(const PendingShot& p, const Prior& prior, const Reso
   if (reacq_.add(r, filter_.bias(), filter_.scale_factor(), resolvers_, bias)) reacquire(bias - filter_.bias());
 }
 
+void Engine::track_fringe(const PendingShot& p, const Prior& prior) {
+  // A suspect prior (re-acquiring) would teach the estimate a wrong phase.
+  if (!prior.ok || reacq_.reacquiring()) return;
+  const double t_s = static_cast<double>(p.trigger.t) * 1e-9;
+  for (int ch = 0; ch < cfg_.atom.channels; ++ch) {
+    if (!(p.readout_mask & (1u << ch))) continue;
+    const hal::ShotReadout& r = p.readouts[ch];
+    const double scale = models_[ch].scale();
+    const FringeUpdate u = fringe_[ch].update(t_s, r.signal, models_[ch].phase(prior.a_prior),
+                                              scale * scale * prior.var_prior,
+                                              resolvers_[ch].signal_variance(r.signal, r.atoms));
+    if (u == FringeUpdate::Outlier) ++counters_.fringe_outliers;
+    if (u == FringeUpdate::Applied) set_fringe(ch);
+  }
+}
+
+void Engine::set_fringe(int ch) {
+  const FringeTracker& f = fringe_[ch];
+  models_[ch].set_fringe(f.offset(), f.contrast());
+  resolvers_[ch].set_fringe(f.offset(), f.contrast(), f.var_offset(), f.var_contrast(), f.cov());
+}
+
 }  // namespace qfusion::core

@@ -30,7 +30,48 @@ FringeResolver::FringeResolver(const AtomModel& model, Mode mode, const QuantumN
                                const ResolverConfig& cfg, double atoms_nominal)
     : model_(model), mode_(mode), noise_(noise), cfg_(cfg), atoms_nominal_(atoms_nominal) {}
 
+void FringeResolver::set_fringe(double offset, double contrast, double var_offset, double var_contrast,
+                                double cov) {
+  model_.set_fringe(offset, contrast);
+  var_offset_ = var_offset;
+  var_contrast_ = var_contrast;
+  cov_fringe_ = cov;
+}
+
+double FringeResolver::signal_variance(double signal, double atoms) const {
+  const double n_atoms = atoms > 0.0 ? atoms : atoms_nominal_;
+  const double c = model_.contrast();
+  const double x = model_.normalised(signal);
+  switch (noise_.model) {
+    case QuantumNoise::Acceleration: {
+      const double s = paper_sigma_q(model_, noise_, n_atoms) * model_.scale() * c;
+      return s * s * (1.0 - x * x);
+    }
+    case QuantumNoise::Projection: {
+      const double y = model_.offset() + c * x;
+      const double v = (1.0 - y * y) / n_atoms;
+      return v > 0.0 ? v : 0.0;
+    }
+    case QuantumNoise::Detection:
+    default: return noise_.detection_sigma * noise_.detection_sigma;
+  }
+}
+
 double FringeResolver::measurement_variance(double signal, double atoms) const {
+  const double noise = noise_variance(signal, atoms);
+  if (var_offset_ == 0.0 && var_contrast_ == 0.0) return noise;
+  // x = (S - O)/C: var(x) = (var O + x^2 var C + 2 x cov)/C^2, and a moves
+  // by dx / (cos(theta) k_eff T^2).
+  const double c = model_.contrast();
+  const double x = model_.normalised(signal);
+  double cos2 = 1.0 - x * x;
+  if (cos2 < kMinCos2) cos2 = kMinCos2;
+  double var_x = (var_offset_ + x * x * var_contrast_ + 2.0 * x * cov_fringe_) / (c * c);
+  if (var_x < 0.0) var_x = 0.0;
+  return noise + var_x / (cos2 * model_.scale() * model_.scale());
+}
+
+double FringeResolver::noise_variance(double signal, double atoms) const {
   const double n_atoms = atoms > 0.0 ? atoms : atoms_nominal_;
   const double scale2 = model_.scale() * model_.scale();
   const double c = model_.contrast();

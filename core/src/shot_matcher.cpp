@@ -8,6 +8,7 @@ ShotMatcher::ShotMatcher(int channels, hal::TimeNs two_T_ns, hal::TimeNs max_lat
                          hal::TimeNs readout_timeout_ns)
     : channels_(channels),
       two_T_ns_(two_T_ns),
+      cover_ns_(two_T_ns),
       max_latency_ns_(max_latency_ns),
       readout_timeout_ns_(readout_timeout_ns) {}
 
@@ -56,7 +57,7 @@ PendingShot* ShotMatcher::oldest() {
 
 bool ShotMatcher::complete(const PendingShot& p, const ClassicalRing& ring) const {
   const auto all = static_cast<std::uint8_t>((1u << channels_) - 1u);
-  return p.readout_mask == all && ring.size() > 0 && ring.newest().t >= p.trigger.t + two_T_ns_;
+  return p.readout_mask == all && ring.size() > 0 && ring.newest().t >= p.trigger.t + cover_ns_;
 }
 
 bool ShotMatcher::timed_out(const PendingShot& p, hal::TimeNs now) const {

@@ -120,11 +120,20 @@ core::EngineConfig engine_config(const ScenarioConfig& cfg, core::EngineConfig b
   base.classical.range = c.range;
   base.filter.gm_sigma = c.gm_sigma;
   base.filter.gm_tau_s = c.gm_tau_s;
-  // Keep the filter's priors wide enough for the simulated truth (3 sigma).
+  // The filter's priors: 3 sigma of the simulated truth. In qfusion mode no
+  // wider (floors: 1e-4 m/s^2 and 100 ppm, a navigation-grade sensor's
+  // datasheet): a prior far wider than the truth lets weak shots move the
+  // estimate further than the error itself (docs/RESULTS.md, vibration). Paper
+  // mode keeps the engine's defaults as floors, as before.
   const double b0 = c.draw_const_bias ? c.const_bias_sigma : (c.const_bias < 0.0 ? -c.const_bias : c.const_bias);
-  if (3.0 * b0 > base.filter.const_bias_sigma0) base.filter.const_bias_sigma0 = 3.0 * b0;
   const double s0 = c.scale_factor < 0.0 ? -c.scale_factor : c.scale_factor;
-  if (3.0 * s0 > base.filter.scale_factor_sigma0) base.filter.scale_factor_sigma0 = 3.0 * s0;
+  if (base.mode == core::Mode::QFusion) {
+    base.filter.const_bias_sigma0 = 3.0 * b0 > 1e-4 ? 3.0 * b0 : 1e-4;
+    base.filter.scale_factor_sigma0 = 3.0 * s0 > 1e-4 ? 3.0 * s0 : 1e-4;
+  } else {
+    if (3.0 * b0 > base.filter.const_bias_sigma0) base.filter.const_bias_sigma0 = 3.0 * b0;
+    if (3.0 * s0 > base.filter.scale_factor_sigma0) base.filter.scale_factor_sigma0 = 3.0 * s0;
+  }
   return base;
 }
 

@@ -73,19 +73,25 @@ void vibration_cases(const ScenarioConfig& sc, std::vector<CaseConfig>& cases) {
   for (const auto& m : kModes) cases.push_back(make_case(m, m + ", GM + vibration", sc, base_for(m), ProfileKind::Vibration));
 }
 
+// qfusion without the filter's scale-factor state (its prior variance carries
+// the unmodelled scale factor instead): the evidence for the default.
+core::EngineConfig no_scale_state() {
+  core::EngineConfig e{};
+  e.filter.estimate_scale_factor = false;
+  return e;
+}
+
 void sled_cases(const ScenarioConfig& sc, std::vector<CaseConfig>& cases) {
   for (const auto& m : kModes) cases.push_back(make_case(m, m + ", sled + GM", sc, base_for(m), ProfileKind::Sled));
+  cases.push_back(make_case("qfusion-nosf", "qfusion, sled + GM, no scale-factor state", sc, no_scale_state(), ProfileKind::Sled));
 }
 
 void scale_factor_cases(const ScenarioConfig& sc, std::vector<CaseConfig>& cases) {
   ScenarioConfig s = sc;
   s.classical.scale_factor = 100e-6;
-  for (const auto& m : kModes) {
-    cases.push_back(make_case(m, m + ", 100 ppm, no scale-factor state", s, base_for(m), ProfileKind::Sled));
-  }
-  core::EngineConfig sf = core::EngineConfig{};
-  sf.filter.estimate_scale_factor = true;
-  cases.push_back(make_case("qfusion-sf", "qfusion, 100 ppm, scale-factor state", s, sf, ProfileKind::Sled));
+  cases.push_back(make_case("paper", "paper, 100 ppm", s, base_for("paper"), ProfileKind::Sled));
+  cases.push_back(make_case("qfusion", "qfusion, 100 ppm, scale-factor state (the default)", s, base_for("qfusion"), ProfileKind::Sled));
+  cases.push_back(make_case("qfusion-nosf", "qfusion, 100 ppm, no scale-factor state", s, no_scale_state(), ProfileKind::Sled));
 }
 
 void jitter_cases(const ScenarioConfig& sc, std::vector<CaseConfig>& cases) {

@@ -31,6 +31,11 @@ class AtomModel {
   double contrast() const { return contrast_; }
   double offset() const { return offset_; }
   double half_interrogation() const { return T_; }
+  // The fringe from an online estimate (fringe_tracker.hpp).
+  void set_fringe(double offset, double contrast) {
+    offset_ = offset;
+    contrast_ = contrast;
+  }
 
   double phase(double accel) const { return scale_ * accel + phi0_; }
   double signal_from_phase(double phi) const;             // offset + C sin(phi)

@@ -26,6 +26,12 @@ struct WindowPrediction {
   bool ok = false;
   double accel = 0.0;          // sensitivity-weighted classical acceleration
   double weight_sq_sum = 0.0;  // sum of squared sample weights (noise factor)
+  // Ring indices of the first and last sample the prediction uses.
+  std::size_t first = 0, last = 0;
+  // (1/T^2) integral of g(tau) (t - ta)(tb - t) over the window [s^2], [ta, tb]
+  // the interpolation segment at t: the lever from a'' to the interpolation
+  // error, -a''/2 times this (prior_error.hpp).
+  double interp_lever = 0.0;
 };
 
 // Fixed-capacity ring of the most recent classical samples (oldest dropped).

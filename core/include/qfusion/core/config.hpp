@@ -61,6 +61,9 @@ struct ClassicalConfig {
   double range = kClassicalFullScale;  // |a_c| above this is rejected [m/s^2]
   double max_gap_s = 0.1;           // larger gaps are counted and flagged; shots across them are rejected
   double prediction_sigma = 2e-5;   // m/s^2, interpolation error of the window prediction
+  // Floor of the classical stamp jitter [s]; the engine estimates it from
+  // the spread of the sample intervals (prior_error.hpp) and uses the larger.
+  double timestamp_sigma_s = 0.0;
   // Spike test: a reading more than this from the previous good one is held
   // (a spike) unless the new level persists for 5 samples (a step: the
   // bias moves by it). 0 = off; set it above the platform's largest
@@ -76,8 +79,12 @@ struct FilterConfig {
   double const_bias_sigma0 = 1e-2;  // initial sigma of the random-constant bias
   double gm_sigma = 1e-3;           // Gauss-Markov bias sigma (eq 3.6)
   double gm_tau_s = 2000.0;         // Gauss-Markov time constant
-  bool estimate_scale_factor = false;
-  double scale_factor_sigma0 = 1e-3;  // initial sigma of the scale-factor error
+  // On by default in qfusion mode (docs/RESULTS.md: no cost on the nominal
+  // scenario, needed at 100 ppm); paper_config() turns it off.
+  bool estimate_scale_factor = true;
+  // Initial sigma of the scale-factor error; without the state, the sigma of
+  // the unmodelled scale factor that the prior's variance carries.
+  double scale_factor_sigma0 = 1e-3;
   double innovation_gate_sigma = 5.0; // reject |innovation| > gate * sqrt(S); 0 disables
   double converged_sigma = 1e-4;    // bias sigma below which kBiasConverged is set
 };
@@ -100,11 +107,26 @@ struct ResolverConfig {
   double reacquire_range = 0.15;
 };
 
+// Online fringe offset and contrast (qfusion mode, fringe_tracker.hpp); the
+// starting values are atom.offset and atom.contrast.
+struct FringeTrackConfig {
+  bool estimate = true;
+  double offset_sigma0 = 0.05;      // initial sigma of the offset
+  double contrast_sigma0 = 0.05;    // initial sigma of the contrast
+  double rate_sigma0 = 1e-3;        // initial sigma of their drift rates [1/s]
+  double drift_sigma = 1e-4;        // random walk of offset and contrast [1/sqrt(s)]
+  double rate_drift_sigma = 1e-6;   // random walk of the rates [1/s^1.5]
+  double max_phase_sigma = 0.1;     // shots with a vaguer prior phase are skipped [rad]
+};
+
 struct TimingConfig {
   double readout_timeout_s = 0.5;   // trigger without readout after this: MissingReadout
   double min_trigger_period_s = 0.2;  // closer edges are glitches
   double max_readout_latency_s = 0.5; // readout later than this after its trigger: rejected
   double aiding_timeout_s = 10.0;   // no accepted shot for this long: kNoQuantumAiding
+  // Floor of the trigger stamp jitter [s]; the engine estimates it from the
+  // spread of the trigger intervals and uses the larger.
+  double trigger_sigma_s = 0.0;
 };
 
 struct EngineConfig {
@@ -115,6 +137,7 @@ struct EngineConfig {
   ClassicalConfig classical{};
   FilterConfig filter{};
   ResolverConfig resolver{};
+  FringeTrackConfig fringe{};
   TimingConfig timing{};
 };
 

@@ -47,6 +47,9 @@ struct EngineCounters {
   // Shots that fitted a suspect prior (during a refusal streak): counted as
   // RejectedResidual too.
   std::uint64_t shots_suspect_prior = 0;
+  // Shots whose signal was more than 5 sigma from the fringe estimate's
+  // prediction (fringe_tracker.hpp): not used to update it.
+  std::uint64_t fringe_outliers = 0;
 
   std::uint64_t shots_total() const {
     std::uint64_t s = 0;

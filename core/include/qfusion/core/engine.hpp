@@ -24,7 +24,9 @@
 #include "qfusion/core/counters.hpp"
 #include "qfusion/core/fringe_reacquisition.hpp"
 #include "qfusion/core/fringe_resolver.hpp"
+#include "qfusion/core/fringe_tracker.hpp"
 #include "qfusion/core/nav1d.hpp"
+#include "qfusion/core/prior_error.hpp"
 #include "qfusion/core/shot_matcher.hpp"
 #include "qfusion/hal/events.hpp"
 #include "qfusion/hal/interfaces.hpp"
@@ -82,6 +84,7 @@ class Engine {
     double var_c = 0.0;     // its noise variance
     double a_prior = 0.0;   // prior for the resolver
     double var_prior = 0.0;
+    PriorErrorTerms errors{};  // the parts of var_c beyond the white noise (qfusion mode)
   };
 
   // Classical sample, in order (engine.cpp): stream continuity, the checks
@@ -105,6 +108,10 @@ class Engine {
   bool refuse_suspect_fit(Resolution& res, std::uint8_t& used_mask);
   double update_filter(const PendingShot& p, const Prior& prior, Resolution& res, std::uint8_t& used_mask);
   void track_refusals(const PendingShot& p, const Prior& prior, const Resolution& res);
+  // The fringe offset and contrast from this shot's signals against the prior
+  // phase (fringe_tracker.hpp), into the models and resolvers.
+  void track_fringe(const PendingShot& p, const Prior& prior);
+  void set_fringe(int ch);
   // The bias moved by shift, its variance re-inflated: re-acquire the fringe.
   void reacquire(double shift);
   void publish_shot(const PendingShot& p, const Prior& prior, const Resolution& res,
@@ -117,9 +124,13 @@ class Engine {
 
   AtomModel models_[kMaxChannels]{};
   FringeResolver resolvers_[kMaxChannels]{};
+  FringeTracker fringe_[kMaxChannels]{};
+  bool track_fringe_ = false;
   BiasFilter filter_{};
   Nav1D nav_{};
   ClassicalRing ring_{};
+  StampJitter classical_jitter_{};
+  StampJitter trigger_jitter_{};
   ClassicalChecks checks_{};
   ShotMatcher shots_{};
   FringeReacquisition reacq_{};

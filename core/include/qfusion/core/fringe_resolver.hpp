@@ -41,8 +41,15 @@ class FringeResolver {
   // signal: normalised S/N; atoms: N of the shot (0 = not reported: the nominal).
   Resolution resolve(double signal, double atoms, double a_prior, double prior_var) const;
 
-  // Variance of the unwrapped a_q for a shot at this signal (m/s^2)^2.
+  // Variance of the unwrapped a_q for a shot at this signal (m/s^2)^2,
+  // the fringe estimate's uncertainty included.
   double measurement_variance(double signal, double atoms) const;
+  // Variance of the normalised signal S/N itself from the noise model.
+  double signal_variance(double signal, double atoms) const;
+
+  // The fringe offset and contrast from the online estimate, with their
+  // covariance (fringe_tracker.hpp).
+  void set_fringe(double offset, double contrast, double var_offset, double var_contrast, double cov);
 
   const AtomModel& model() const { return model_; }
 
@@ -63,11 +70,15 @@ class FringeResolver {
   }
 
  private:
+  // measurement_variance without the fringe estimate's part.
+  double noise_variance(double signal, double atoms) const;
+
   AtomModel model_{};
   Mode mode_ = Mode::QFusion;
   QuantumNoiseConfig noise_{};
   ResolverConfig cfg_{};
   double atoms_nominal_ = 1.0;
+  double var_offset_ = 0.0, var_contrast_ = 0.0, cov_fringe_ = 0.0;
 };
 
 // The paper's shot-noise sigma 1/(k_eff T^2 sqrt(N)), or its stated 3.1e-4.

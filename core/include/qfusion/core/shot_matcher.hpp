@@ -40,6 +40,9 @@ class ShotMatcher {
   // Times in integer ns: the window 2T, the readout latency limit and the
   // timeout after which an incomplete shot is closed.
   ShotMatcher(int channels, hal::TimeNs two_T_ns, hal::TimeNs max_latency_ns, hal::TimeNs readout_timeout_ns);
+  // A shot is complete once the classical samples reach this far past its
+  // window's end (the prior's error terms look at the samples around it).
+  void set_lookahead(hal::TimeNs ns) { cover_ns_ = two_T_ns_ + ns; }
 
   // A free slot for the trigger, or nullptr when all kMaxPending are open.
   PendingShot* open(const hal::ShotTrigger& trig);
@@ -66,6 +69,7 @@ class ShotMatcher {
 
   int channels_ = 1;
   hal::TimeNs two_T_ns_ = 0;
+  hal::TimeNs cover_ns_ = 0;  // classical cover a shot waits for past its trigger
   hal::TimeNs max_latency_ns_ = 0;
   hal::TimeNs readout_timeout_ns_ = 0;
   std::array<PendingShot, kMaxPending> pending_{};

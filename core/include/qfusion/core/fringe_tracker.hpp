@@ -1,0 +1,61 @@
+// Online estimate of one channel's fringe offset O and contrast C
+// (S/N = O + C sin(phi), atom_model.hpp) from its shots.
+//
+// The prior predicts a shot's phase phi = k_eff T^2 a_prior + phi0 to
+// k_eff T^2 sigma_prior, whatever its fringe number (sin does not care), so
+// the signal is a linear measurement of [O, C]:
+//   y = O + C E[sin(phi + e)] + noise,  E[sin(phi + e)] = sin(phi) e^{-v/2}
+// for e ~ N(0, v), with R = C^2 var(sin(phi + e)) + the signal's own noise.
+// The state is [O, C, dO/dt, dC/dt]: a fringe that drifts (a cloud that
+// warms, a laser that fades) drifts smoothly, and a rate state follows a
+// ramp without lag at a small steady-state sigma, where a random walk fast
+// enough to follow it would cost every shot's a_q variance (docs/method.md).
+// The covariance enters the resolver's measurement variance
+// (fringe_resolver.hpp), so a fringe the engine knows only roughly widens
+// a_q instead of biasing it. Shots whose prior phase is vaguer than
+// max_phase_sigma teach nothing and are skipped; innovations beyond 5 sigma
+// are refused (a wrong prior) and counted by the engine.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "qfusion/core/config.hpp"
+
+namespace qfusion::core {
+
+enum class FringeUpdate : unsigned char { Applied, Skipped, Outlier };
+
+class FringeTracker {
+ public:
+  static constexpr int kStates = 4;  // O, C, dO/dt, dC/dt
+  using Vec = Eigen::Matrix<double, kStates, 1>;
+  using Mat = Eigen::Matrix<double, kStates, kStates>;
+
+  FringeTracker() { x_.setZero(); P_.setZero(); }
+  FringeTracker(const AtomConfig& atom, const FringeTrackConfig& cfg);
+
+  // One shot at t_s [s]: signal y, the prior phase and its variance [rad^2],
+  // the signal's own noise variance.
+  FringeUpdate update(double t_s, double signal, double phase, double phase_var, double signal_var);
+
+  double offset() const { return x_(0); }
+  double contrast() const { return x_(1); }
+  double var_offset() const { return P_(0, 0); }
+  double var_contrast() const { return P_(1, 1); }
+  double cov() const { return P_(0, 1); }
+
+  const Vec& state() const { return x_; }
+  const Mat& covariance() const { return P_; }
+  void set_state(const Vec& x, const Mat& P) { x_ = x; P_ = P; }
+
+ private:
+  void predict(double dt_s);
+
+  FringeTrackConfig cfg_{};
+  Vec x_;
+  Mat P_;
+  bool started_ = false;
+  double t_s_ = 0.0;
+};
+
+}  // namespace qfusion::core

@@ -1,0 +1,56 @@
+// The errors of a shot's classical window prediction beyond the white noise
+// sigma_c^2 sum w^2 (classical_window.hpp), so that the prior's variance
+// contains every error the prior has (docs/method.md, "The prior's error
+// budget"). Each is estimated online from the streams themselves:
+//   unresolved signal  linear interpolation between samples h apart misses
+//                      -a''/2 (t - ta)(tb - t) of the signal; a'' from the
+//                      divided second differences around the window, less
+//                      what the white noise and the stamp jitter put there;
+//   timing             a sample stamped delta off reads a' delta off: the
+//                      classical stamps' jitter times sum w^2, and the
+//                      trigger stamp's jitter, each from the spread of its
+//                      stream's intervals (StampJitter);
+//   scale factor       sigma_s |a| when the filter does not estimate it.
+#pragma once
+
+#include "qfusion/core/classical_window.hpp"
+
+namespace qfusion::core {
+
+// Jitter of a nominally periodic stream's time stamps, from the spread of
+// its intervals: var(t_k+1 - t_k) = 2 sigma^2 for independent stamp errors.
+// Intervals far from the running mean (a lost sample, a burst) are skipped.
+class StampJitter {
+ public:
+  void add(hal::TimeNs interval_ns);
+  // sigma^2 [s^2], at least floor_s^2; the floor until enough intervals.
+  double variance(double floor_s) const;
+  void clear() { *this = StampJitter{}; }
+
+ private:
+  static constexpr int kWarmup = 256;  // cumulative mean until then, then EWMA 1/256
+  static constexpr int kMinIntervals = 16;
+  int n_ = 0;
+  double mean_s_ = 0.0;
+  double var_s2_ = 0.0;
+};
+
+struct PriorErrorInputs {
+  double white_var = 0.0;    // sigma_c^2 of one sample
+  double stamp_var = 0.0;    // classical stamp jitter sigma^2 [s^2]
+  double trigger_var = 0.0;  // trigger stamp jitter sigma^2 [s^2]
+  double scale_var = 0.0;    // unmodelled scale-factor sigma^2 (0: the filter estimates it)
+  double accel = 0.0;        // |a| of the window, for the scale-factor term
+};
+
+struct PriorErrorTerms {
+  double unresolved = 0.0;  // interpolation error of the window [(m/s^2)^2]
+  double timing = 0.0;
+  double scale = 0.0;
+  double total() const { return unresolved + timing + scale; }
+};
+
+// The error terms of the window prediction wp (from ring.predict_window).
+PriorErrorTerms window_error(const ClassicalRing& ring, const WindowPrediction& wp, const PriorErrorInputs& in);
+
+}  // namespace qfusion::core

@@ -1,0 +1,89 @@
+// The prior's error terms (prior_error.hpp).
+#include "qfusion/core/prior_error.hpp"
+
+namespace qfusion::core {
+namespace {
+
+constexpr double kNsToS = 1e-9;
+// The quadratic model of the interpolation error under-reads fast signals:
+// for a tone at f the window-weighted error variance over 1/4 F^2 E[a''^2]
+// from the second differences is 1.00 at f_s/40, 1.35 at f_s/4 and 1.87 at
+// f_s/2.9 (docs/method.md), so the term is doubled: honest up to f_s/3.
+constexpr double kUnresolvedSafety = 2.0;
+// White noise alone gives the mean of the four squared divided second
+// differences around a window the expectation E = 6 sigma_eff^2 / h^4 with a
+// spread of 0.92 E (neighbours correlate by -2/3 and 1/6). Only what lies
+// above 3 E counts as signal: noise passes that about one window in 25, and
+// the curvature it hides costs at most 3 E (h^2/8)^2 / 4 = 0.28 sigma_eff^2.
+constexpr double kNoiseGuard = 3.0;
+
+double slope(const BufferedSample& a, const BufferedSample& b) {
+  return (b.accel - a.accel) / (static_cast<double>(b.t - a.t) * kNsToS);
+}
+
+}  // namespace
+
+void StampJitter::add(hal::TimeNs interval_ns) {
+  const double dt = static_cast<double>(interval_ns) * kNsToS;
+  if (!(dt > 0.0)) return;
+  if (n_ >= kMinIntervals && (dt > 1.5 * mean_s_ || dt < 0.5 * mean_s_)) return;
+  if (n_ < kWarmup) ++n_;
+  const double alpha = 1.0 / static_cast<double>(n_);
+  const double d = dt - mean_s_;
+  mean_s_ += alpha * d;
+  var_s2_ += alpha * (d * (dt - mean_s_) - var_s2_);
+}
+
+double StampJitter::variance(double floor_s) const {
+  const double fl = floor_s * floor_s;
+  if (n_ < kMinIntervals) return fl;
+  const double v = 0.5 * var_s2_;
+  return v > fl ? v : fl;
+}
+
+PriorErrorTerms window_error(const ClassicalRing& ring, const WindowPrediction& wp, const PriorErrorInputs& in) {
+  PriorErrorTerms out;
+  out.scale = in.scale_var * in.accel * in.accel;
+  const std::size_t n = ring.size();
+  if (!wp.ok || n < 2) return out;
+
+  // Slope: mean square over the segments the window touches and one beyond
+  // each side; curvature: the divided second differences centred on those
+  // segments' ends (four for a window inside one segment).
+  const std::size_t s0 = wp.first > 0 ? wp.first - 1 : 0;
+  const std::size_t s1 = wp.last + 1 < n ? wp.last + 1 : n - 1;
+  double slope_sq = 0.0, span_s = 0.0;
+  int segments = 0;
+  for (std::size_t k = s0; k < s1; ++k) {
+    const double d = slope(ring.at(k), ring.at(k + 1));
+    slope_sq += d * d;
+    span_s += static_cast<double>(ring.at(k + 1).t - ring.at(k).t) * kNsToS;
+    ++segments;
+  }
+  if (segments == 0) return out;
+  slope_sq /= segments;
+  out.timing = slope_sq * (in.stamp_var * wp.weight_sq_sum + in.trigger_var);
+
+  double d2_sq = 0.0;
+  int centres = 0;
+  for (std::size_t k = s0 > 0 ? s0 : 1; k <= s1 && k + 1 < n; ++k) {
+    const BufferedSample& a = ring.at(k - 1);
+    const BufferedSample& b = ring.at(k);
+    const BufferedSample& c = ring.at(k + 1);
+    const double d2 = 2.0 * (slope(b, c) - slope(a, b)) / (static_cast<double>(c.t - a.t) * kNsToS);
+    d2_sq += d2 * d2;
+    ++centres;
+  }
+  if (centres == 0) return out;
+  d2_sq /= centres;
+  const double h = span_s / segments;
+  const double h2 = h * h;
+  const double noise = 6.0 * (in.white_var + slope_sq * in.stamp_var) / (h2 * h2);
+  const double excess = d2_sq - kNoiseGuard * noise;
+  if (excess > 0.0) {
+    out.unresolved = kUnresolvedSafety * 0.25 * wp.interp_lever * wp.interp_lever * excess;
+  }
+  return out;
+}
+
+}  // namespace qfusion::core
