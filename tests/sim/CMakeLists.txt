@@ -19,7 +19,7 @@ qfusion_add_test(sim_montecarlo_tests
   LABELS sim integration)
 
 qfusion_add_test(sim_fault_tests
-  SOURCES test_faults.cpp
+  SOURCES test_faults.cpp test_fault_drift.cpp
   LIBS qfusion::sim_studies
   LABELS sim integration)
 

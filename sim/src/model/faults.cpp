@@ -234,6 +234,19 @@ void FaultInjector::readout(hal::InputEvent& ev, hal::TimeNs at, double t_rel) {
   double delay = 0.0;
   for (std::size_t i = 0; i < faults_.size(); ++i) {
     const FaultSpec& f = faults_[i];
+    // The drifts have no end: they stay at their final value after the ramp.
+    const bool drift = f.kind == FaultKind::ContrastDrift || f.kind == FaultKind::OffsetDrift;
+    if (drift && t_rel >= f.t_s) {
+      const double x = f.ramp(t_rel);
+      if (f.kind == FaultKind::ContrastDrift) {
+        const double c = 1.0 + (f.size - 1.0) * x;
+        r.signal = model.offset() + c * (r.signal - model.offset());
+      } else {
+        r.signal += f.size * x;
+      }
+      ++activity_[i].touched;
+      continue;
+    }
     if (!f.active(t_rel)) continue;
     FaultActivity& act = activity_[i];
     switch (f.kind) {

@@ -34,6 +34,11 @@ constexpr FaultKindInfo kInfo[] = {
     {"readout.nan", "", 60.0, 0.2, 0.0, true},
     {"atom.collapse", "- (N factor)", 30.0, 0.0, 0.01, true},
     {"atom.contrast_loss", "- (C factor)", 30.0, 0.0, 0.6, true},
+    // The drifts ramp over dur and then stay (no end). The injector does not
+    // know the run's length, so the default ramp is 1000 s: the length of
+    // the Monte Carlo studies' runs.
+    {"atom.contrast_drift", "- (C factor at the ramp's end)", 1000.0, 0.0, 0.6, false},
+    {"atom.offset_drift", "- (offset added at the ramp's end)", 1000.0, 0.0, 0.1, false},
     {"time.backwards", "s (jump back)", 2.0, 0.0, 1.0, true},
     {"bus.off", "", 5.0, 0.0, 0.0, true},
 };
@@ -94,6 +99,14 @@ std::string check(const FaultSpec& f) {
       break;
     case FaultKind::ContrastLoss:
       if (!(f.size > 0.0 && f.size < 1.0)) return "size (contrast factor) must be in (0, 1)";
+      break;
+    case FaultKind::ContrastDrift:
+      if (!(f.size > 0.0 && f.size < 1.0)) return "size (contrast factor) must be in (0, 1)";
+      if (!(f.dur_s < kInf)) return "dur (the ramp) must be finite";
+      break;
+    case FaultKind::OffsetDrift:
+      if (!(f.size >= -1.0 && f.size <= 1.0) || f.size == 0.0) return "size must be non-zero, in [-1, 1]";
+      if (!(f.dur_s < kInf)) return "dur (the ramp) must be finite";
       break;
     case FaultKind::TimeBackwards:
       if (!(f.size > 0.0 && f.size <= 1e4)) return "size must be in (0, 1e4] s";

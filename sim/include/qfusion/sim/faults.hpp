@@ -8,7 +8,8 @@
 //
 // Spec syntax:  NAME@key=value,key=value   (keys: t, dur, rate, size)
 //   t     start, seconds after the run start (default 0)
-//   dur   duration [s] (default: the kind's default; "inf" = to the end)
+//   dur   duration [s] (default: the kind's default; "inf" = to the end);
+//         for the drifts, the length of the ramp (the drifted value stays after it)
 //   rate  probability per event, or events per second for spurious triggers
 //   size  magnitude, in the kind's unit (see kind_info()).
 // Several specs combine: "a@t=1;b@t=5" or one --fault option per spec.
@@ -47,6 +48,8 @@ enum class FaultKind : std::uint8_t {
   ReadoutNan,          // signal replaced by NaN (probability rate)
   AtomCollapse,        // atom number times size, projection noise of the smaller N added
   ContrastLoss,        // fringe contrast times size: S' = offset + size (S - offset)
+  ContrastDrift,       // contrast c ramps 1 -> size over [t, t + dur], then stays: S' = offset + c (S - offset)
+  OffsetDrift,         // offset o ramps 0 -> size over [t, t + dur], then stays: S' = S + o
   TimeBackwards,       // every stamp in [t, t + dur] moved back by size seconds
   BusOff,              // no CAN frames (classical, readouts) in [t, t + dur]
   kCount
@@ -70,6 +73,12 @@ struct FaultSpec {
   double size = 0.0;
   bool active(double t_rel_s) const { return t_rel_s >= t_s && t_rel_s <= t_s + dur_s; }
   double end_s() const { return t_s + dur_s; }
+  // A drift's ramp at t_rel: 0 before t, (t_rel - t) / dur on the ramp, 1 after it.
+  double ramp(double t_rel_s) const {
+    if (t_rel_s <= t_s) return 0.0;
+    const double x = (t_rel_s - t_s) / dur_s;
+    return x < 1.0 ? x : 1.0;
+  }
 };
 
 // The defaults of a kind (its info's dur, rate and size, t = 0).
