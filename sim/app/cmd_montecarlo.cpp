@@ -165,7 +165,7 @@ int run_montecarlo(const McArgs& a) {
     runs_csv = std::make_unique<BufferedWriter>(a.out + ".runs.csv");
     runs_csv->put(std::string_view(
         "case,run,t_s,classical_accel,classical_velocity,classical_position,fused_accel,fused_velocity,"
-        "fused_position,bias_error\n"));
+        "fused_position,bias_error,fused_velocity_sigma\n"));
   }
 
   ProgressBar bar(a.progress || (!a.quiet && isatty(STDERR_FILENO) != 0));
@@ -175,7 +175,7 @@ int run_montecarlo(const McArgs& a) {
   opt.on_progress = [&bar](std::uint64_t d, std::uint64_t t) { bar.update(d, t); };
   if (runs_csv) {
     BufferedWriter* w = runs_csv.get();
-    opt.on_run = [w, &st](std::uint64_t idx, const RunBins& b) {
+    opt.on_run = [w, &st](std::uint64_t idx, const RunBins& b, std::span<const double> pred) {
       const std::string& name = st.cases[static_cast<std::size_t>(idx / st.runs)].name;
       const std::uint64_t run = idx % st.runs;
       for (std::size_t k = 0; k < b.bins; ++k) {
@@ -191,6 +191,9 @@ int run_montecarlo(const McArgs& a) {
           w->put(',');
           w->put(b.at[k * RunBins::kAtFields + static_cast<std::size_t>(f)]);
         }
+        // The filter's own velocity sigma for this run (0 with --no-predict).
+        w->put(',');
+        w->put(run_velocity_sigma(pred, k));
         w->put('\n');
       }
     };

@@ -14,7 +14,8 @@ qfusion_add_test(sim_results_tests
   LABELS sim unit)
 
 qfusion_add_test(sim_montecarlo_tests
-  SOURCES test_montecarlo.cpp test_profiles.cpp test_study_table.cpp test_covariance_propagator.cpp
+  SOURCES test_montecarlo.cpp test_montecarlo_faults.cpp test_profiles.cpp test_study_table.cpp
+          test_covariance_propagator.cpp
   LIBS qfusion::sim_studies
   LABELS sim integration)
 

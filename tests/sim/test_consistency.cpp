@@ -147,7 +147,7 @@ TEST_CASE("ensemble NEES of the engine bias and the propagator sigma ratio are c
   opt.bin_s = kBinS;
   opt.predict = true;
   // Called in run order from the reducing worker, one run at a time.
-  opt.on_run = [&](std::uint64_t, const sim::RunBins& b) {
+  opt.on_run = [&](std::uint64_t, const sim::RunBins& b, std::span<const double>) {
     for (BiasCheckpoint& cp : cps) {
       if (cp.bin >= b.bins || b.reached[cp.bin] == 0) continue;
       const double* at = &b.at[cp.bin * sim::RunBins::kAtFields];

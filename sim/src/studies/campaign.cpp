@@ -106,6 +106,7 @@ void simulate_run(const CaseConfig& c, const CampaignOptions& opt, std::uint64_t
   ro.observer = &obs;
   ro.sample_callbacks = false;
   ro.bins = &rec.bins;
+  ro.faults = c.faults;
   const RunResult r = run_scenario(*sc, c.engine, ro);
   rec.refused = !r.engine_configured;
   rec.classical = r.classical_samples;
@@ -277,7 +278,7 @@ CampaignResult run_campaign(const CaseConfig& c, const CampaignOptions& opt) {
     res.classical_samples += rec.classical;
     res.fused_unmatched += rec.unmatched;
     if (rec.refused) ++res.engine_refused;
-    if (opt.on_run) opt.on_run(run, rec.bins);
+    if (opt.on_run) opt.on_run(run, rec.bins, rec.pred);
   };
 
   auto worker = [&]() {
@@ -354,7 +355,9 @@ StudyResult run_study(const StudyConfig& st, const CampaignOptions& opt) {
       o.on_progress = [&opt, offset, total](std::uint64_t done, std::uint64_t) { opt.on_progress(offset + done, total); };
     }
     if (opt.on_run) {
-      o.on_run = [&opt, offset](std::uint64_t run, const RunBins& b) { opt.on_run(offset + run, b); };
+      o.on_run = [&opt, offset](std::uint64_t run, const RunBins& b, std::span<const double> pred) {
+        opt.on_run(offset + run, b, pred);
+      };
     }
     res.cases.push_back(run_campaign(st.cases[i], o));
   }

@@ -31,6 +31,12 @@ void put_case(JsonWriter& j, const CaseConfig& c, const CampaignResult& r, const
   }
   j.key("estimate_scale_factor"); j.value(ec.filter.estimate_scale_factor);
   j.key("profile"); j.value(profile_str(c.profile));
+  if (!c.faults.empty()) {  // only then: cases without faults keep their bytes
+    j.key("faults");
+    j.begin_array();
+    for (const FaultSpec& f : c.faults) j.value(to_spec(f));
+    j.end_array();
+  }
   j.key("scenario");
   j.begin_object();
   j.key("truth_sigma_a"); j.value(sc.truth.sigma_a);
@@ -138,6 +144,12 @@ void put_case(JsonWriter& j, const CaseConfig& c, const CampaignResult& r, const
 }
 
 }  // namespace
+
+double run_velocity_sigma(std::span<const double> pred, std::size_t b) {
+  const std::size_t i = b * kPredFields + kPredVelocity;
+  if (i >= pred.size() || !(pred[i] > 0.0)) return 0.0;
+  return core::dm::sqrt(pred[i]);
+}
 
 std::string study_json(const StudyResult& r, bool run_info, long peak_rss_kb) {
   const StudyConfig& st = r.config;

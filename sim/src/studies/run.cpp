@@ -77,9 +77,28 @@ class Runner final : public hal::OutputSink {
     if (bins_ != nullptr && bins_->bins > 0 && bins_->bin_ns > 0) next_bin_ns_ = bins_->bin_ns;
     next_mark_ns_ = next_cp_ns_ < next_bin_ns_ ? next_cp_ns_ : next_bin_ns_;
     t_start_ = sc.t_start();
+    if (!opt.faults.empty()) inj_ = std::make_unique<FaultInjector>(sc, opt.faults);
   }
 
   RunResult run() {
+    if (inj_ != nullptr) {
+      feed_through_faults();
+    } else {
+      feed();
+    }
+    engine_.flush();
+    // Checkpoints the samples did not reach exactly (duration not a multiple
+    // of the sample period) take the values at the last sample.
+    while (next_cp_ < cp_ns_.size()) record_checkpoint();
+    res_.counters = engine_.counters();
+    res_.final_bias_estimate = engine_.filter().bias();
+    res_.final_bias_truth = sc_.classical_sensor().bias();
+    if (n_right_ > 0) res_.fringe.rms_a_error_right = dm::sqrt(sum_sq_right_ / static_cast<double>(n_right_));
+    if (observer_ != nullptr) observer_->on_progress(1.0);
+    return res_;
+  }
+
+  void feed() {
     hal::InputEvent ev{};
     std::uint64_t events = 0;
     for (;;) {
@@ -114,16 +133,33 @@ class Runner final : public hal::OutputSink {
       if (!sc_.next(ev)) break;
       engine_.on_event(ev);
     }
-    engine_.flush();
-    // Checkpoints the samples did not reach exactly (duration not a multiple
-    // of the sample period) take the values at the last sample.
-    while (next_cp_ < cp_ns_.size()) record_checkpoint();
-    res_.counters = engine_.counters();
-    res_.final_bias_estimate = engine_.filter().bias();
-    res_.final_bias_truth = sc_.classical_sensor().bias();
-    if (n_right_ > 0) res_.fringe.rms_a_error_right = dm::sqrt(sum_sq_right_ / static_cast<double>(n_right_));
-    if (observer_ != nullptr) observer_->on_progress(1.0);
-    return res_;
+  }
+
+  // Every event through the injector. A classical sample's truth is found
+  // by its seq (the injector may drop, repeat or delay samples); both the
+  // engine and the classical-only navigation get the delivered reading.
+  void feed_through_faults() {
+    hal::InputEvent ev{};
+    std::uint64_t events = 0;
+    while (inj_->next(ev)) {
+      if (ev.kind != hal::InputEvent::Kind::Classical) {
+        engine_.on_event(ev);
+        continue;
+      }
+      const hal::ClassicalSample& cs = ev.classical;
+      nav_c_.step(cs.t, cs.accel);
+      cur_ = inj_->truth_of(cs.seq);
+      cur_accel_ = cs.accel;
+      cur_v_c_ = nav_c_.velocity();
+      cur_p_c_ = nav_c_.position();
+      engine_.on_event(ev);
+      cur_ = nullptr;
+      ++res_.classical_samples;
+      if (observer_ != nullptr && ++events >= 0x4000u) {
+        events = 0;
+        observer_->on_progress(sc_.progress());
+      }
+    }
   }
 
   // The engine publishes a sample's output inside on_classical for that
@@ -131,11 +167,12 @@ class Runner final : public hal::OutputSink {
   void on_fused(const hal::FusedOutput& out) override {
     ++res_.fused_outputs;
     const ClassicalTruth* tr = cur_;
-    if (tr == nullptr || tr->t_stamp != out.t || tr->seq != out.seq) {
+    // Through the injector a stamp may have been moved: match by seq alone.
+    if (tr == nullptr || (inj_ == nullptr && tr->t_stamp != out.t) || tr->seq != out.seq) {
       ++res_.fused_unmatched;
       return;
     }
-    const double ca = tr->accel - tr->a, cv = cur_v_c_ - tr->v, cp = cur_p_c_ - tr->p;
+    const double ca = (inj_ != nullptr ? cur_accel_ : tr->accel) - tr->a, cv = cur_v_c_ - tr->v, cp = cur_p_c_ - tr->p;
     const double fa = out.accel - tr->a, fv = out.velocity - tr->v, fp = out.position - tr->p;
     last_c_[kAccel] = ca;
     last_c_[kVelocity] = cv;
@@ -259,6 +296,8 @@ class Runner final : public hal::OutputSink {
   RunObserver* sample_observer_ = nullptr;
   RunBins* bins_ = nullptr;
   const ClassicalTruth* cur_ = nullptr;  // the classical sample being fed to the engine
+  std::unique_ptr<FaultInjector> inj_;   // when the run has faults
+  double cur_accel_ = 0.0;               // its delivered reading (through the injector)
   double cur_v_c_ = 0.0;
   double cur_p_c_ = 0.0;
   RunResult res_{};

@@ -26,12 +26,14 @@
 
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "qfusion/core/config.hpp"
 #include "qfusion/hal/events.hpp"
 #include "qfusion/sim/covariance_propagator.hpp"
+#include "qfusion/sim/faults.hpp"
 #include "qfusion/sim/profiles.hpp"
 #include "qfusion/sim/run.hpp"
 #include "qfusion/sim/scenario.hpp"
@@ -48,6 +50,9 @@ struct CaseConfig {
   ProfileKind profile = ProfileKind::GaussMarkov;
   VibrationConfig vibration{};
   SledConfig sled{};
+  // Injected into every run (empty: the scenario as it is). They change the
+  // readings the engine gets, not the truth it is scored against.
+  std::vector<FaultSpec> faults;
 };
 
 // Builds the scenario of run `run` of a case (its truth profile included).
@@ -60,8 +65,10 @@ struct CampaignOptions {
   std::vector<double> checkpoints_s = {10.0, 100.0, 500.0, 1000.0};
   bool predict = true;           // run the consistency propagator
   // Called from the worker that reduced them, in run-index order, with the
-  // run's own bins (for --keep-runs); must not throw.
-  std::function<void(std::uint64_t run, const RunBins& bins)> on_run;
+  // run's own bins and the consistency propagator's variances at the bin
+  // ends (pred[b * kPredFields + kPredVelocity] etc.; zeros with predict
+  // off), for --keep-runs; must not throw.
+  std::function<void(std::uint64_t run, const RunBins& bins, std::span<const double> pred)> on_run;
   // Called from the calling thread about 4 times a second and at the end.
   std::function<void(std::uint64_t done, std::uint64_t total)> on_progress;
 };
@@ -110,6 +117,11 @@ struct CampaignResult {
   // The bin whose end is t (nearest), or bins if none.
   std::size_t bin_at(double t) const;
 };
+
+// One run's own velocity sigma at bin b from on_run's pred (the square root
+// of the propagated variance; 0 where there is none): what --keep-runs
+// writes as fused_velocity_sigma.
+double run_velocity_sigma(std::span<const double> pred, std::size_t b);
 
 // Runs one case. Throws std::invalid_argument for a bad configuration.
 CampaignResult run_campaign(const CaseConfig& c, const CampaignOptions& opt);

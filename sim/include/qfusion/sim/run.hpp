@@ -16,11 +16,13 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "qfusion/core/config.hpp"
 #include "qfusion/core/counters.hpp"
 #include "qfusion/hal/events.hpp"
+#include "qfusion/sim/faults.hpp"
 #include "qfusion/sim/scenario.hpp"
 
 namespace qfusion::sim {
@@ -129,6 +131,11 @@ struct RunOptions {
   // false: the observer gets on_shot and on_progress but no on_sample.
   bool sample_callbacks = true;
   RunBins* bins = nullptr;  // filled when set (reset by the caller)
+  // Non-empty: the engine reads the scenario through a FaultInjector with
+  // these faults; both solutions see the delivered classical readings, and
+  // everything is scored against the scenario's truth (faults change
+  // readings, not the truth: a drifted fringe still has the true (s, n)).
+  std::span<const FaultSpec> faults{};
 };
 
 struct RunResult {
