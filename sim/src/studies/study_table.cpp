@@ -98,6 +98,34 @@ void jitter_cases(const ScenarioConfig& sc, std::vector<CaseConfig>& cases) {
   }
 }
 
+// The fringe drifts ramp over the whole run (t = 0, dur = the duration).
+void fringe_drift_cases(const ScenarioConfig& sc, std::vector<CaseConfig>& cases) {
+  struct Drift {
+    const char* name;
+    const char* label;
+    FaultKind kind;
+    double size;
+    bool paper;
+  };
+  const Drift drifts[] = {
+      {"contrast", "contrast 1 -> 0.6", FaultKind::ContrastDrift, 0.6, true},
+      {"offset", "offset 0 -> +0.1", FaultKind::OffsetDrift, 0.1, true},
+      {"offset-neg", "offset 0 -> -0.1", FaultKind::OffsetDrift, -0.1, false},
+  };
+  for (const Drift& d : drifts) {
+    FaultSpec f = default_spec(d.kind);
+    f.dur_s = sc.duration_s;
+    f.size = d.size;
+    for (const auto& m : kModes) {
+      if (m == "paper" && !d.paper) continue;
+      CaseConfig c = make_case(m + "-" + d.name, m + ", " + d.label + " over the run", sc, base_for(m),
+                               ProfileKind::GaussMarkov);
+      c.faults.push_back(f);
+      cases.push_back(c);
+    }
+  }
+}
+
 // --- The table -------------------------------------------------------------------
 
 constexpr StudyDefinition kStudies[] = {
@@ -113,6 +141,9 @@ constexpr StudyDefinition kStudies[] = {
      "Classical scale-factor error of 100 ppm on the sled profile, with and without the filter's scale-factor state",
      200, scale_factor_cases},
     {"jitter", "Classical timestamp jitter U(-1 ms, +1 ms) on the GM and sled profiles", 200, jitter_cases},
+    {"fringe-drift",
+     "Fringe drift: contrast 1 -> 0.6 or offset 0 -> +-0.1 over the run (injected readings), on the GM profile", 200,
+     fringe_drift_cases},
 };
 
 }  // namespace
