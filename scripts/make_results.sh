@@ -11,7 +11,7 @@
 #
 # Studies: draws (Figs 3/4, with a 100 ppm scale-factor variant and the
 # paper's sigma_q), run (Fig 5, both modes), montecarlo figs6-8, fig9,
-# vibration, sled, scale-factor, jitter (docs/montecarlo-schema.md), allan
+# vibration, sled, scale-factor, jitter, fringe-drift (docs/montecarlo-schema.md), allan
 # (6 h static, both sigma_q choices). Large intermediate
 # files (full-rate CSVs, Monte Carlo CSVs) stay in BUILD/results/.
 set -euo pipefail
@@ -36,7 +36,7 @@ now_ms() { echo $(( $(date +%s%N) / 1000000 )); }
 secs() { printf '%d.%d' $(( $1 / 1000 )) $(( ($1 % 1000) / 100 )); }  # ms -> s.d
 T0=$(now_ms)
 step_no=0
-steps_total=13
+steps_total=14
 step_t0=$T0
 step() {
   local now
@@ -107,6 +107,8 @@ step "stress: classical scale factor 100 ppm"
 mc scale-factor --bin 10
 step "stress: classical timestamp jitter +-1 ms"
 mc jitter --bin 10
+step "stress: fringe contrast and offset drift"
+mc fringe-drift --bin 10
 
 step "Allan deviation: qfusion-sim allan (6 h static run, both modes; sigma_q formula and paper)"
 "$SIM" allan --quiet --progress --json "$RES/allan.json"

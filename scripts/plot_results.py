@@ -8,7 +8,7 @@ Inputs (in --results; a figure whose input is missing is skipped, with a note):
   fig5_series.csv, fig5_zoom.csv, fig5_shots.csv            Fig 5 (scripts/fig5_series.py)
   montecarlo_figs6-8.json       qfusion-sim montecarlo     Figs 6-8
   montecarlo_fig9.json                                     Fig 9
-  montecarlo_{vibration,sled,scale-factor,jitter}.json     stress studies
+  montecarlo_{vibration,sled,scale-factor,jitter,fringe-drift}.json  stress studies
   allan.json                    qfusion-sim allan          Allan deviation
 The Monte Carlo files follow docs/montecarlo-schema.md (version 1).
 
@@ -447,7 +447,8 @@ def fig9_compare(res, out):
 STRESS = [('vibration', 'platform vibration (5–50 Hz, up to 5 m/s²)'),
           ('sled', 'rocket sled (±50 m/s², jerk 100 m/s³)'),
           ('scale-factor', 'classical scale factor 100 ppm (sled profile)'),
-          ('jitter', 'classical timestamp jitter ±1 ms')]
+          ('jitter', 'classical timestamp jitter ±1 ms'),
+          ('fringe-drift', 'fringe contrast 1 → 0.6, offset 0 → ±0.1 over the run')]
 
 
 def fig_stress(res, out):

@@ -136,7 +136,7 @@ def section_setup(d_draws, st68, allan, res=None):
     if res and os.path.exists(os.path.join(res, 'fig5_shots.csv')):
         rows.append(['Fig 5 (qfusion-sim run defaults)', 'formula', e(SIGMA_FORMULA, 3)])
     for name, label in (('figs6-8', 'Figs 6–8'), ('fig9', 'Fig 9'), ('vibration', 'vibration'), ('sled', 'sled'),
-                        ('scale-factor', 'scale factor'), ('jitter', 'jitter')):
+                        ('scale-factor', 'scale factor'), ('jitter', 'jitter'), ('fringe-drift', 'fringe drift')):
         st = st68 if name == 'figs6-8' else (load(res, 'montecarlo_%s.json' % name) if res else None)
         if not st:
             continue
@@ -469,7 +469,10 @@ def section_fig9(st):
 STRESS = [('vibration', 'Platform vibration', 'sinusoids of 5–50 Hz, up to 5 m/s² in total, on the Gaussian profile'),
           ('sled', 'Rocket sled', 'sustained ±50 m/s² with a jerk of 100 m/s³ (plus the Gaussian profile)'),
           ('scale-factor', 'Classical scale-factor error', '100 ppm on the sled profile; `qfusion-sf` estimates it'),
-          ('jitter', 'Classical timestamp jitter', '±1 ms uniform on every classical sample, Gaussian and sled profiles')]
+          ('jitter', 'Classical timestamp jitter', '±1 ms uniform on every classical sample, Gaussian and sled profiles'),
+          ('fringe-drift', 'Fringe contrast and offset drift',
+           'the fringe contrast ramped 1 → 0.6, or its offset 0 → ±0.1, over every run (injected into the readings; '
+           'the true (s, n) and a are unchanged), Gaussian profile')]
 
 
 def paper_ratios(res, cases):
@@ -543,8 +546,9 @@ def section_stress(res):
         if failed:
             lock_out_cases.extend('%s/%s' % (name, c['name']) for c in failed)
     if lock_out_cases:
-        lock = [c for c in lock_out_cases if not c.startswith('scale-factor/')]
+        lock = [c for c in lock_out_cases if not c.startswith(('scale-factor/', 'fringe-drift/'))]
         sf = [c for c in lock_out_cases if c.startswith('scale-factor/')]
+        drift = [c for c in lock_out_cases if c.startswith('fringe-drift/')]
         lines += ['### Why qfusion fails where it fails', '']
         if lock:
             lines += ['**False lock** (%s). The qfusion fused error exceeds the classical-only one and the filter\'s '
@@ -571,6 +575,13 @@ def section_stress(res):
                       'a third of all shots) and leaves a structured error that integrates into the velocity. With '
                       'the scale-factor state (`qfusion-sf`) the prior knows a·σ_s, the error is estimated, and the '
                       'fused solution is consistent with its σ.' % ', '.join('`%s`' % c for c in sf), '']
+        if drift:
+            lines += ['**Fixed fringe model** (%s). The engine inverts every reading with the configured contrast and '
+                      'offset. A drifted fringe puts a_q off by an amount that depends on where on the fringe the shot '
+                      'falls (an offset o near a zero crossing: o·P/(2π C), 6e-3 m/s² for o = 0.1, several prior σ); '
+                      'the residual check refuses most such shots, and the ones that pass pull b̂ by an error the '
+                      'filter\'s σ does not contain. The fix is to estimate contrast and offset online from the shots, '
+                      'with their uncertainty in the resolver and R.' % ', '.join('`%s`' % c for c in drift), '']
         lines += ['What is done and what is not. Fringe re-acquisition is in the core (after '
                   '`resolver.reacquire_after` consecutive refusals a multi-shot bias search moves b̂ to the one offset '
                   'that fits all of them; [faults.md](faults.md)): it is what pulls the jittered-sled and scale-factor '
