@@ -43,14 +43,14 @@ sim::CampaignResult run_kept(const sim::CaseConfig& c, std::uint64_t runs, bool 
 // variances on_run gets, so the per-run sigmas squared must average back to
 // it (summed in run order, like the campaign: equal to rounding).
 TEST_CASE("the per-run velocity sigma is the root of the run's propagated variance", "[sim][montecarlo][keep-runs]") {
-  constexpr std::uint64_t kRuns = 4;
+  constexpr std::size_t kRuns = 4;
   Kept kept;
   const sim::CampaignResult r = run_kept(qfusion_case(60.0), kRuns, true, kept);
   REQUIRE(kept.bins.size() == kRuns);
   REQUIRE(r.bins == 60);
   for (std::size_t b = 0; b < r.bins; ++b) {
     double sum_sq = 0.0;
-    for (std::uint64_t run = 0; run < kRuns; ++run) {
+    for (std::size_t run = 0; run < kRuns; ++run) {
       const std::vector<double>& pred = kept.pred[run];
       REQUIRE(pred.size() == r.bins * sim::kPredFields);
       const double s = sim::run_velocity_sigma(pred, b);
@@ -60,7 +60,7 @@ TEST_CASE("the per-run velocity sigma is the root of the run's propagated varian
       CHECK(s == std::sqrt(pred[b * sim::kPredFields + sim::kPredVelocity]));
       sum_sq += s * s;
     }
-    CHECK(std::sqrt(sum_sq / kRuns) == Approx(r.rms_pred(b, sim::kPredVelocity)).epsilon(1e-12));
+    CHECK(std::sqrt(sum_sq / static_cast<double>(kRuns)) == Approx(r.rms_pred(b, sim::kPredVelocity)).epsilon(1e-12));
   }
   // Aided, the sigma stays far below the unaided growth (sigma_b0 t = 0.6 m/s
   // at 60 s for sigma_b0 = 1e-2 m/s^2), and it grows between shots.
