@@ -26,12 +26,27 @@ double slope(const BufferedSample& a, const BufferedSample& b) {
 void StampJitter::add(hal::TimeNs interval_ns) {
   const double dt = static_cast<double>(interval_ns) * kNsToS;
   if (!(dt > 0.0)) return;
-  if (n_ >= kMinIntervals && (dt > 1.5 * mean_s_ || dt < 0.5 * mean_s_)) return;
+  // A moved, lost or extra event is not jitter: from the second interval on,
+  // those far from the running mean are skipped, and the one after (it
+  // starts at the odd event) too.
+  if (n_ >= 1 && (dt > 1.5 * mean_s_ || dt < 0.5 * mean_s_)) {
+    skip_next_ = true;
+    return;
+  }
+  if (skip_next_) {
+    skip_next_ = false;
+    return;
+  }
   if (n_ < kWarmup) ++n_;
   const double alpha = 1.0 / static_cast<double>(n_);
   const double d = dt - mean_s_;
   mean_s_ += alpha * d;
-  var_s2_ += alpha * (d * (dt - mean_s_) - var_s2_);
+  // Each square is capped at 16 variances once the estimate stands (a 4 sigma
+  // Huber clip: under 0.1 % low for Gaussian jitter, none for bounded jitter),
+  // so one stray interval cannot inflate it for the EWMA's 256 intervals.
+  double sq = d * (dt - mean_s_);
+  if (n_ > kMinIntervals && sq > 16.0 * var_s2_) sq = 16.0 * var_s2_;
+  var_s2_ += alpha * (sq - var_s2_);
 }
 
 double StampJitter::variance(double floor_s) const {

@@ -13,6 +13,19 @@
 
 namespace qfusion::testsupport {
 
+// qfusion mode with the fringe (offset, contrast) and the classical scale
+// factor known: the prior, R and the two-state filter whose numbers these
+// tests derive by hand. The defaults estimate both (fringe_tracker.hpp, the
+// scale-factor state); their tests are the trackers' own and the stress
+// studies' (tests/sim/test_stress.cpp).
+inline core::EngineConfig known_model_config() {
+  core::EngineConfig c;
+  c.filter.estimate_scale_factor = false;
+  c.filter.scale_factor_sigma0 = 1e-12;  // no unmodelled scale factor in the prior
+  c.fringe.estimate = false;
+  return c;
+}
+
 // A clean stream matching EngineConfig's defaults (780 nm, T = 1 ms, 200 Hz,
 // 1 Hz shots, N = 1e4): mid-fringe truth with a small oscillation, the
 // paper's classical errors (sigma_c 1.4e-3, bias 2e-3 constant + 1e-3 GM)

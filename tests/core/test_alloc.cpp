@@ -91,8 +91,10 @@ GenConfig faulty(double duration, std::uint64_t seed) {
   return g;
 }
 
+// The reaction checks below are derived for a known fringe and no
+// unmodelled scale factor; the defaults run the same script at the end.
 EngineConfig config_for(Mode mode, int channels) {
-  EngineConfig cfg = mode == Mode::Paper ? paper_config() : EngineConfig{};
+  EngineConfig cfg = mode == Mode::Paper ? paper_config() : known_model_config();
   cfg.atom.channels = channels;
   cfg.filter.estimate_scale_factor = (channels == 2);
   cfg.classical.max_jump = kScriptMaxJump;
@@ -378,5 +380,19 @@ TEST_CASE("engine allocates nothing over a stream that drives every fault reacti
       // And the engine recovered: most shots of the clean tail accepted.
       CHECK(r.delta(S::Tail).shot_count(ShotDecision::Accepted) >= 20);
     }
+    // The defaults (fringe tracking, scale-factor state, the prior's error
+    // terms) over the same script: nothing allocated, nothing non-finite.
+    EngineConfig dflt;
+    dflt.atom.channels = channels;
+    dflt.classical.max_jump = kScriptMaxJump;
+    dflt.classical.stuck_samples = kScriptStuckSamples;
+    REQUIRE(validate(dflt).ok);
+    auto run = std::make_unique<ScriptRun>();
+    run_script(dflt, st, *run);
+    INFO("qfusion defaults, channels " << channels << ": " << describe(run->counts, run->eigen_failures));
+    CHECK(run->counts.total() == 0);
+    CHECK(run->eigen_failures == 0);
+    CHECK(run->sink_at[kSegments].nonfinite == 0);
+    CHECK(run->delta(Segment::Tail).shot_count(ShotDecision::Accepted) >= 20);
   }
 }

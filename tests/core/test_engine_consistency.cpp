@@ -45,7 +45,7 @@ TEST_CASE("engine counters add up over a long random stream with faults", "[engi
   REQUIRE(in.readouts_bad_channel > 0);
   REQUIRE(in.shots_bad_signal > 0);
 
-  Run run{EngineConfig{}};
+  Run run{known_model_config()};
   run.feed(gen.events);
   run.eng.flush();
   const EngineCounters& c = run.eng.counters();
@@ -105,7 +105,7 @@ TEST_CASE("engine counters add up over a long random stream with faults", "[engi
 TEST_CASE("an unconfigured engine refuses and counts every input", "[engine]") {
   const GenConfig g = clean_gen(5.0, 113);
   const Generated gen = generate(g);
-  EngineConfig cfg;
+  EngineConfig cfg = known_model_config();
   cfg.atom.half_interrogation_s = -1.0;
   REQUIRE_FALSE(validate(cfg).ok);
   Run run{cfg};

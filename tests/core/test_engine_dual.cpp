@@ -26,7 +26,7 @@ TEST_CASE("engine with two quadrature interferometers", "[engine]") {
 
   for (DualCombine mode : {DualCombine::Switch, DualCombine::Weighted}) {
     DYNAMIC_SECTION((mode == DualCombine::Switch ? "switch" : "weighted")) {
-      EngineConfig cfg;
+      EngineConfig cfg = known_model_config();
       cfg.atom.channels = 2;
       cfg.atom.phi0_rad[0] = 0.0;
       cfg.atom.phi0_rad[1] = kPi / 2;

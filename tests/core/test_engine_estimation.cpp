@@ -57,7 +57,7 @@ std::vector<double> expected_bias_sigma(const EngineConfig& cfg, double sigma_q,
 TEST_CASE("engine bias converges to the injected bias within the derived sigma", "[engine][statistical]") {
   const GenConfig g = clean_gen(300.0, 111);
   const Generated gen = generate(g);
-  const EngineConfig cfg;
+  const EngineConfig cfg = known_model_config();
   Run run{cfg};
   run.feed(gen.events);
   run.eng.flush();
@@ -139,7 +139,7 @@ TEST_CASE("engine flags missing quantum aiding", "[engine]") {
       continue;
     ev.push_back(e);
   }
-  Run run{EngineConfig{}};
+  Run run{known_model_config()};
   run.feed(ev);
   run.eng.flush();
   hal::TimeNs last_ok = 0;
@@ -154,7 +154,7 @@ TEST_CASE("engine flags missing quantum aiding", "[engine]") {
 }
 
 TEST_CASE("engine restores a checkpointed filter state", "[engine]") {
-  Run run{EngineConfig{}};
+  Run run{known_model_config()};
   BiasFilter::Vec x(1e-3, 2e-4, 0.0);
   BiasFilter::Mat P = BiasFilter::Mat::Zero();
   P(state::kConstBias, state::kConstBias) = 1e-8;

@@ -17,7 +17,7 @@ using hal::ShotDecision;
 TEST_CASE("engine pairs triggers and readouts by seq and resolves the right fringe", "[engine]") {
   const GenConfig g = clean_gen(30.0, 101);
   const Generated gen = generate(g);
-  Run run{EngineConfig{}};
+  Run run{known_model_config()};
   REQUIRE(run.eng.configured());
   run.feed(gen.events);
   run.eng.flush();
@@ -72,7 +72,7 @@ TEST_CASE("engine pairs by seq, not by arrival order, with two shots pending", "
       ev_readout(tA + 420'000'000, 501, 0, std::sin(scale * aB), 1e4),
       ev_readout(tA + 450'000'000, 500, 0, std::sin(scale * aA), 1e4),
   };
-  EngineConfig cfg;
+  EngineConfig cfg = known_model_config();
   cfg.filter.const_bias_sigma0 = 1e-3;  // a prior good enough for a cold start anywhere on the fringe
   Run run{cfg};
   run.feed(merged(gen.events, extra));
@@ -119,7 +119,7 @@ TEST_CASE("engine counts readouts without trigger, duplicates, late and bad-chan
   badch.readout.channel = 3;
   badch.readout.t_rx += 1'000'000;
   extra.push_back(badch);
-  Run run{EngineConfig{}};
+  Run run{known_model_config()};
   run.feed(merged(ev, extra));
   run.eng.flush();
   const EngineCounters& c = run.eng.counters();
@@ -156,7 +156,7 @@ TEST_CASE("engine refuses bad readouts and uses the nominal N when a readout car
   ev[find_readout(ev, gen.shots[6].seq)].readout.atoms = 0.0;  // carries no atom number
   ev[find_readout(ev, gen.shots[7].seq)].readout.atoms = -5.0;
   ev[find_readout(ev, gen.shots[8].seq)].readout.atoms = 0.5;  // fractional
-  Run run{EngineConfig{}};
+  Run run{known_model_config()};
   run.feed(ev);
   run.eng.flush();
   for (int k : {2, 3, 4, 5, 7, 8}) {
@@ -184,7 +184,7 @@ TEST_CASE("engine drops a readout that arrives before its shot window ended", "[
   hal::InputEvent early = ev[i];
   ev.erase(ev.begin() + static_cast<std::ptrdiff_t>(i));
   early.readout.t_rx = st.t + 1'000'000;  // inside [t, t + 2T]
-  Run run{EngineConfig{}};
+  Run run{known_model_config()};
   run.feed(merged(ev, {early}));
   run.eng.flush();
   CHECK(run.eng.counters().readouts_no_trigger == 1);
@@ -198,7 +198,7 @@ TEST_CASE("engine counts a readout later than max latency while its shot is stil
   // shot still pending but is too late to use.
   const GenConfig g = clean_gen(8.0, 104);
   const Generated gen = generate(g);
-  EngineConfig cfg;
+  EngineConfig cfg = known_model_config();
   cfg.timing.readout_timeout_s = 0.9;
   cfg.timing.max_readout_latency_s = 0.5;
   REQUIRE(validate(cfg).ok);
@@ -239,7 +239,7 @@ TEST_CASE("engine ignores trigger glitches and triggers going backwards", "[engi
       break;
     }
   }
-  Run run{EngineConfig{}};
+  Run run{known_model_config()};
   run.feed(ev);
   run.eng.flush();
   const EngineCounters& c = run.eng.counters();
@@ -264,7 +264,7 @@ TEST_CASE("engine closes a shot without readout as MissingReadout after the time
   std::vector<hal::InputEvent> ev = gen.events;
   const ShotTruth& st = gen.shots[3];
   ev.erase(ev.begin() + static_cast<std::ptrdiff_t>(find_readout(ev, st.seq)));
-  const EngineConfig cfg;
+  const EngineConfig cfg = known_model_config();
   const hal::TimeNs timeout = to_ns(cfg.timing.readout_timeout_s);
   Run run{cfg};
   hal::TimeNs closed_at = -1;
@@ -293,7 +293,7 @@ TEST_CASE("engine drops triggers when every shot slot is busy", "[engine]") {
   GenConfig g2 = g;
   g2.first_shot_s = 100.0;
   const Generated gen = generate(g2);
-  EngineConfig cfg;
+  EngineConfig cfg = known_model_config();
   cfg.timing.min_trigger_period_s = 0.05;
   REQUIRE(validate(cfg).ok);
   std::vector<hal::InputEvent> extra;
@@ -316,7 +316,7 @@ TEST_CASE("flush closes pending shots", "[engine]") {
   GenConfig g2 = g;
   g2.first_shot_s = 100.0;
   const Generated gen = generate(g2);
-  Run run{EngineConfig{}};
+  Run run{known_model_config()};
   run.feed(gen.events);
   const hal::TimeNs tl = gen.sample_t.back();
   run.eng.on_trigger(hal::ShotTrigger{tl - 100'000'000, 77});

@@ -112,7 +112,12 @@ sim::CaseConfig consistency_case() {
   const double sigma_b0 = core::FilterConfig{}.const_bias_sigma0;
   c.scenario.classical.draw_const_bias = true;
   c.scenario.classical.const_bias_sigma = sigma_b0;
-  c.engine = sim::engine_config(c.scenario, core::EngineConfig{});
+  core::EngineConfig base{};
+  base.filter.estimate_scale_factor = false;  // P_bb from accel_sigma needs s = 0
+  // The simulated fringe is exactly the configured one: a tracker starting at
+  // sigma 0.05 would make the early R (rightly) wider than the truth needs.
+  base.fringe.estimate = false;
+  c.engine = sim::engine_config(c.scenario, base);
   // engine_config widens the prior to 3 sigma of a drawn bias; here the
   // truth is drawn from the prior itself.
   c.engine.filter.const_bias_sigma0 = sigma_b0;

@@ -70,8 +70,9 @@ TEST_CASE("draws: decisions, numerical floor and the fusion-error spread at 10 a
   CHECK(find(r10, false, sim::DrawPrior::QFusionConverged).max_abs_true_error_right < 1e-14);
   CHECK(find(r1000, false, sim::DrawPrior::QFusionConverged).max_abs_true_error_right < 1e-12);
 
-  // The prior of a fresh-start engine: sqrt(sigma_b0^2 + sigma_gm^2 + sigma_c^2).
-  CHECK(r10.fresh_prior_sigma == Approx(std::sqrt(1e-4 + 1e-6 + 1.4e-3 * 1.4e-3)).epsilon(1e-12));
+  // The prior of a fresh-start engine: sqrt(sigma_b0^2 + sigma_gm^2 + sigma_c^2),
+  // sigma_b0 = 3 x the 1e-3 constant bias (engine_config, qfusion mode).
+  CHECK(r10.fresh_prior_sigma == Approx(std::sqrt(9e-6 + 1e-6 + 1.4e-3 * 1.4e-3)).epsilon(1e-12));
 
   for (bool noise : {true, false}) {
     const auto& a = find(r10, noise, sim::DrawPrior::QFusionConverged);

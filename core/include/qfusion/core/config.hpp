@@ -111,8 +111,8 @@ struct ResolverConfig {
 // starting values are atom.offset and atom.contrast.
 struct FringeTrackConfig {
   bool estimate = true;
-  double offset_sigma0 = 0.05;      // initial sigma of the offset
-  double contrast_sigma0 = 0.05;    // initial sigma of the contrast
+  double offset_sigma0 = 0.02;      // initial sigma of the offset
+  double contrast_sigma0 = 0.02;    // initial sigma of the contrast
   double rate_sigma0 = 1e-3;        // initial sigma of their drift rates [1/s]
   double drift_sigma = 1e-4;        // random walk of offset and contrast [1/sqrt(s)]
   double rate_drift_sigma = 1e-6;   // random walk of the rates [1/s^1.5]

@@ -33,6 +33,7 @@ class StampJitter {
   int n_ = 0;
   double mean_s_ = 0.0;
   double var_s2_ = 0.0;
+  bool skip_next_ = false;
 };
 
 struct PriorErrorInputs {
