@@ -50,6 +50,11 @@ class FringeResolver {
   // The fringe offset and contrast from the online estimate, with their
   // covariance (fringe_tracker.hpp).
   void set_fringe(double offset, double contrast, double var_offset, double var_contrast, double cov);
+  // What set_fringe last gave (checkpoints: the estimate in use can be older
+  // than the tracker's state, which a refused shot has predicted on).
+  double fringe_var_offset() const { return var_offset_; }
+  double fringe_var_contrast() const { return var_contrast_; }
+  double fringe_cov() const { return cov_fringe_; }
 
   const AtomModel& model() const { return model_; }
 

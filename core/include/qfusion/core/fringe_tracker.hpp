@@ -48,9 +48,15 @@ class FringeTracker {
   const Mat& covariance() const { return P_; }
   void set_state(const Vec& x, const Mat& P) { x_ = x; P_ = P; }
 
- private:
+  // Checkpoints (checkpoint.hpp): the time base of the last update, and the
+  // prediction alone (the one an update makes over its gap, used over an
+  // outage).
+  bool started() const { return started_; }
+  double last_t_s() const { return t_s_; }
+  void set_time(bool started, double t_s) { started_ = started; t_s_ = t_s; }
   void predict(double dt_s);
 
+ private:
   FringeTrackConfig cfg_{};
   Vec x_;
   Mat P_;
