@@ -27,6 +27,17 @@ class StampJitter {
   double variance(double floor_s) const;
   void clear() { *this = StampJitter{}; }
 
+  // Checkpoints (checkpoint.hpp): the intervals seen (up to the warm-up
+  // count), their mean [s] and variance [s^2].
+  int count() const { return n_; }
+  double mean_s() const { return mean_s_; }
+  double var_s2() const { return var_s2_; }
+  void set_state(int n, double mean_s, double var_s2) {
+    n_ = n;
+    mean_s_ = mean_s;
+    var_s2_ = var_s2;
+  }
+
  private:
   static constexpr int kWarmup = 256;  // cumulative mean until then, then EWMA 1/256
   static constexpr int kMinIntervals = 16;
