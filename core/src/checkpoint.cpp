@@ -1,6 +1,7 @@
 #include "qfusion/core/checkpoint.hpp"
 
 #include <cstring>
+#include <limits>
 
 #include "qfusion/core/dmath.hpp"
 #include "qfusion/core/filter_state.hpp"
@@ -69,6 +70,7 @@ void fields(Io& io, Snap& s) {
   io(s.sequence);
   io(s.identity.mode);
   io(s.identity.estimate_scale_factor);
+  io(s.identity.estimate_fringe);
   io(s.identity.channels);
   io(s.identity.half_interrogation_s);
   io(s.identity.wavelength_m);
@@ -81,6 +83,24 @@ void fields(Io& io, Snap& s) {
   io(s.last_accepted_t_ns);
   io(s.last_fringe);
   io(s.shots_accepted);
+  for (auto& f : s.fringe) {
+    for (auto& v : f.x) io(v);
+    for (auto& v : f.P) io(v);
+    io(f.started);
+    io(f.t_s);
+    io(f.offset);
+    io(f.contrast);
+    io(f.var_offset);
+    io(f.var_contrast);
+    io(f.cov);
+  }
+  const auto jitter = [&io](auto& j) {
+    io(j.n);
+    io(j.mean_s);
+    io(j.var_s2);
+  };
+  jitter(s.classical_jitter);
+  jitter(s.trigger_jitter);
   io(s.have_classical);
   io(s.last_classical_t_ns);
   io(s.last_classical_seq);
@@ -127,41 +147,114 @@ constexpr double kMaxNavA = 1e4;        // |a_c - b| / (1 + s) <= 4000 / 0.5 [m/
 constexpr double kMaxNavV = 1e15;       // kMaxNavA over 2^63 ns is 9.2e13 m/s
 constexpr double kMaxNavP = 1e30;       // and 4.3e23 m
 
+// The fringe estimate (fringe_tracker.hpp): the tracker clips O to [-1, 1]
+// and C to [0.05, 1.5] after each update and a refused shot can predict it a
+// rate times a shot gap beyond; the estimate in use is always a clipped one
+// (or the configured atom.offset / atom.contrast). A contrast at or below 0
+// would divide by zero in the signal inversion (atom_model.cpp).
+constexpr double kMaxFringeLevel = 2.0;      // |O|, C of the tracker
+constexpr double kMinFringeContrast = 0.01;  // C of the tracker
+constexpr double kMaxFringeInUse = 1.5;      // |O| <= 1, 0 < C <= 1.5 in use
+constexpr double kMaxFringeRate = 1.0;       // |dO/dt|, |dC/dt| [1/s]: a full fringe per second
+// Far beyond any knowledge of an O(1) quantity, and finite after a
+// prediction over any outage (a rate variance times an outage^2).
+constexpr double kMaxFringeVar = 1e12;
+constexpr double kMaxTimeS = static_cast<double>(kMaxAbsTimeNs) * 1e-9;
+
 bool within(double v, double bound) { return v >= -bound && v <= bound; }
 
+template <int N>
+bool all_finite(const double (&a)[N]) {
+  for (double v : a) {
+    if (!dm::is_finite(v)) return false;
+  }
+  return true;
+}
+
+// Symmetric with a non-negative diagonal no larger than max_var (row-major N x N).
+template <int N>
+bool symmetric(const double* P, double max_var) {
+  for (int i = 0; i < N; ++i) {
+    if (!(P[i * N + i] >= 0.0 && P[i * N + i] <= max_var)) return false;
+    for (int j = 0; j < i; ++j) {
+      if (P[i * N + j] != P[j * N + i]) return false;
+    }
+  }
+  return true;
+}
+
 // Positive semi-definite up to 1e-9 of the largest variance: P + eps I has
-// an LDL^T factorisation with positive pivots (P symmetric, diagonal >= 0).
-// P is the row-major 3x3 of the filter state (filter_state.hpp).
+// an LDL^T factorisation with positive pivots (P row-major N x N, symmetric,
+// diagonal >= 0). The filter's P is row-major too (filter_state.hpp).
+template <int N>
 bool psd(const double* P) {
-  const auto at = [P](int i, int j) { return P[state::flat(i, j)]; };
-  const double p00 = at(0, 0), p11 = at(1, 1), p22 = at(2, 2);
-  const double m = p00 > p11 ? (p00 > p22 ? p00 : p22) : (p11 > p22 ? p11 : p22);
-  if (m == 0.0) return at(0, 1) == 0.0 && at(0, 2) == 0.0 && at(1, 2) == 0.0;
+  const auto at = [P](int i, int j) { return P[i * N + j]; };
+  double m = 0.0;
+  for (int i = 0; i < N; ++i) m = at(i, i) > m ? at(i, i) : m;
+  if (m == 0.0) {
+    for (int i = 0; i < N; ++i) {
+      for (int j = i + 1; j < N; ++j) {
+        if (at(i, j) != 0.0) return false;
+      }
+    }
+    return true;
+  }
   const double eps = 1e-9 * m;
-  const double d0 = p00 + eps;
-  const double l10 = at(1, 0) / d0, l20 = at(2, 0) / d0;
-  const double d1 = p11 + eps - l10 * l10 * d0;
-  if (!(d1 > 0.0)) return false;
-  const double l21 = (at(2, 1) - l20 * l10 * d0) / d1;
-  const double d2 = p22 + eps - l20 * l20 * d0 - l21 * l21 * d1;
-  return d2 > 0.0;
+  double L[N][N] = {};
+  double D[N] = {};
+  for (int j = 0; j < N; ++j) {
+    double d = at(j, j) + eps;
+    for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k] * D[k];
+    if (!(d > 0.0)) return false;
+    D[j] = d;
+    for (int i = j + 1; i < N; ++i) {
+      double v = at(i, j);
+      for (int k = 0; k < j; ++k) v -= L[i][k] * L[j][k] * D[k];
+      L[i][j] = v / d;
+    }
+  }
+  return true;
+}
+
+bool all_zero(const FringeSnapshot& f) {
+  for (double v : f.x) {
+    if (v != 0.0) return false;
+  }
+  for (double v : f.P) {
+    if (v != 0.0) return false;
+  }
+  return f.started == 0 && f.t_s == 0.0 && f.offset == 0.0 && f.contrast == 0.0 && f.var_offset == 0.0 &&
+         f.var_contrast == 0.0 && f.cov == 0.0;
+}
+
+// One channel's fringe estimate as a tracking engine leaves it.
+bool fringe_ok(const FringeSnapshot& f) {
+  if (!all_finite(f.x) || !all_finite(f.P)) return false;
+  const double nums[] = {f.t_s, f.offset, f.contrast, f.var_offset, f.var_contrast, f.cov};
+  if (!all_finite(nums)) return false;
+  if (!symmetric<4>(f.P, kMaxFringeVar) || !psd<4>(f.P)) return false;
+  if (!within(f.x[0], kMaxFringeLevel) || !(f.x[1] >= kMinFringeContrast && f.x[1] <= kMaxFringeLevel) ||
+      !within(f.x[2], kMaxFringeRate) || !within(f.x[3], kMaxFringeRate)) {
+    return false;
+  }
+  if (!flag_ok(f.started) || !within(f.t_s, kMaxTimeS)) return false;
+  if (!within(f.offset, 1.0) || !(f.contrast > 0.0 && f.contrast <= kMaxFringeInUse)) return false;
+  const double in_use[4] = {f.var_offset, f.cov, f.cov, f.var_contrast};
+  return symmetric<2>(in_use, kMaxFringeVar) && psd<2>(in_use);
+}
+
+// An interval estimator (prior_error.hpp): intervals are int64 ns.
+bool jitter_ok(const JitterSnapshot& j) {
+  const double max_interval_s = 2.0 * kMaxTimeS;
+  return j.n >= 0 && dm::is_finite(j.mean_s) && dm::is_finite(j.var_s2) && j.mean_s >= 0.0 &&
+         j.mean_s <= max_interval_s && j.var_s2 >= 0.0 && j.var_s2 <= max_interval_s * max_interval_s;
 }
 
 // A checkpoint whose CRC matches can still hold values no engine produces
 // (a bug, or a crafted file): those are refused, never restored.
 bool values_ok(const EngineSnapshot& s) {
-  for (double v : s.x) {
-    if (!dm::is_finite(v)) return false;
-  }
-  for (double v : s.P) {
-    if (!dm::is_finite(v)) return false;
-  }
-  for (int i = 0; i < state::kCount; ++i) {
-    if (!(s.P[state::flat(i, i)] >= 0.0)) return false;
-    for (int j = 0; j < i; ++j) {
-      if (s.P[state::flat(i, j)] != s.P[state::flat(j, i)]) return false;
-    }
-  }
+  if (!all_finite(s.x) || !all_finite(s.P)) return false;
+  if (!symmetric<state::kCount>(s.P, std::numeric_limits<double>::max())) return false;
   const double nums[] = {s.identity.half_interrogation_s, s.identity.wavelength_m, s.last_classical_accel,
                          s.nav_a, s.nav_v, s.nav_p};
   for (double v : nums) {
@@ -175,7 +268,7 @@ bool values_ok(const EngineSnapshot& s) {
         s.P[flat(kScale, kScale)] <= kMaxScale * kMaxScale)) {
     return false;
   }
-  if (!psd(s.P)) return false;
+  if (!psd<state::kCount>(s.P)) return false;
   if (!within(s.last_classical_accel, kMaxBias) || !within(s.nav_a, kMaxNavA) || !within(s.nav_v, kMaxNavV) ||
       !within(s.nav_p, kMaxNavP)) {
     return false;
@@ -185,13 +278,22 @@ bool values_ok(const EngineSnapshot& s) {
   for (std::int64_t t : times) {
     if (!time_in_range(t)) return false;
   }
-  const std::uint8_t flags[] = {s.identity.estimate_scale_factor, s.filter_started, s.have_accepted_shot,
-                                s.have_classical, s.have_trigger, s.nav_started};
+  const std::uint8_t flags[] = {s.identity.estimate_scale_factor, s.identity.estimate_fringe, s.filter_started,
+                                s.have_accepted_shot, s.have_classical, s.have_trigger, s.nav_started};
   for (std::uint8_t f : flags) {
     if (!flag_ok(f)) return false;
   }
-  return s.identity.mode <= static_cast<std::uint8_t>(Mode::QFusion) && s.identity.channels >= 1 &&
-         s.identity.channels <= kMaxChannels && s.config_hash == identity_hash(s.identity);
+  if (!(s.identity.mode <= static_cast<std::uint8_t>(Mode::QFusion) && s.identity.channels >= 1 &&
+        s.identity.channels <= kMaxChannels && s.config_hash == identity_hash(s.identity))) {
+    return false;
+  }
+  // Only qfusion mode tracks the fringe; a channel it does not track is all zero.
+  if (s.identity.estimate_fringe != 0 && s.identity.mode != static_cast<std::uint8_t>(Mode::QFusion)) return false;
+  for (int ch = 0; ch < kMaxChannels; ++ch) {
+    const bool tracked = s.identity.estimate_fringe != 0 && ch < s.identity.channels;
+    if (tracked ? !fringe_ok(s.fringe[ch]) : !all_zero(s.fringe[ch])) return false;
+  }
+  return jitter_ok(s.classical_jitter) && jitter_ok(s.trigger_jitter);
 }
 
 }  // namespace
@@ -220,10 +322,11 @@ std::uint32_t crc32(const std::uint8_t* data, std::size_t n) {
 }
 
 std::uint64_t identity_hash(const CheckpointIdentity& id) {
-  std::uint8_t buf[3 + 16];
+  std::uint8_t buf[4 + 16];
   Out o(buf);
   o.u8(id.mode);
   o.u8(id.estimate_scale_factor);
+  o.u8(id.estimate_fringe);
   o.u8(id.channels);
   o.f64(id.half_interrogation_s);
   o.f64(id.wavelength_m);
@@ -239,6 +342,8 @@ CheckpointIdentity identity_of(const EngineConfig& cfg) {
   CheckpointIdentity id;
   id.mode = static_cast<std::uint8_t>(cfg.mode);
   id.estimate_scale_factor = cfg.filter.estimate_scale_factor ? 1 : 0;
+  // As the engine decides it (engine.cpp): paper mode never tracks the fringe.
+  id.estimate_fringe = cfg.mode == Mode::QFusion && cfg.fringe.estimate ? 1 : 0;
   id.channels = static_cast<std::uint8_t>(cfg.atom.channels);
   id.half_interrogation_s = cfg.atom.half_interrogation_s;
   id.wavelength_m = cfg.atom.wavelength_m;
@@ -297,6 +402,8 @@ CheckpointCompat check_compatible(const EngineSnapshot& s, const EngineConfig& c
     differ("engine.mode", have.mode, want.mode);
   } else if (have.estimate_scale_factor != want.estimate_scale_factor) {
     differ("engine.filter.estimate_scale_factor", have.estimate_scale_factor, want.estimate_scale_factor);
+  } else if (have.estimate_fringe != want.estimate_fringe) {
+    differ("engine.fringe.estimate", have.estimate_fringe, want.estimate_fringe);
   } else if (have.channels != want.channels) {
     differ("engine.atom.channels", have.channels, want.channels);
   } else if (!(have.half_interrogation_s == want.half_interrogation_s)) {

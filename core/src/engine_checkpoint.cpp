@@ -1,10 +1,44 @@
 // The engine's side of checkpoints (checkpoint.hpp): filling a snapshot and
 // restoring or resuming from one. The filter state is copied by its named
-// indices (filter_state.hpp), P row-major.
+// indices (filter_state.hpp), P row-major; the fringe trackers' likewise
+// (fringe_tracker.hpp: O, C, dO/dt, dC/dt).
 #include "qfusion/core/engine.hpp"
 #include "qfusion/core/filter_state.hpp"
 
 namespace qfusion::core {
+namespace {
+
+void save(const FringeTracker& f, const FringeResolver& r, FringeSnapshot& s) {
+  for (int i = 0; i < FringeTracker::kStates; ++i) {
+    s.x[i] = f.state()(i);
+    for (int j = 0; j < FringeTracker::kStates; ++j) s.P[i * FringeTracker::kStates + j] = f.covariance()(i, j);
+  }
+  s.started = f.started() ? 1 : 0;
+  s.t_s = f.last_t_s();
+  s.offset = r.model().offset();
+  s.contrast = r.model().contrast();
+  s.var_offset = r.fringe_var_offset();
+  s.var_contrast = r.fringe_var_contrast();
+  s.cov = r.fringe_cov();
+}
+
+void load(const FringeSnapshot& s, FringeTracker& f) {
+  FringeTracker::Vec x;
+  FringeTracker::Mat P;
+  for (int i = 0; i < FringeTracker::kStates; ++i) {
+    x(i) = s.x[i];
+    for (int j = 0; j < FringeTracker::kStates; ++j) P(i, j) = s.P[i * FringeTracker::kStates + j];
+  }
+  f.set_state(x, P);
+}
+
+void save(const StampJitter& j, JitterSnapshot& s) {
+  s.n = j.count();
+  s.mean_s = j.mean_s();
+  s.var_s2 = j.var_s2();
+}
+
+}  // namespace
 
 void Engine::restore_filter(const BiasFilter::Vec& x, const BiasFilter::Mat& P) {
   filter_.set_state(x, P);
@@ -28,6 +62,11 @@ void Engine::snapshot(EngineSnapshot& s) const {
   s.last_accepted_t_ns = last_accepted_t_;
   s.last_fringe = last_fringe_;
   s.shots_accepted = counters_.shot_count(hal::ShotDecision::Accepted);
+  if (track_fringe_) {
+    for (int ch = 0; ch < cfg_.atom.channels; ++ch) save(fringe_[ch], resolvers_[ch], s.fringe[ch]);
+  }
+  save(classical_jitter_, s.classical_jitter);
+  save(trigger_jitter_, s.trigger_jitter);
   s.have_classical = have_classical_ ? 1 : 0;
   s.last_classical_t_ns = last_classical_t_;
   s.last_classical_seq = last_classical_seq_;
@@ -59,6 +98,33 @@ bool Engine::resume(const EngineSnapshot& s, double outage_s) {
   have_accepted_shot_ = false;
   last_accepted_t_ = 0;
   last_fringe_ = s.last_fringe;
+  // The fringe estimate is kept; its covariance grows over the outage by the
+  // tracker's own model, as for a gap between shots, and the resolver gets
+  // the wider one. The levels are not moved along their rates: a rate is
+  // learnt while the sensor runs (a warming cloud, a fading laser) and says
+  // little about an outage, and carried over hours it could take the
+  // contrast out of its range. The tracker's time base restarts with the
+  // next shot, like the filter's.
+  if (track_fringe_) {
+    for (int ch = 0; ch < cfg_.atom.channels; ++ch) {
+      FringeTracker& f = fringe_[ch];
+      load(s.fringe[ch], f);
+      if (outage_s > 0.0) {
+        const FringeTracker::Vec kept = f.state();
+        f.predict(outage_s);
+        f.set_state(kept, f.covariance());
+      }
+      f.set_time(false, 0.0);
+      set_fringe(ch);
+    }
+  }
+  // The stamp-jitter estimates start again: they describe the previous
+  // run's backend and clock mapping, and a restart may bring another rate,
+  // whose intervals the old mean would refuse as outliers (prior_error.cpp:
+  // outside 0.5..1.5 times the mean) for good. Until 16 intervals are in
+  // (0.08 s of classical samples, 16 shots) the configured floors apply.
+  classical_jitter_.clear();
+  trigger_jitter_.clear();
   refresh_output_sigma();
   return true;
 }
@@ -76,6 +142,19 @@ bool Engine::restore(const EngineSnapshot& s) {
   have_trigger_ = s.have_trigger != 0;
   last_trigger_t_ = s.last_trigger_t_ns;
   nav_.set_state(s.nav_started != 0, s.nav_t_ns, s.nav_a, s.nav_v, s.nav_p);
+  // Exactly as taken: the tracker (resume() restarted its time base) and
+  // the estimate in use, which can be older than the tracker's state.
+  if (track_fringe_) {
+    for (int ch = 0; ch < cfg_.atom.channels; ++ch) {
+      const FringeSnapshot& f = s.fringe[ch];
+      load(f, fringe_[ch]);
+      fringe_[ch].set_time(f.started != 0, f.t_s);
+      models_[ch].set_fringe(f.offset, f.contrast);
+      resolvers_[ch].set_fringe(f.offset, f.contrast, f.var_offset, f.var_contrast, f.cov);
+    }
+  }
+  classical_jitter_.set_state(s.classical_jitter.n, s.classical_jitter.mean_s, s.classical_jitter.var_s2);
+  trigger_jitter_.set_state(s.trigger_jitter.n, s.trigger_jitter.mean_s, s.trigger_jitter.var_s2);
   return true;
 }
 

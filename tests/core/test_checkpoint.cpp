@@ -37,6 +37,24 @@ void reseal(Buf& b) {
   for (int i = 0; i < 4; ++i) b[kCheckpointSize - 4 + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(c >> (8 * i));
 }
 
+// Time stamps with white jitter (uniform, +-classical_us on the samples,
+// +-trigger_us on the triggers, from a fixed LCG), so that the stamp-jitter
+// estimators (prior_error.hpp) hold state that matters. The jitter is far
+// below the 5 ms sample spacing and the 1.5 ms from a sample to a trigger,
+// so the order of the events is kept.
+std::vector<hal::InputEvent> jittered(std::vector<hal::InputEvent> ev, double classical_us, double trigger_us) {
+  std::uint64_t r = 0x9E3779B97F4A7C15ull;
+  const auto uniform = [&r]() {
+    r = r * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(r >> 11) * 0x1.0p-53 * 2.0 - 1.0;
+  };
+  for (hal::InputEvent& e : ev) {
+    if (e.kind == hal::InputEvent::Kind::Classical) e.classical.t += static_cast<hal::TimeNs>(classical_us * 1e3 * uniform());
+    if (e.kind == hal::InputEvent::Kind::Trigger) e.trigger.t += static_cast<hal::TimeNs>(trigger_us * 1e3 * uniform());
+  }
+  return ev;
+}
+
 EngineConfig sf_config() {
   EngineConfig cfg;
   cfg.filter.estimate_scale_factor = true;
@@ -50,7 +68,7 @@ EngineSnapshot real_snapshot(const EngineConfig& cfg = sf_config()) {
   const Generated gen = generate(g);
   RecordingSink sink;
   Engine e(cfg, sink);
-  for (const hal::InputEvent& ev : gen.events) e.on_event(ev);
+  for (const hal::InputEvent& ev : jittered(gen.events, 20.0, 20.0)) e.on_event(ev);
   EngineSnapshot s;
   e.snapshot(s);
   s.wall_ns = 1'765'000'000'123'456'789;
@@ -95,6 +113,28 @@ TEST_CASE("a checkpoint round-trips bit-exactly", "[checkpoint]") {
   CHECK(d.last_fringe == s.last_fringe);
   CHECK(d.last_classical_seq == s.last_classical_seq);
   CHECK(d.nav_v == s.nav_v);
+  // The fringe estimate and the stamp-jitter estimators, every bit; the
+  // snapshot is of an engine that has run them (not a default state).
+  REQUIRE(s.identity.estimate_fringe == 1);
+  const FringeSnapshot &fs = s.fringe[0], &fd = d.fringe[0];
+  REQUIRE(fs.started == 1);
+  REQUIRE(fs.P[5] > 0.0);
+  REQUIRE(s.classical_jitter.n > 16);
+  REQUIRE(s.trigger_jitter.n > 16);
+  for (int i = 0; i < 4; ++i) CHECK(same_bits(fd.x[i], fs.x[i]));
+  for (int i = 0; i < 16; ++i) CHECK(same_bits(fd.P[i], fs.P[i]));
+  CHECK(fd.started == fs.started);
+  CHECK(same_bits(fd.t_s, fs.t_s));
+  const double in_use_s[] = {fs.offset, fs.contrast, fs.var_offset, fs.var_contrast, fs.cov};
+  const double in_use_d[] = {fd.offset, fd.contrast, fd.var_offset, fd.var_contrast, fd.cov};
+  for (int i = 0; i < 5; ++i) CHECK(same_bits(in_use_d[i], in_use_s[i]));
+  const auto same_jitter = [](const JitterSnapshot& u, const JitterSnapshot& v) {
+    return u.n == v.n && same_bits(u.mean_s, v.mean_s) && same_bits(u.var_s2, v.var_s2);
+  };
+  REQUIRE(s.classical_jitter.var_s2 > 0.0);
+  REQUIRE(s.trigger_jitter.var_s2 > 0.0);
+  CHECK(same_jitter(d.classical_jitter, s.classical_jitter));
+  CHECK(same_jitter(d.trigger_jitter, s.trigger_jitter));
   CHECK(d.config_hash == identity_hash(identity_of(sf_config())));
   CHECK(b.size() == kCheckpointSize);
   // A buffer that is too small is refused, not overrun.
@@ -153,10 +193,23 @@ TEST_CASE("every byte value change, truncation and extension is detected", "[che
 TEST_CASE("another format version or size is refused even with a matching CRC", "[checkpoint]") {
   const Buf good = encode(real_snapshot());
   EngineSnapshot d;
-  Buf v2 = good;
-  v2[8] = 2;
-  reseal(v2);
-  CHECK(decode_checkpoint(v2.data(), v2.size(), d) == CheckpointStatus::BadVersion);
+  Buf v3 = good;
+  v3[8] = static_cast<std::uint8_t>(kCheckpointVersion + 1);
+  reseal(v3);
+  CHECK(decode_checkpoint(v3.data(), v3.size(), d) == CheckpointStatus::BadVersion);
+  // A file of the previous format (version 1: 261 bytes, payload 241, no
+  // fringe estimate or stamp jitter), as an older qfusiond wrote it, CRC
+  // intact: named as another version, not as truncated or damaged.
+  REQUIRE(kCheckpointVersion == 2);
+  Buf v1(good.begin(), good.begin() + 8);
+  for (std::uint32_t w : {1u, 241u}) {
+    for (int i = 0; i < 4; ++i) v1.push_back(static_cast<std::uint8_t>(w >> (8 * i)));
+  }
+  v1.insert(v1.end(), good.begin() + 16, good.begin() + 16 + 241);
+  const std::uint32_t c = crc32(v1.data(), v1.size());
+  for (int i = 0; i < 4; ++i) v1.push_back(static_cast<std::uint8_t>(c >> (8 * i)));
+  REQUIRE(v1.size() == 261u);
+  CHECK(decode_checkpoint(v1.data(), v1.size(), d) == CheckpointStatus::BadVersion);
   Buf sz = good;
   sz[12] = static_cast<std::uint8_t>(sz[12] + 8);
   reseal(sz);
@@ -196,7 +249,52 @@ TEST_CASE("impossible values are refused even with a matching CRC", "[checkpoint
   s = good;
   s.nav_v = std::nan("");
   CHECK(refused(s));
+
+  // The fringe estimate (tracked on channel 0 only) and the stamp jitter.
+  using FS = FringeSnapshot;
+  const auto fringe_refused = [&](void (*edit)(FS&)) {
+    EngineSnapshot t = good;
+    edit(t.fringe[0]);
+    return refused(t);
+  };
+  CHECK(fringe_refused([](FS& f) { f.x[1] = std::nan(""); }));
+  CHECK(fringe_refused([](FS& f) { f.P[15] = -1e-12; }));                    // negative variance
+  CHECK(fringe_refused([](FS& f) { f.P[1] = f.P[4] + 1e-9; }));              // asymmetric
+  CHECK(fringe_refused([](FS& f) { f.P[1] = f.P[4] = 2.0 * std::sqrt(f.P[0] * f.P[5]); }));  // |rho| = 2
+  CHECK(fringe_refused([](FS& f) { f.x[1] = 0.0; }));                        // no fringe to invert
+  CHECK(fringe_refused([](FS& f) { f.contrast = 0.0; }));
+  CHECK(fringe_refused([](FS& f) { f.contrast = 1.6; }));
+  CHECK(fringe_refused([](FS& f) { f.offset = -1.01; }));
+  CHECK(fringe_refused([](FS& f) { f.x[2] = 2.0; }));                        // a rate of 2 per s
+  CHECK(fringe_refused([](FS& f) { f.var_contrast = -1e-12; }));
+  CHECK(fringe_refused([](FS& f) { f.cov = 2.0 * std::sqrt(f.var_offset * f.var_contrast); }));
+  CHECK(fringe_refused([](FS& f) { f.started = 2; }));
+  CHECK(fringe_refused([](FS& f) { f.t_s = std::numeric_limits<double>::infinity(); }));
+  s = good;
+  s.fringe[1].x[1] = 1.0;  // a channel this configuration does not have
+  CHECK(refused(s));
+  s = good;
+  s.identity.mode = static_cast<std::uint8_t>(Mode::Paper);  // paper mode tracks no fringe
+  s.config_hash = identity_hash(s.identity);
+  CHECK(refused(s));
+  s = good;
+  s.classical_jitter.n = -1;
+  CHECK(refused(s));
+  s = good;
+  s.trigger_jitter.var_s2 = -1e-18;
+  CHECK(refused(s));
+  s = good;
+  s.classical_jitter.mean_s = std::nan("");
+  CHECK(refused(s));
   CHECK_FALSE(refused(good));
+  // A fringe block is refused where it does not belong: without tracking,
+  // all zero is the only valid one.
+  EngineConfig no_track = sf_config();
+  no_track.fringe.estimate = false;
+  s = real_snapshot(no_track);
+  CHECK_FALSE(refused(s));
+  s.fringe[0].x[1] = 1.0;
+  CHECK(refused(s));
 }
 
 TEST_CASE("an incompatible configuration is named and the engine left unchanged", "[checkpoint]") {
@@ -209,6 +307,7 @@ TEST_CASE("an incompatible configuration is named and the engine left unchanged"
   const Case cases[] = {
       {"engine.mode", [](EngineConfig& c) { c.mode = Mode::Paper; }},
       {"engine.filter.estimate_scale_factor", [](EngineConfig& c) { c.filter.estimate_scale_factor = false; }},
+      {"engine.fringe.estimate", [](EngineConfig& c) { c.fringe.estimate = false; }},
       {"engine.atom.channels", [](EngineConfig& c) { c.atom.channels = 2; }},
       {"engine.atom.half_interrogation_s", [](EngineConfig& c) { c.atom.half_interrogation_s = 2e-3; }},
       {"engine.atom.wavelength_m", [](EngineConfig& c) { c.atom.wavelength_m = 852e-9; }},
@@ -224,15 +323,19 @@ TEST_CASE("an incompatible configuration is named and the engine left unchanged"
     Engine e(cfg, sink);
     REQUIRE(e.configured());
     const double bias0 = e.filter().bias(), var0 = e.filter().bias_variance();
+    const double contrast0 = e.atom_model(0).contrast();
     CHECK_FALSE(e.resume(s, 0.0));
     CHECK_FALSE(e.restore(s));
     CHECK(e.filter().bias() == bias0);
     CHECK(e.filter().bias_variance() == var0);
+    CHECK(e.atom_model(0).contrast() == contrast0);
   }
   // Parameters outside the identity (noise levels, gates) may change.
   EngineConfig tuned = sf_config();
   tuned.filter.innovation_gate_sigma = 4.0;
   tuned.classical.white_sigma = 2e-3;
+  tuned.fringe.drift_sigma = 2e-4;
+  tuned.classical.timestamp_sigma_s = 1e-5;
   CHECK(check_compatible(s, tuned).ok);
 }
 
@@ -250,11 +353,13 @@ TEST_CASE("restoring a snapshot continues the engine bit for bit", "[checkpoint]
           g.faults.readout_bad_signal = 0.03;
           g.faults.trigger_glitch = 0.03;
         }
-        const Generated gen = generate(g);
+        // Jittered stamps: the stamp-jitter estimators carry state.
+        const std::vector<hal::InputEvent> events = jittered(generate(g).events, 20.0, 20.0);
         EngineConfig cfg = mode == Mode::Paper ? paper_config() : sf_config();
+        REQUIRE(identity_of(cfg).estimate_fringe == (mode == Mode::QFusion ? 1 : 0));
         RecordingSink whole;
         Engine a(cfg, whole);
-        for (const hal::InputEvent& ev : gen.events) a.on_event(ev);
+        for (const hal::InputEvent& ev : events) a.on_event(ev);
         a.flush();
         REQUIRE(whole.shots.size() > 150);
 
@@ -264,19 +369,29 @@ TEST_CASE("restoring a snapshot continues the engine bit for bit", "[checkpoint]
         for (double at : {20.85, 57.8, 101.9, 150.75}) {
           const hal::TimeNs t_cut = g.t_start_ns + static_cast<hal::TimeNs>(at * 1e9);
           std::size_t k = 0;
-          while (k < gen.events.size() && event_time(gen.events[k]) < t_cut) ++k;
+          while (k < events.size() && event_time(events[k]) < t_cut) ++k;
           RecordingSink before, after;
           Engine b(cfg, before);
-          for (std::size_t i = 0; i < k; ++i) b.on_event(gen.events[i]);
+          for (std::size_t i = 0; i < k; ++i) b.on_event(events[i]);
           EngineSnapshot snap;
           b.snapshot(snap);
           if (snap.pending_shots != 0) continue;  // a late readout still open
+          if (mode == Mode::QFusion) REQUIRE(snap.fringe[0].started == 1);
+          REQUIRE(snap.classical_jitter.var_s2 > 0.0);
           const Buf bytes = encode(snap);
           EngineSnapshot back;
           REQUIRE(decode_checkpoint(bytes.data(), bytes.size(), back) == CheckpointStatus::Ok);
           Engine c(cfg, after);
           REQUIRE(c.restore(back));
-          for (std::size_t i = k; i < gen.events.size(); ++i) c.on_event(gen.events[i]);
+          // Every field restored: the restored engine's own snapshot is the
+          // same bytes (but for the accepted-shot count: the counters start
+          // at 0 in every engine).
+          EngineSnapshot again;
+          c.snapshot(again);
+          CHECK(again.shots_accepted == 0u);
+          again.shots_accepted = snap.shots_accepted;
+          CHECK(encode(again) == bytes);
+          for (std::size_t i = k; i < events.size(); ++i) c.on_event(events[i]);
           c.flush();
           REQUIRE(after.fused.size() > 1000);
           CHECK(mismatches(whole.fused, before.fused.size(), after.fused) == 0u);
@@ -287,6 +402,44 @@ TEST_CASE("restoring a snapshot continues the engine bit for bit", "[checkpoint]
       }
     }
   }
+}
+
+TEST_CASE("restore after a refused fringe update continues with the estimate in use", "[checkpoint]") {
+  // A shot whose signal is far from the fringe estimate's prediction is not
+  // used to update it (fringe_tracker.hpp), but the tracker has already
+  // predicted its state to that shot: the estimate the resolver uses is
+  // then older than the tracker's state, and a restore must bring back both.
+  GenConfig g = clean_gen(60.0, 37);
+  g.amp = 0.3;
+  std::vector<hal::InputEvent> events = jittered(generate(g).events, 20.0, 20.0);
+  std::size_t readouts = 0, cut = 0;
+  for (std::size_t i = 0; i < events.size() && cut == 0; ++i) {
+    if (events[i].kind != hal::InputEvent::Kind::Readout || ++readouts != 30) continue;
+    events[i].readout.signal = 0.95;  // mid-fringe shots read about 0.03
+    cut = i + 1;
+  }
+  REQUIRE(cut > 0);
+  const EngineConfig cfg = sf_config();
+  RecordingSink whole, before, after;
+  Engine a(cfg, whole);
+  for (const hal::InputEvent& ev : events) a.on_event(ev);
+  a.flush();
+  Engine b(cfg, before);
+  for (std::size_t i = 0; i < cut; ++i) b.on_event(events[i]);
+  REQUIRE(b.counters().fringe_outliers == 1u);
+  EngineSnapshot snap;
+  b.snapshot(snap);
+  REQUIRE(snap.pending_shots == 0);
+  const FringeSnapshot& f = snap.fringe[0];
+  REQUIRE(f.started == 1);
+  CHECK(f.var_contrast < f.P[5]);  // the tracker predicted on past the estimate in use
+  Engine c(cfg, after);
+  REQUIRE(c.restore(snap));
+  for (std::size_t i = cut; i < events.size(); ++i) c.on_event(events[i]);
+  c.flush();
+  REQUIRE(after.shots.size() > 25);
+  CHECK(mismatches(whole.fused, before.fused.size(), after.fused) == 0u);
+  CHECK(mismatches(whole.shots, before.shots.size(), after.shots) == 0u);
 }
 
 TEST_CASE("the bit-exact comparison can fail: a fresh engine differs", "[checkpoint]") {
@@ -327,6 +480,44 @@ TEST_CASE("resume after an outage: estimates kept, covariance propagated by the 
   CHECK(P(kGmBias, kGmBias) > s.P[flat(kGmBias, kGmBias)]);  // the outage inflated it
   const double b_resumed = e.filter().bias();
 
+  // The fringe estimate: kept, its covariance F P F^T + Q over the outage
+  // (the tracker's model, fringe_tracker.hpp: F = [I, t I; 0, I], the
+  // levels' random walk q_l t plus the integrated rate walk q_r t^3 / 3,
+  // q_r t^2 / 2 across, q_r t on the rates), the resolver given the wider
+  // one; the tracker's time base and the stamp-jitter estimators restart.
+  EngineSnapshot r;
+  e.snapshot(r);
+  const FringeSnapshot &f0 = s.fringe[0], &f1 = r.fringe[0];
+  REQUIRE(f0.started == 1);
+  double F[4][4] = {{1, 0, outage, 0}, {0, 1, 0, outage}, {0, 0, 1, 0}, {0, 0, 0, 1}};
+  const double ql = cfg.fringe.drift_sigma * cfg.fringe.drift_sigma;
+  const double qr = cfg.fringe.rate_drift_sigma * cfg.fringe.rate_drift_sigma;
+  double Q[4][4] = {};
+  for (int i = 0; i < 2; ++i) {
+    Q[i][i] = ql * outage + qr * outage * outage * outage / 3.0;
+    Q[i][i + 2] = Q[i + 2][i] = qr * outage * outage / 2.0;
+    Q[i + 2][i + 2] = qr * outage;
+  }
+  for (int i = 0; i < 4; ++i) {
+    CHECK(f1.x[i] == f0.x[i]);
+    for (int j = 0; j < 4; ++j) {
+      double want = Q[i][j];
+      for (int k = 0; k < 4; ++k) {
+        for (int l = 0; l < 4; ++l) want += F[i][k] * f0.P[k * 4 + l] * F[j][l];
+      }
+      CHECK(f1.P[i * 4 + j] == Approx(want).epsilon(1e-12).margin(1e-18));
+    }
+  }
+  CHECK(f1.P[5] > f0.P[5]);  // the outage widened the contrast's variance
+  CHECK(f1.started == 0);
+  CHECK(f1.offset == f0.x[0]);
+  CHECK(f1.contrast == f0.x[1]);
+  CHECK(f1.var_offset == f1.P[0]);
+  CHECK(f1.var_contrast == f1.P[5]);
+  CHECK(f1.cov == f1.P[1]);
+  CHECK(r.classical_jitter.n == 0);
+  CHECK(r.trigger_jitter.n == 0);
+
   // The next run: new time base (here 1000 s later on the monotonic clock),
   // the first output carries the restored bias and the last fringe, and says
   // that quantum aiding is missing until a shot is accepted.
@@ -351,7 +542,8 @@ TEST_CASE("a resumed engine starts converged while a fresh one has to relearn", 
   // is about sqrt(sigma_q^2 + sigma_c^2) / sqrt(60) = 1.5e-3 / 7.7 = 2e-4;
   // a fresh filter starts at the 1e-2 prior and after the 3 shots of 3 s is
   // near 1.5e-3 / sqrt(3) = 8.7e-4: the resumed one is over 3 times better.
-  const EngineConfig cfg;
+  EngineConfig cfg;
+  cfg.filter.estimate_scale_factor = false;
   const EngineSnapshot s = real_snapshot(cfg);
   const Generated gen = generate(clean_gen(3.0, 13));
   RecordingSink rs, fs;

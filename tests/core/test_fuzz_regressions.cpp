@@ -91,9 +91,18 @@ TEST_CASE("fuzz regression: classical samples and readouts beyond +-2^62 ns are 
 namespace {
 
 core::EngineSnapshot plausible_snapshot() {
+  const core::EngineConfig cfg{};
   core::EngineSnapshot s;
-  s.identity = core::identity_of(core::EngineConfig{});
+  s.identity = core::identity_of(cfg);
   s.config_hash = core::identity_hash(s.identity);
+  // A fresh fringe estimate on the one channel (fringe_tracker.hpp): the
+  // configured fringe, the configured sigmas.
+  core::FringeSnapshot& f = s.fringe[0];
+  f.x[0] = f.offset = cfg.atom.offset;
+  f.x[1] = f.contrast = cfg.atom.contrast;
+  f.P[0] = f.var_offset = cfg.fringe.offset_sigma0 * cfg.fringe.offset_sigma0;
+  f.P[5] = f.var_contrast = cfg.fringe.contrast_sigma0 * cfg.fringe.contrast_sigma0;
+  f.P[10] = f.P[15] = cfg.fringe.rate_sigma0 * cfg.fringe.rate_sigma0;
   s.engine_t_ns = 5'000'000'000;
   s.x[core::state::kConstBias] = 2e-3;
   s.x[core::state::kGmBias] = 1e-3;

@@ -31,7 +31,7 @@ namespace {
 // Byte offsets of the identity and its hash in the format (checkpoint.hpp:
 // 16-byte header, then wall, engine t, sequence = 24 bytes).
 constexpr std::size_t kIdentityAt = core::kCheckpointHeader + 24;
-constexpr std::size_t kIdentityEnd = kIdentityAt + 3 + 8 + 8 + 8;
+constexpr std::size_t kIdentityEnd = kIdentityAt + 4 + 8 + 8 + 8;
 
 void put_le32(std::uint8_t* p, std::uint32_t v) {
   for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));

@@ -9,9 +9,11 @@
 //          its exact bit pattern (doubles as IEEE-754 binary64)
 //   end 4  CRC-32 (IEEE 802.3, reflected, as zlib) over every byte before it
 // Decoding checks, in order: the length, the magic, the version, the size,
-// the CRC, then the values (finite numbers, a symmetric covariance with a
-// non-negative diagonal, flags 0 or 1). Nothing here allocates or does I/O;
-// the file side is platform/linux (checkpoint_file.hpp).
+// the CRC, then the values (finite numbers, symmetric positive semi-definite
+// covariances, flags 0 or 1, magnitudes an engine can reach). A file of
+// another version (an older one included) is BadVersion: there is no
+// conversion, the daemon moves it aside and starts fresh. Nothing here
+// allocates or does I/O; the file side is platform/linux (checkpoint_file.hpp).
 #pragma once
 
 #include <cstddef>
@@ -21,18 +23,43 @@
 
 namespace qfusion::core {
 
-inline constexpr std::uint32_t kCheckpointVersion = 1;
+// 2: the online fringe estimate (fringe_tracker.hpp), the stamp-jitter
+// estimators (prior_error.hpp), engine.fringe.estimate in the identity.
+inline constexpr std::uint32_t kCheckpointVersion = 2;
 
 // What identifies a compatible configuration: the fields that change the
 // meaning of the filter state (the bias is in the classical sensor's units
 // for this mode, the scale factor exists or not, the fringe index counts
-// fringes of this k_eff T^2 and this channel layout).
+// fringes of this k_eff T^2 and this channel layout, the fringe estimate
+// exists or not).
 struct CheckpointIdentity {
   std::uint8_t mode = 0;                 // core::Mode
   std::uint8_t estimate_scale_factor = 0;
+  std::uint8_t estimate_fringe = 0;      // qfusion mode with fringe.estimate: the engine tracks it
   std::uint8_t channels = 0;
   double half_interrogation_s = 0.0;
   double wavelength_m = 0.0;
+};
+
+// One channel's online fringe estimate (fringe_tracker.hpp): the tracker's
+// state x = [O, C, dO/dt, dC/dt] and P (row-major 4x4), its time base, and
+// the estimate the model and resolver use, which is the tracker's state as
+// of its last applied update (a refused shot predicts the tracker on).
+struct FringeSnapshot {
+  double x[4] = {};
+  double P[16] = {};
+  std::uint8_t started = 0;
+  double t_s = 0.0;                      // engine time of the last update [s]
+  double offset = 0.0, contrast = 0.0;   // in use
+  double var_offset = 0.0, var_contrast = 0.0, cov = 0.0;
+};
+
+// A stamp-jitter estimator (prior_error.hpp): intervals seen, their mean
+// and variance.
+struct JitterSnapshot {
+  std::int32_t n = 0;
+  double mean_s = 0.0;
+  double var_s2 = 0.0;
 };
 
 struct EngineSnapshot {
@@ -59,6 +86,15 @@ struct EngineSnapshot {
   std::int32_t last_fringe = 0;
   std::uint64_t shots_accepted = 0;      // accepted shots behind these estimates
 
+  // Online fringe offset and contrast, per channel (all zero when the
+  // identity has no fringe estimate; channels beyond identity.channels too).
+  FringeSnapshot fringe[kMaxChannels] = {};
+
+  // Stamp jitter of the classical and trigger streams (restored on the same
+  // time base only).
+  JitterSnapshot classical_jitter{};
+  JitterSnapshot trigger_jitter{};
+
   // Stream continuity (used only when resuming on the same time base).
   std::uint8_t have_classical = 0;
   std::int64_t last_classical_t_ns = 0;
@@ -77,12 +113,17 @@ struct EngineSnapshot {
 };
 
 inline constexpr std::size_t kCheckpointHeader = 16;
-inline constexpr std::size_t kCheckpointPayload = 8 + 8 + 8 +       // wall, engine t, sequence
-                                                  3 + 8 + 8 + 8 +   // identity + hash
-                                                  12 * 8 + 1 + 8 +  // x, P, filter time
-                                                  1 + 8 + 4 + 8 +   // fringe tracking
-                                                  1 + 8 + 4 + 8 + 1 + 8 + 1 +  // streams
-                                                  1 + 8 + 8 + 8 + 8;           // nav
+inline constexpr std::size_t kFringeSnapshotBytes = 20 * 8 + 1 + 8 + 5 * 8;  // x, P, time, in use
+inline constexpr std::size_t kJitterSnapshotBytes = 4 + 8 + 8;
+inline constexpr std::size_t kCheckpointPayload =
+    8 + 8 + 8 +                                                     // wall, engine t, sequence
+    4 + 8 + 8 + 8 +                                                 // identity + hash
+    12 * 8 + 1 + 8 +                                                // x, P, filter time
+    1 + 8 + 4 + 8 +                                                 // fringe tracking
+    static_cast<std::size_t>(kMaxChannels) * kFringeSnapshotBytes +  // fringe estimate
+    2 * kJitterSnapshotBytes +                                      // stamp jitter
+    1 + 8 + 4 + 8 + 1 + 8 + 1 +                                     // streams
+    1 + 8 + 8 + 8 + 8;                                              // nav
 inline constexpr std::size_t kCheckpointSize = kCheckpointHeader + kCheckpointPayload + 4;
 
 enum class CheckpointStatus : std::uint8_t {
