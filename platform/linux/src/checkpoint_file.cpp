@@ -210,7 +210,23 @@ std::string describe(const core::EngineSnapshot& s) {
                 s.P[0], s.P[1], s.P[2], s.P[3], s.P[4], s.P[5], s.P[6], s.P[7], s.P[8], s.filter_started,
                 static_cast<long long>(s.filter_t_ns), s.have_accepted_shot, s.last_fringe,
                 static_cast<unsigned long long>(s.shots_accepted), s.pending_shots);
-  return b;
+  std::string out = b;
+  out += "estimate_fringe " + std::to_string(s.identity.estimate_fringe) + "\n";
+  for (int ch = 0; s.identity.estimate_fringe != 0 && ch < s.identity.channels && ch < core::kMaxChannels; ++ch) {
+    const core::FringeSnapshot& f = s.fringe[ch];
+    std::snprintf(b, sizeof b,
+                  "fringe%d offset %.6f contrast %.6f sigma_offset %.3e sigma_contrast %.3e "
+                  "rates %.3e %.3e started %d t_s %.6f\n",
+                  ch, f.offset, f.contrast, std::sqrt(f.var_offset > 0 ? f.var_offset : 0.0),
+                  std::sqrt(f.var_contrast > 0 ? f.var_contrast : 0.0), f.x[2], f.x[3], f.started, f.t_s);
+    out += b;
+  }
+  const auto jitter = [&b](const char* name, const core::JitterSnapshot& j) {
+    std::snprintf(b, sizeof b, "%s_jitter n %d mean_s %.9e var_s2 %.6e\n", name, j.n, j.mean_s, j.var_s2);
+    return std::string(b);
+  };
+  out += jitter("classical", s.classical_jitter) + jitter("trigger", s.trigger_jitter);
+  return out;
 }
 
 }  // namespace qfusion::linux_backend
