@@ -28,6 +28,14 @@ TEST_CASE("the example config parses and describes a runnable sim session") {
   CHECK(c.can.ids.status == 0x210);
   CHECK(c.gpio.chip == "gpiochip0");
   CHECK(c.engine.atom.half_interrogation_s == 1e-3);
+  // The example shows the defaults (qfusion preset).
+  const core::EngineConfig d{};
+  CHECK(c.engine.filter.estimate_scale_factor == d.filter.estimate_scale_factor);
+  CHECK(c.engine.fringe.estimate == d.fringe.estimate);
+  CHECK(c.engine.fringe.drift_sigma == d.fringe.drift_sigma);
+  CHECK(c.engine.fringe.max_phase_sigma == d.fringe.max_phase_sigma);
+  CHECK(c.engine.classical.timestamp_sigma_s == d.classical.timestamp_sigma_s);
+  CHECK(c.engine.timing.trigger_sigma_s == d.timing.trigger_sigma_s);
   CHECK(core::validate(c.engine).ok);
   const protocol::TriggerConfig t = c.trigger();
   CHECK(t.cycle_ns == 1'000'000'000);
@@ -149,6 +157,55 @@ TEST_CASE("the fault-test and re-acquisition keys are read") {
   CHECK(c.engine.classical.stuck_samples == 20);
   CHECK(c.engine.resolver.reacquire_after == 0);
   CHECK(c.engine.resolver.reacquire_range == 0.1);
+}
+
+TEST_CASE("the prior-error and fringe-estimate keys are read") {
+  // Every field each key sets, at a value that is not its default.
+  config::DaemonConfig c;
+  const auto r = config::parse_config(
+      "[engine.classical]\ntimestamp_sigma_s = 2e-6\n"
+      "[engine.timing]\ntrigger_sigma_s = 3e-6\n"
+      "[engine.filter]\nestimate_scale_factor = false\n"
+      "[engine.fringe]\nestimate = false\noffset_sigma0 = 0.02\ncontrast_sigma0 = 0.03\n"
+      "rate_sigma0 = 2e-3\ndrift_sigma = 2e-4\nrate_drift_sigma = 3e-6\nmax_phase_sigma = 0.2\n",
+      c);
+  INFO(r.message());
+  REQUIRE(r.ok);
+  const core::EngineConfig d{};
+  CHECK(d.classical.timestamp_sigma_s != 2e-6);
+  CHECK(c.engine.classical.timestamp_sigma_s == 2e-6);
+  CHECK(d.timing.trigger_sigma_s != 3e-6);
+  CHECK(c.engine.timing.trigger_sigma_s == 3e-6);
+  CHECK(d.filter.estimate_scale_factor);
+  CHECK_FALSE(c.engine.filter.estimate_scale_factor);
+  CHECK(d.fringe.estimate);
+  CHECK_FALSE(c.engine.fringe.estimate);
+  const double want[] = {0.02, 0.03, 2e-3, 2e-4, 3e-6, 0.2};
+  const double got[] = {c.engine.fringe.offset_sigma0, c.engine.fringe.contrast_sigma0, c.engine.fringe.rate_sigma0,
+                        c.engine.fringe.drift_sigma,   c.engine.fringe.rate_drift_sigma, c.engine.fringe.max_phase_sigma};
+  const double dflt[] = {d.fringe.offset_sigma0, d.fringe.contrast_sigma0, d.fringe.rate_sigma0,
+                         d.fringe.drift_sigma,   d.fringe.rate_drift_sigma, d.fringe.max_phase_sigma};
+  for (int i = 0; i < 6; ++i) {
+    CHECK(dflt[i] != want[i]);
+    CHECK(got[i] == want[i]);
+  }
+}
+
+TEST_CASE("the presets set the scale-factor state and the fringe estimate, the keys override them") {
+  config::DaemonConfig q, p, o;
+  REQUIRE(config::parse_config("", q).ok);
+  CHECK(q.engine.filter.estimate_scale_factor);
+  CHECK(q.engine.fringe.estimate);
+  REQUIRE(config::parse_config("[engine]\npreset = \"paper\"\n", p).ok);
+  CHECK_FALSE(p.engine.filter.estimate_scale_factor);
+  CHECK_FALSE(p.engine.fringe.estimate);
+  REQUIRE(config::parse_config(
+              "[engine]\npreset = \"paper\"\n[engine.filter]\nestimate_scale_factor = true\n"
+              "[engine.fringe]\nestimate = true\n",
+              o)
+              .ok);
+  CHECK(o.engine.filter.estimate_scale_factor);
+  CHECK(o.engine.fringe.estimate);
 }
 
 TEST_CASE("backend auto follows can.interface") {

@@ -61,6 +61,7 @@ void read_engine(Reader& r, core::EngineConfig& e) {
              "> 0 and <= 2000 m/s^2 (the classical CAN frame's range)", true);
     c.number("max_gap_s", e.classical.max_gap_s, -kInf, kInf, "a finite number [s]");
     c.number("prediction_sigma", e.classical.prediction_sigma, -kInf, kInf, "a finite number [m/s^2]");
+    c.number("timestamp_sigma_s", e.classical.timestamp_sigma_s, -kInf, kInf, "a finite number [s]");
     c.number("max_jump", e.classical.max_jump, -kInf, kInf, "a finite number [m/s^2]");
     c.integer("stuck_samples", e.classical.stuck_samples, -1000000000, 1000000000, "an integer");
     c.finish();
@@ -87,11 +88,23 @@ void read_engine(Reader& r, core::EngineConfig& e) {
     s.finish();
   }
   {
+    Reader f = r.sub("fringe");
+    f.boolean("estimate", e.fringe.estimate);
+    f.number("offset_sigma0", e.fringe.offset_sigma0, -kInf, kInf, "a finite number");
+    f.number("contrast_sigma0", e.fringe.contrast_sigma0, -kInf, kInf, "a finite number");
+    f.number("rate_sigma0", e.fringe.rate_sigma0, -kInf, kInf, "a finite number [1/s]");
+    f.number("drift_sigma", e.fringe.drift_sigma, -kInf, kInf, "a finite number [1/sqrt(s)]");
+    f.number("rate_drift_sigma", e.fringe.rate_drift_sigma, -kInf, kInf, "a finite number [1/s^1.5]");
+    f.number("max_phase_sigma", e.fringe.max_phase_sigma, -kInf, kInf, "a finite number [rad]");
+    f.finish();
+  }
+  {
     Reader t = r.sub("timing");
     t.number("readout_timeout_s", e.timing.readout_timeout_s, -kInf, kInf, "a finite number [s]");
     t.number("min_trigger_period_s", e.timing.min_trigger_period_s, -kInf, kInf, "a finite number [s]");
     t.number("max_readout_latency_s", e.timing.max_readout_latency_s, -kInf, kInf, "a finite number [s]");
     t.number("aiding_timeout_s", e.timing.aiding_timeout_s, -kInf, kInf, "a finite number [s]");
+    t.number("trigger_sigma_s", e.timing.trigger_sigma_s, -kInf, kInf, "a finite number [s]");
     t.finish();
   }
   r.finish();
