@@ -14,6 +14,7 @@
 #include <chrono>
 #include <memory>
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -38,7 +39,9 @@ struct FaultArgs {
   std::string csv;
   bool markdown = false;
   double max_jump = campaign_engine_base().classical.max_jump;
-  bool estimate_scale_factor = false;
+  // Set only by --estimate-scale-factor / --no-estimate-scale-factor;
+  // otherwise the engine's default (qfusion mode: on).
+  std::optional<bool> estimate_scale_factor;
   int stuck_samples = 20;
   int reacquire_after = core::ResolverConfig{}.reacquire_after;
   bool progress = false;
@@ -123,7 +126,7 @@ int run_faults(const FaultArgs& a) {
   cfg.engine.classical.max_jump = a.max_jump;
   cfg.engine.classical.stuck_samples = a.stuck_samples;
   cfg.engine.resolver.reacquire_after = a.reacquire_after;
-  cfg.engine.filter.estimate_scale_factor = a.estimate_scale_factor;
+  if (a.estimate_scale_factor) cfg.engine.filter.estimate_scale_factor = *a.estimate_scale_factor;
   cfg.threads = a.threads;
   for (std::uint64_t s = 0; s < a.seeds; ++s) cfg.seeds.push_back(a.seed_base + s);
   std::vector<std::string> given;  // row labels for explicit specs
@@ -226,11 +229,17 @@ Subcommand add_faults_command(CLI::App& app) {
   c->add_option("--reacquire-after", args->reacquire_after, "Engine resolver.reacquire_after (0: off)")
       ->check(CLI::Range(0, 1000))
       ->capture_default_str();
-  c->add_flag("--estimate-scale-factor", args->estimate_scale_factor, "Estimate the classical scale factor");
+  auto estimate_sf = std::make_shared<bool>(false);
+  CLI::Option* estimate_sf_opt =
+      c->add_flag("--estimate-scale-factor,!--no-estimate-scale-factor", *estimate_sf,
+                  "The engine's scale-factor state, on or off [default: the engine's, on]");
   c->add_flag("--progress", args->progress, "Show progress on stderr");
   Subcommand s;
   s.cmd = c;
-  s.run = [args]() { return run_faults(*args); };
+  s.run = [args, estimate_sf, estimate_sf_opt]() {
+    if (estimate_sf_opt->count() > 0) args->estimate_scale_factor = *estimate_sf;  // the last one given
+    return run_faults(*args);
+  };
   return s;
 }
 

@@ -46,7 +46,9 @@ struct RunArgs {
   double duration = sim::ScenarioConfig{}.duration_s;
   int channels = 1;
   double scale_factor_ppm = 0.0;
-  bool estimate_scale_factor = false;
+  // Set only by --estimate-scale-factor / --no-estimate-scale-factor;
+  // otherwise the mode's own default (qfusion: on; paper: off, paper_config()).
+  std::optional<bool> estimate_scale_factor;
   double sigma_a = sim::GaussMarkovTruthConfig{}.sigma_a;
   double corner_hz = sim::GaussMarkovTruthConfig{}.corner_hz;
   double detection_sigma = sim::AtomSensorConfig{}.noise.detection_sigma;
@@ -139,7 +141,7 @@ int cmd_run(const RunArgs& a) {
   core::EngineConfig base =
       sim::app::enum_of<core::Mode>(a.mode) == core::Mode::Paper ? core::paper_config() : core::EngineConfig{};
   if (!a.dual.empty()) base.dual = sim::app::enum_of<core::DualCombine>(a.dual);
-  base.filter.estimate_scale_factor = a.estimate_scale_factor;
+  if (a.estimate_scale_factor) base.filter.estimate_scale_factor = *a.estimate_scale_factor;
   const core::EngineConfig ec = sim::engine_config(sc, base);
   const core::ConfigError ce = core::validate(ec);
   if (!ce.ok) {
@@ -205,7 +207,10 @@ int main(int argc, char** argv) {
   run->add_option("--scale-factor-ppm", a.scale_factor_ppm, "Classical scale-factor error [ppm]")
       ->check(CLI::Range(-1e5, 1e5))
       ->capture_default_str();
-  run->add_flag("--estimate-scale-factor", a.estimate_scale_factor, "Estimate the scale factor in the filter");
+  bool estimate_sf = false;
+  CLI::Option* estimate_sf_opt =
+      run->add_flag("--estimate-scale-factor,!--no-estimate-scale-factor", estimate_sf,
+                    "The scale-factor state in the filter, on or off [default: the mode's: qfusion on, paper off]");
   run->add_option("--sigma-a", a.sigma_a, "Truth: stationary sigma of the specific force [m/s^2]")
       ->check(CLI::Range(0.0, 1e4))
       ->capture_default_str();
@@ -235,7 +240,10 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : kExitUsage;
   }
   try {
-    if (run->parsed()) return cmd_run(a);
+    if (run->parsed()) {
+      if (estimate_sf_opt->count() > 0) a.estimate_scale_factor = estimate_sf;  // the last one given
+      return cmd_run(a);
+    }
     if (draws.cmd->parsed()) return draws.run();
     if (allan.cmd->parsed()) return allan.run();
     if (montecarlo.cmd->parsed()) return montecarlo.run();

@@ -45,3 +45,11 @@ add_test(NAME sim_propagator_symbols
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/propagator_symbols.sh ${CMAKE_NM}
                  $<TARGET_FILE:qfusion_sim_studies>)
 set_tests_properties(sim_propagator_symbols PROPERTIES LABELS "sim;unit")
+
+# qfusion-sim's --estimate-scale-factor defaults (the mode's engine default).
+if(TARGET qfusion-sim AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME sim_cli_scale_factor
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_scale_factor_test.sh $<TARGET_FILE:qfusion-sim>
+                   ${CMAKE_CURRENT_BINARY_DIR}/cli_scale_factor)
+  set_tests_properties(sim_cli_scale_factor PROPERTIES LABELS "sim;unit" TIMEOUT 60)
+endif()
