@@ -5,6 +5,7 @@
 
 #include "qfusion/core/dmath.hpp"
 #include "qfusion/core/filter_state.hpp"
+#include "qfusion/core/fringe_tracker.hpp"
 #include "qfusion/core/limits.hpp"
 
 namespace qfusion::core {
@@ -87,6 +88,7 @@ void fields(Io& io, Snap& s) {
     for (auto& v : f.x) io(v);
     for (auto& v : f.P) io(v);
     io(f.started);
+    io(f.outlier_run);
     io(f.t_s);
     io(f.offset);
     io(f.contrast);
@@ -98,6 +100,7 @@ void fields(Io& io, Snap& s) {
     io(j.n);
     io(j.mean_s);
     io(j.var_s2);
+    io(j.skip_next);
   };
   jitter(s.classical_jitter);
   jitter(s.trigger_jitter);
@@ -237,7 +240,9 @@ bool fringe_ok(const FringeSnapshot& f) {
       !within(f.x[2], kMaxFringeRate) || !within(f.x[3], kMaxFringeRate)) {
     return false;
   }
-  if (!flag_ok(f.started) || !within(f.t_s, kMaxTimeS)) return false;
+  if (!flag_ok(f.started) || f.outlier_run >= FringeTracker::kReinflateAfter || !within(f.t_s, kMaxTimeS)) {
+    return false;
+  }
   if (!within(f.offset, 1.0) || !(f.contrast > 0.0 && f.contrast <= kMaxFringeInUse)) return false;
   const double in_use[4] = {f.var_offset, f.cov, f.cov, f.var_contrast};
   return symmetric<2>(in_use, kMaxFringeVar) && psd<2>(in_use);
@@ -246,7 +251,7 @@ bool fringe_ok(const FringeSnapshot& f) {
 // An interval estimator (prior_error.hpp): intervals are int64 ns.
 bool jitter_ok(const JitterSnapshot& j) {
   const double max_interval_s = 2.0 * kMaxTimeS;
-  return j.n >= 0 && dm::is_finite(j.mean_s) && dm::is_finite(j.var_s2) && j.mean_s >= 0.0 &&
+  return j.n >= 0 && flag_ok(j.skip_next) && dm::is_finite(j.mean_s) && dm::is_finite(j.var_s2) && j.mean_s >= 0.0 &&
          j.mean_s <= max_interval_s && j.var_s2 >= 0.0 && j.var_s2 <= max_interval_s * max_interval_s;
 }
 

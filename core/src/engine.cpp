@@ -275,8 +275,9 @@ void Engine::process_shot(PendingShot& p) {
   const bool suspect = refuse_suspect_fit(shot.res, shot.used_mask);
   const double innovation = update_filter(p, prior, shot.res, shot.used_mask);
   ++counters_.shots[static_cast<int>(shot.res.decision)];
+  const bool after_refusal = reacq_.streak() > 0;
   if (!suspect) track_refusals(p, prior, shot.res);
-  if (track_fringe_) track_fringe(p, prior);
+  if (track_fringe_) track_fringe(p, prior, shot.res, after_refusal || suspect);
   refresh_output_sigma();
   publish_shot(p, prior, shot.res, shot.used_mask, innovation);
   shots_.close(p, false);

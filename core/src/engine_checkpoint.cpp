@@ -14,6 +14,7 @@ void save(const FringeTracker& f, const FringeResolver& r, FringeSnapshot& s) {
     for (int j = 0; j < FringeTracker::kStates; ++j) s.P[i * FringeTracker::kStates + j] = f.covariance()(i, j);
   }
   s.started = f.started() ? 1 : 0;
+  s.outlier_run = static_cast<std::uint8_t>(f.outlier_run());
   s.t_s = f.last_t_s();
   s.offset = r.model().offset();
   s.contrast = r.model().contrast();
@@ -30,12 +31,14 @@ void load(const FringeSnapshot& s, FringeTracker& f) {
     for (int j = 0; j < FringeTracker::kStates; ++j) P(i, j) = s.P[i * FringeTracker::kStates + j];
   }
   f.set_state(x, P);
+  f.set_outlier_run(s.outlier_run);
 }
 
 void save(const StampJitter& j, JitterSnapshot& s) {
   s.n = j.count();
   s.mean_s = j.mean_s();
   s.var_s2 = j.var_s2();
+  s.skip_next = j.skip_next() ? 1 : 0;
 }
 
 }  // namespace
@@ -153,8 +156,10 @@ bool Engine::restore(const EngineSnapshot& s) {
       resolvers_[ch].set_fringe(f.offset, f.contrast, f.var_offset, f.var_contrast, f.cov);
     }
   }
-  classical_jitter_.set_state(s.classical_jitter.n, s.classical_jitter.mean_s, s.classical_jitter.var_s2);
-  trigger_jitter_.set_state(s.trigger_jitter.n, s.trigger_jitter.mean_s, s.trigger_jitter.var_s2);
+  classical_jitter_.set_state(s.classical_jitter.n, s.classical_jitter.mean_s, s.classical_jitter.var_s2,
+                              s.classical_jitter.skip_next != 0);
+  trigger_jitter_.set_state(s.trigger_jitter.n, s.trigger_jitter.mean_s, s.trigger_jitter.var_s2,
+                            s.trigger_jitter.skip_next != 0);
   return true;
 }
 

@@ -51,9 +51,14 @@ void Engine::track_refusals(const PendingShot& p, const Prior& prior, const Reso
   if (reacq_.add(r, filter_.bias(), filter_.scale_factor(), resolvers_, bias)) reacquire(bias - filter_.bias());
 }
 
-void Engine::track_fringe(const PendingShot& p, const Prior& prior) {
-  // A suspect prior (re-acquiring) would teach the estimate a wrong phase.
-  if (!prior.ok || reacq_.reacquiring()) return;
+void Engine::track_fringe(const PendingShot& p, const Prior& prior, const Resolution& res, bool after_refusal) {
+  // Only accepted shots that follow no refusal (residual, innovation), and
+  // none while re-acquiring: a wrong prior (a bias step) would teach the
+  // estimate a wrong phase, and the few shots a sudden loss of contrast lets
+  // through would teach it a level that is gone when the fault ends. A
+  // drifting fringe keeps its shots accepted (a fraction of the residual
+  // gate per shot) and is followed.
+  if (!prior.ok || res.decision != ShotDecision::Accepted || after_refusal || reacq_.reacquiring()) return;
   const double t_s = static_cast<double>(p.trigger.t) * 1e-9;
   for (int ch = 0; ch < cfg_.atom.channels; ++ch) {
     if (!(p.readout_mask & (1u << ch))) continue;

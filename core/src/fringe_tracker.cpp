@@ -65,7 +65,15 @@ FringeUpdate FringeTracker::update(double t_s, double signal, double phase, doub
   const Vec PHt = P_ * H.transpose();
   const double S = (H * PHt)(0) + r;
   if (!(S > 0.0)) return FringeUpdate::Skipped;
-  if (innovation * innovation > kGateSigma * kGateSigma * S) return FringeUpdate::Outlier;
+  if (innovation * innovation > kGateSigma * kGateSigma * S) {
+    if (++outlier_run_ >= kReinflateAfter) {
+      outlier_run_ = 0;
+      P_(0, 0) += cfg_.offset_sigma0 * cfg_.offset_sigma0;
+      P_(1, 1) += cfg_.contrast_sigma0 * cfg_.contrast_sigma0;
+    }
+    return FringeUpdate::Outlier;
+  }
+  outlier_run_ = 0;
 
   const Vec K = PHt / S;
   x_ += K * innovation;

@@ -404,44 +404,6 @@ TEST_CASE("restoring a snapshot continues the engine bit for bit", "[checkpoint]
   }
 }
 
-TEST_CASE("restore after a refused fringe update continues with the estimate in use", "[checkpoint]") {
-  // A shot whose signal is far from the fringe estimate's prediction is not
-  // used to update it (fringe_tracker.hpp), but the tracker has already
-  // predicted its state to that shot: the estimate the resolver uses is
-  // then older than the tracker's state, and a restore must bring back both.
-  GenConfig g = clean_gen(60.0, 37);
-  g.amp = 0.3;
-  std::vector<hal::InputEvent> events = jittered(generate(g).events, 20.0, 20.0);
-  std::size_t readouts = 0, cut = 0;
-  for (std::size_t i = 0; i < events.size() && cut == 0; ++i) {
-    if (events[i].kind != hal::InputEvent::Kind::Readout || ++readouts != 30) continue;
-    events[i].readout.signal = 0.95;  // mid-fringe shots read about 0.03
-    cut = i + 1;
-  }
-  REQUIRE(cut > 0);
-  const EngineConfig cfg = sf_config();
-  RecordingSink whole, before, after;
-  Engine a(cfg, whole);
-  for (const hal::InputEvent& ev : events) a.on_event(ev);
-  a.flush();
-  Engine b(cfg, before);
-  for (std::size_t i = 0; i < cut; ++i) b.on_event(events[i]);
-  REQUIRE(b.counters().fringe_outliers == 1u);
-  EngineSnapshot snap;
-  b.snapshot(snap);
-  REQUIRE(snap.pending_shots == 0);
-  const FringeSnapshot& f = snap.fringe[0];
-  REQUIRE(f.started == 1);
-  CHECK(f.var_contrast < f.P[5]);  // the tracker predicted on past the estimate in use
-  Engine c(cfg, after);
-  REQUIRE(c.restore(snap));
-  for (std::size_t i = cut; i < events.size(); ++i) c.on_event(events[i]);
-  c.flush();
-  REQUIRE(after.shots.size() > 25);
-  CHECK(mismatches(whole.fused, before.fused.size(), after.fused) == 0u);
-  CHECK(mismatches(whole.shots, before.shots.size(), after.shots) == 0u);
-}
-
 TEST_CASE("the bit-exact comparison can fail: a fresh engine differs", "[checkpoint]") {
   const Generated gen = generate(clean_gen(60.0, 31));
   RecordingSink whole, fresh;

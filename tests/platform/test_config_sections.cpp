@@ -166,7 +166,7 @@ TEST_CASE("the prior-error and fringe-estimate keys are read") {
       "[engine.classical]\ntimestamp_sigma_s = 2e-6\n"
       "[engine.timing]\ntrigger_sigma_s = 3e-6\n"
       "[engine.filter]\nestimate_scale_factor = false\n"
-      "[engine.fringe]\nestimate = false\noffset_sigma0 = 0.02\ncontrast_sigma0 = 0.03\n"
+      "[engine.fringe]\nestimate = false\noffset_sigma0 = 0.04\ncontrast_sigma0 = 0.03\n"
       "rate_sigma0 = 2e-3\ndrift_sigma = 2e-4\nrate_drift_sigma = 3e-6\nmax_phase_sigma = 0.2\n",
       c);
   INFO(r.message());
@@ -180,7 +180,7 @@ TEST_CASE("the prior-error and fringe-estimate keys are read") {
   CHECK_FALSE(c.engine.filter.estimate_scale_factor);
   CHECK(d.fringe.estimate);
   CHECK_FALSE(c.engine.fringe.estimate);
-  const double want[] = {0.02, 0.03, 2e-3, 2e-4, 3e-6, 0.2};
+  const double want[] = {0.04, 0.03, 2e-3, 2e-4, 3e-6, 0.2};
   const double got[] = {c.engine.fringe.offset_sigma0, c.engine.fringe.contrast_sigma0, c.engine.fringe.rate_sigma0,
                         c.engine.fringe.drift_sigma,   c.engine.fringe.rate_drift_sigma, c.engine.fringe.max_phase_sigma};
   const double dflt[] = {d.fringe.offset_sigma0, d.fringe.contrast_sigma0, d.fringe.rate_sigma0,

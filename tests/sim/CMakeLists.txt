@@ -8,6 +8,12 @@ qfusion_add_test(sim_end_to_end_tests
   LIBS qfusion::sim_studies
   LABELS sim integration)
 
+# The field-dynamics goals on a reduced set of the stress studies.
+qfusion_add_test(sim_stress_tests
+  SOURCES test_stress.cpp
+  LIBS qfusion::sim_studies
+  LABELS sim integration)
+
 qfusion_add_test(sim_results_tests
   SOURCES test_allan.cpp test_draws.cpp test_json_writer.cpp
   LIBS qfusion::sim_studies

@@ -24,6 +24,16 @@ class FaultScorer final : public hal::OutputSink {
  public:
   FaultScorer(Scenario& sc, FaultInjector& inj, const core::EngineConfig& cfg)
       : sc_(sc), inj_(inj), engine_(cfg, *this) {
+    // A fault that changes the fringe itself (its contrast or offset) leaves
+    // the true (s, n) of every shot as it was: the engine must find it
+    // through the changed fringe. Other readout faults replace the signal,
+    // and the truth is the (s, n) that signal implies.
+    for (const FaultSpec& f : inj.faults()) {
+      if (f.kind == FaultKind::ContrastLoss || f.kind == FaultKind::ContrastDrift ||
+          f.kind == FaultKind::OffsetDrift) {
+        fringe_fault_ = true;
+      }
+    }
     const auto secs = static_cast<std::size_t>((sc.t_end() - sc.t_start()) / 1'000'000'000);
     res_.v_error.assign(secs + 1, 0.0);
     res_.configured = engine_.configured();
@@ -79,7 +89,7 @@ class FaultScorer final : public hal::OutputSink {
     // The true (s, n) for the signal as delivered (a fault may have changed it).
     ShotTruth t = *truth;
     const Delivered& d = delivered_[st.seq % kRing];
-    if (d.seq == st.seq) {
+    if (d.seq == st.seq && !fringe_fault_) {
       for (int c = 0; c < t.channels; ++c) {
         if (!((d.mask >> c) & 1u)) continue;
         const core::FringeCandidate tf = true_fringe(sc_.atom_sensor().model(c), d.signal[c], t.a_eff);
@@ -94,6 +104,7 @@ class FaultScorer final : public hal::OutputSink {
 
  private:
   static constexpr std::size_t kRing = 64;
+  bool fringe_fault_ = false;
   struct Delivered {
     std::uint32_t seq = 0xFFFFFFFFu;
     double signal[core::kMaxChannels] = {};

@@ -49,6 +49,7 @@ struct FringeSnapshot {
   double x[4] = {};
   double P[16] = {};
   std::uint8_t started = 0;
+  std::uint8_t outlier_run = 0;          // refusals in a row (< FringeTracker::kReinflateAfter)
   double t_s = 0.0;                      // engine time of the last update [s]
   double offset = 0.0, contrast = 0.0;   // in use
   double var_offset = 0.0, var_contrast = 0.0, cov = 0.0;
@@ -60,6 +61,7 @@ struct JitterSnapshot {
   std::int32_t n = 0;
   double mean_s = 0.0;
   double var_s2 = 0.0;
+  std::uint8_t skip_next = 0;  // the next interval starts at an odd event
 };
 
 struct EngineSnapshot {
@@ -113,8 +115,8 @@ struct EngineSnapshot {
 };
 
 inline constexpr std::size_t kCheckpointHeader = 16;
-inline constexpr std::size_t kFringeSnapshotBytes = 20 * 8 + 1 + 8 + 5 * 8;  // x, P, time, in use
-inline constexpr std::size_t kJitterSnapshotBytes = 4 + 8 + 8;
+inline constexpr std::size_t kFringeSnapshotBytes = 20 * 8 + 1 + 1 + 8 + 5 * 8;  // x, P, time, in use
+inline constexpr std::size_t kJitterSnapshotBytes = 4 + 8 + 8 + 1;
 inline constexpr std::size_t kCheckpointPayload =
     8 + 8 + 8 +                                                     // wall, engine t, sequence
     4 + 8 + 8 + 8 +                                                 // identity + hash

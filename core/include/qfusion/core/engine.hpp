@@ -110,7 +110,7 @@ class Engine {
   void track_refusals(const PendingShot& p, const Prior& prior, const Resolution& res);
   // The fringe offset and contrast from this shot's signals against the prior
   // phase (fringe_tracker.hpp), into the models and resolvers.
-  void track_fringe(const PendingShot& p, const Prior& prior);
+  void track_fringe(const PendingShot& p, const Prior& prior, const Resolution& res, bool after_refusal);
   void set_fringe(int ch);
   // The bias moved by shift, its variance re-inflated: re-acquire the fringe.
   void reacquire(double shift);

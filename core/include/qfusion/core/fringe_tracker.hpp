@@ -14,7 +14,10 @@
 // (fringe_resolver.hpp), so a fringe the engine knows only roughly widens
 // a_q instead of biasing it. Shots whose prior phase is vaguer than
 // max_phase_sigma teach nothing and are skipped; innovations beyond 5 sigma
-// are refused (a wrong prior) and counted by the engine.
+// are refused (a wrong prior) and counted by the engine. A fringe that
+// jumped (after an outage, a step in the optics) refuses every shot: after
+// kReinflateAfter refusals in a row the level variances grow by their
+// initial ones, as the bias filter's do on a re-acquisition.
 #pragma once
 
 #include <Eigen/Core>
@@ -28,6 +31,7 @@ enum class FringeUpdate : unsigned char { Applied, Skipped, Outlier };
 class FringeTracker {
  public:
   static constexpr int kStates = 4;  // O, C, dO/dt, dC/dt
+  static constexpr int kReinflateAfter = 5;
   using Vec = Eigen::Matrix<double, kStates, 1>;
   using Mat = Eigen::Matrix<double, kStates, kStates>;
 
@@ -54,6 +58,9 @@ class FringeTracker {
   bool started() const { return started_; }
   double last_t_s() const { return t_s_; }
   void set_time(bool started, double t_s) { started_ = started; t_s_ = t_s; }
+  // Outliers in a row so far (a run of kReinflateAfter re-inflates).
+  int outlier_run() const { return outlier_run_; }
+  void set_outlier_run(int n) { outlier_run_ = n; }
   void predict(double dt_s);
 
  private:
@@ -62,6 +69,7 @@ class FringeTracker {
   Mat P_;
   bool started_ = false;
   double t_s_ = 0.0;
+  int outlier_run_ = 0;
 };
 
 }  // namespace qfusion::core

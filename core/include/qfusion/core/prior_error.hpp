@@ -32,10 +32,12 @@ class StampJitter {
   int count() const { return n_; }
   double mean_s() const { return mean_s_; }
   double var_s2() const { return var_s2_; }
-  void set_state(int n, double mean_s, double var_s2) {
+  bool skip_next() const { return skip_next_; }
+  void set_state(int n, double mean_s, double var_s2, bool skip_next) {
     n_ = n;
     mean_s_ = mean_s;
     var_s2_ = var_s2;
+    skip_next_ = skip_next;
   }
 
  private:
