@@ -100,15 +100,19 @@ mc figs6-8
 step "Fig 9: qfusion-sim montecarlo --study fig9 (quadrature pair, 3 noise models)"
 mc fig9 --bin 10
 step "stress: platform vibration"
-mc vibration --bin 10
+mc vibration --bin 10 --keep-runs
 step "stress: rocket sled"
-mc sled --bin 10
+mc sled --bin 10 --keep-runs
 step "stress: classical scale factor 100 ppm"
-mc scale-factor --bin 10
+mc scale-factor --bin 10 --keep-runs
 step "stress: classical timestamp jitter +-1 ms"
-mc jitter --bin 10
+mc jitter --bin 10 --keep-runs
 step "stress: fringe contrast and offset drift"
-mc fringe-drift --bin 10
+mc fringe-drift --bin 10 --keep-runs
+
+# Each run within 5 sigma of its own velocity sigma (the per-run rows).
+$PY scripts/stress_runs.py --out "$RES/stress_runs.json" \
+  "$WORK"/montecarlo_{vibration,sled,scale-factor,jitter,fringe-drift}.runs.csv
 
 step "Allan deviation: qfusion-sim allan (6 h static run, both modes; sigma_q formula and paper)"
 "$SIM" allan --quiet --progress --json "$RES/allan.json"

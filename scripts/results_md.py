@@ -19,6 +19,8 @@ import sys
 
 import numpy as np
 
+import results_field
+
 WAVELENGTH = 780e-9
 T_HALF = 1e-3
 SCALE = 4.0 * math.pi / WAVELENGTH * T_HALF ** 2
@@ -468,7 +470,7 @@ def section_fig9(st):
 
 STRESS = [('vibration', 'Platform vibration', 'sinusoids of 5–50 Hz, up to 5 m/s² in total, on the Gaussian profile'),
           ('sled', 'Rocket sled', 'sustained ±50 m/s² with a jerk of 100 m/s³ (plus the Gaussian profile)'),
-          ('scale-factor', 'Classical scale-factor error', '100 ppm on the sled profile; `qfusion-sf` estimates it'),
+          ('scale-factor', 'Classical scale-factor error', '100 ppm on the sled profile; `qfusion` estimates it (the default), `qfusion-nosf` carries it in the prior\'s variance'),
           ('jitter', 'Classical timestamp jitter', '±1 ms uniform on every classical sample, Gaussian and sled profiles'),
           ('fringe-drift', 'Fringe contrast and offset drift',
            'the fringe contrast ramped 1 → 0.6, or its offset 0 → ±0.1, over every run (injected into the readings; '
@@ -764,6 +766,7 @@ def main():
     lines += section_figs68(st68)
     lines += section_fig9(st9)
     lines += section_stress(res)
+    lines += results_field.section_field(res, load, case_by_name, table, e)
     lines += section_allan(allan)
     lines += section_disagreements(d_draws, load(res, 'draws_sigma_paper.json'), allan,
                                    load(res, 'allan_sigma_paper.json'))

@@ -43,6 +43,7 @@ Engine::Engine(const EngineConfig& cfg, hal::OutputSink& sink) : cfg_(cfg), sink
   min_trigger_period_ns_ = to_ns(cfg_.timing.min_trigger_period_s);
   aiding_timeout_ns_ = to_ns(cfg_.timing.aiding_timeout_s);
   classical_var_ = cfg_.classical.white_sigma * cfg_.classical.white_sigma;
+  unknown_stamp_sigma_s_ = 1.0 / (cfg_.classical.rate_hz * dm::sqrt(12.0));
   refresh_output_sigma();
 }
 
@@ -240,8 +241,10 @@ Engine::Prior Engine::make_prior(TimeNs t0) {
     const double ps = cfg_.classical.prediction_sigma;
     PriorErrorInputs in;
     in.white_var = classical_var_;
-    in.stamp_var = classical_jitter_.variance(cfg_.classical.timestamp_sigma_s);
-    in.trigger_var = trigger_jitter_.variance(cfg_.timing.trigger_sigma_s);
+    // Until the stamps' spread is known, a stamp anywhere in its sample
+    // period (sigma = period / sqrt(12)); the trigger's floor is configured.
+    in.stamp_var = classical_jitter_.variance(cfg_.classical.timestamp_sigma_s, unknown_stamp_sigma_s_);
+    in.trigger_var = trigger_jitter_.variance(cfg_.timing.trigger_sigma_s, 0.0);
     if (!cfg_.filter.estimate_scale_factor) {
       in.scale_var = cfg_.filter.scale_factor_sigma0 * cfg_.filter.scale_factor_sigma0;
     }

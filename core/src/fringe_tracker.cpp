@@ -9,6 +9,7 @@ namespace {
 constexpr double kGateSigma = 5.0;
 constexpr double kMinContrast = 0.05;  // below this the fringe is gone, not dimmer
 constexpr double kMaxContrast = 1.5;   // no clip at 1: a clipped estimate would be biased
+constexpr double kReinflateSigma = 0.02;  // what a run of outliers re-opens, on offset and contrast
 
 }  // namespace
 
@@ -68,8 +69,8 @@ FringeUpdate FringeTracker::update(double t_s, double signal, double phase, doub
   if (innovation * innovation > kGateSigma * kGateSigma * S) {
     if (++outlier_run_ >= kReinflateAfter) {
       outlier_run_ = 0;
-      P_(0, 0) += cfg_.offset_sigma0 * cfg_.offset_sigma0;
-      P_(1, 1) += cfg_.contrast_sigma0 * cfg_.contrast_sigma0;
+      P_(0, 0) += kReinflateSigma * kReinflateSigma;
+      P_(1, 1) += kReinflateSigma * kReinflateSigma;
     }
     return FringeUpdate::Outlier;
   }

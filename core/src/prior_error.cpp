@@ -37,8 +37,9 @@ void StampJitter::add(hal::TimeNs interval_ns) {
     skip_next_ = false;
     return;
   }
-  if (n_ < kWarmup) ++n_;
-  const double alpha = 1.0 / static_cast<double>(n_);
+  // After the warm-up the weight is a constant (no division per sample).
+  double alpha = 1.0 / static_cast<double>(kWarmup);
+  if (n_ < kWarmup) alpha = 1.0 / static_cast<double>(++n_);
   const double d = dt - mean_s_;
   mean_s_ += alpha * d;
   // Each square is capped at 16 variances once the estimate stands (a 4 sigma
@@ -49,9 +50,9 @@ void StampJitter::add(hal::TimeNs interval_ns) {
   var_s2_ += alpha * (sq - var_s2_);
 }
 
-double StampJitter::variance(double floor_s) const {
+double StampJitter::variance(double floor_s, double unknown_s) const {
   const double fl = floor_s * floor_s;
-  if (n_ < kMinIntervals) return fl;
+  if (n_ < kMinIntervals) return unknown_s * unknown_s > fl ? unknown_s * unknown_s : fl;
   const double v = 0.5 * var_s2_;
   return v > fl ? v : fl;
 }
@@ -93,8 +94,11 @@ PriorErrorTerms window_error(const ClassicalRing& ring, const WindowPrediction& 
   d2_sq /= centres;
   const double h = span_s / segments;
   const double h2 = h * h;
-  const double noise = 6.0 * (in.white_var + slope_sq * in.stamp_var) / (h2 * h2);
-  const double excess = d2_sq - kNoiseGuard * noise;
+  // The guard on the white part only: the jitter part is large exactly where
+  // the signal bends (ramp corners), and what it hides there is the error.
+  const double white = 6.0 * in.white_var / (h2 * h2);
+  const double jitter = 6.0 * slope_sq * in.stamp_var / (h2 * h2);
+  const double excess = d2_sq - kNoiseGuard * white - jitter;
   if (excess > 0.0) {
     out.unresolved = kUnresolvedSafety * 0.25 * wp.interp_lever * wp.interp_lever * excess;
   }

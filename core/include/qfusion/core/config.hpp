@@ -111,11 +111,16 @@ struct ResolverConfig {
 // starting values are atom.offset and atom.contrast.
 struct FringeTrackConfig {
   bool estimate = true;
+  // The shots' phases come from the prior, whose errors are correlated from
+  // shot to shot (they are the bias estimate's): the estimate costs 2.6 % of
+  // the nominal fused velocity RMS at these settings, and the rate's random
+  // walk is what lets it follow the onset of a drift (docs/method.md,
+  // "Fringe offset and contrast").
   double offset_sigma0 = 0.02;      // initial sigma of the offset
   double contrast_sigma0 = 0.02;    // initial sigma of the contrast
-  double rate_sigma0 = 1e-3;        // initial sigma of their drift rates [1/s]
-  double drift_sigma = 1e-4;        // random walk of offset and contrast [1/sqrt(s)]
-  double rate_drift_sigma = 1e-6;   // random walk of the rates [1/s^1.5]
+  double rate_sigma0 = 2e-4;        // initial sigma of their drift rates [1/s]
+  double drift_sigma = 1e-5;        // random walk of offset and contrast [1/sqrt(s)]
+  double rate_drift_sigma = 3e-7;   // random walk of the rates [1/s^1.5]
   double max_phase_sigma = 0.1;     // shots with a vaguer prior phase are skipped [rad]
 };
 

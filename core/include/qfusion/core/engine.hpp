@@ -164,6 +164,7 @@ class Engine {
   double out_bias_var_rate_ = 0.0;
   double out_inv_gain_ = 1.0;  // 1 / (1 + s)
   double classical_var_ = 0.0;
+  double unknown_stamp_sigma_s_ = 0.0;  // stamp jitter assumed until it is measured
 };
 
 }  // namespace qfusion::core

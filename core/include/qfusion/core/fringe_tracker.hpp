@@ -16,8 +16,8 @@
 // max_phase_sigma teach nothing and are skipped; innovations beyond 5 sigma
 // are refused (a wrong prior) and counted by the engine. A fringe that
 // jumped (after an outage, a step in the optics) refuses every shot: after
-// kReinflateAfter refusals in a row the level variances grow by their
-// initial ones, as the bias filter's do on a re-acquisition.
+// kReinflateAfter refusals in a row the level variances grow by 0.02^2,
+// as the bias filter's do on a re-acquisition.
 #pragma once
 
 #include <Eigen/Core>

@@ -23,8 +23,9 @@ namespace qfusion::core {
 class StampJitter {
  public:
   void add(hal::TimeNs interval_ns);
-  // sigma^2 [s^2], at least floor_s^2; the floor until enough intervals.
-  double variance(double floor_s) const;
+  // sigma^2 [s^2], at least floor_s^2; until enough intervals are seen,
+  // unknown_s^2 (at least the floor).
+  double variance(double floor_s, double unknown_s) const;
   void clear() { *this = StampJitter{}; }
 
   // Checkpoints (checkpoint.hpp): the intervals seen (up to the warm-up
