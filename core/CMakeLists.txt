@@ -21,6 +21,7 @@ set(QFUSION_CORE_SOURCES
   src/engine_output.cpp
   src/engine_checkpoint.cpp
   src/checkpoint.cpp
+  src/checkpoint_values.cpp
 )
 
 function(qfusion_core_library target)

@@ -27,6 +27,7 @@ qfusion_add_test(qfusion_core_tests
     test_engine_dual.cpp
     test_determinism.cpp
     test_checkpoint.cpp
+    test_checkpoint_resume.cpp
     test_fuzz_regressions.cpp
     test_health.cpp
   LIBS qfusion::core qfusion_test_support
