@@ -61,6 +61,8 @@ TEST_CASE("every engine key is validated under its dotted name") {
   expect_error("[engine.timing]\ntrigger_sigma_s = \"x\"\n", "engine.timing.trigger_sigma_s", "a finite number");
   expect_error("[engine.classical]\ntimestamp_sigma_s = 2\n", "engine.classical.timestamp_sigma_s", "0 .. 1 s");
   expect_error("[engine.classical]\ntimestamp_sigma_s = nan\n", "engine.classical.timestamp_sigma_s");
+  expect_error("[engine.classical]\ngroup_delay_s = -1e-3\n", "engine.classical.group_delay_s", "0 .. 0.1 s");
+  expect_error("[engine.classical]\ngroup_delay_s = 0.2\n", "engine.classical.group_delay_s", "0 .. 0.1 s");
   expect_error("[engine.fringe]\nestimate = 1\n", "engine.fringe.estimate", "true or false");
   expect_error("[engine.fringe]\noffset_sigma0 = 0\n", "engine.fringe.offset_sigma0", "> 0 and <= 1");
   expect_error("[engine.fringe]\ncontrast_sigma0 = 1.5\n", "engine.fringe.contrast_sigma0", "> 0 and <= 1");

@@ -163,7 +163,7 @@ TEST_CASE("the prior-error and fringe-estimate keys are read") {
   // Every field each key sets, at a value that is not its default.
   config::DaemonConfig c;
   const auto r = config::parse_config(
-      "[engine.classical]\ntimestamp_sigma_s = 2e-6\n"
+      "[engine.classical]\ntimestamp_sigma_s = 2e-6\ngroup_delay_s = 4e-4\n"
       "[engine.timing]\ntrigger_sigma_s = 3e-6\n"
       "[engine.filter]\nestimate_scale_factor = false\n"
       "[engine.fringe]\nestimate = false\noffset_sigma0 = 0.04\ncontrast_sigma0 = 0.03\n"
@@ -174,6 +174,8 @@ TEST_CASE("the prior-error and fringe-estimate keys are read") {
   const core::EngineConfig d{};
   CHECK(d.classical.timestamp_sigma_s != 2e-6);
   CHECK(c.engine.classical.timestamp_sigma_s == 2e-6);
+  CHECK(d.classical.group_delay_s != 4e-4);
+  CHECK(c.engine.classical.group_delay_s == 4e-4);
   CHECK(d.timing.trigger_sigma_s != 3e-6);
   CHECK(c.engine.timing.trigger_sigma_s == 3e-6);
   CHECK(d.filter.estimate_scale_factor);

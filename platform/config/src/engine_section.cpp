@@ -62,6 +62,7 @@ void read_engine(Reader& r, core::EngineConfig& e) {
     c.number("max_gap_s", e.classical.max_gap_s, -kInf, kInf, "a finite number [s]");
     c.number("prediction_sigma", e.classical.prediction_sigma, -kInf, kInf, "a finite number [m/s^2]");
     c.number("timestamp_sigma_s", e.classical.timestamp_sigma_s, -kInf, kInf, "a finite number [s]");
+    c.number("group_delay_s", e.classical.group_delay_s, -kInf, kInf, "a finite number [s]");
     c.number("max_jump", e.classical.max_jump, -kInf, kInf, "a finite number [m/s^2]");
     c.integer("stuck_samples", e.classical.stuck_samples, -1000000000, 1000000000, "an integer");
     c.finish();

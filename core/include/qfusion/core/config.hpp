@@ -64,6 +64,9 @@ struct ClassicalConfig {
   // Floor of the classical stamp jitter [s]; the engine estimates it from
   // the spread of the sample intervals (prior_error.hpp) and uses the larger.
   double timestamp_sigma_s = 0.0;
+  // The sensor's group delay [s] (its anti-aliasing filter and digitiser,
+  // from the datasheet): sample k stamped t_k measured a(t_k - group_delay_s).
+  double group_delay_s = 0.0;
   // Spike test: a reading more than this from the previous good one is held
   // (a spike) unless the new level persists for 5 samples (a step: the
   // bias moves by it). 0 = off; set it above the platform's largest
