@@ -26,6 +26,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.ticker import LogLocator  # noqa: E402
 
+import results_rate  # noqa: E402
+
 # The paper's atom interferometer.
 WAVELENGTH = 780e-9
 T_HALF = 1e-3
@@ -586,6 +588,7 @@ FIGURES = {
     'fig9': lambda res, out: [fig9_signals(out)] + fig9_compare(res, out),
     'stress': fig_stress,
     'allan': fig_allan,
+    'rate': lambda res, out: results_rate.fig_rate(res, out, load_json, save, plt),
 }
 
 

@@ -20,6 +20,7 @@ import sys
 import numpy as np
 
 import results_field
+import results_rate
 
 WAVELENGTH = 780e-9
 T_HALF = 1e-3
@@ -756,6 +757,8 @@ def main():
              '- [Figs 6–8 and the 1000 s table](#figs-68-rms-errors-over-1000-runs)',
              '- [Fig. 9](#fig-9-a-quadrature-pair)',
              '- [Stress studies](#beyond-the-paper-where-the-method-is-stressed)',
+             '- [The field goals](#the-field-goals)',
+             '- [The classical rate against vibration](#the-classical-rate-against-vibration)',
              '- [Allan deviation](#allan-deviation)',
              '- [Where the reproduction disagrees with the paper](#where-the-reproduction-disagrees-with-the-paper)',
              '']
@@ -767,6 +770,7 @@ def main():
     lines += section_fig9(st9)
     lines += section_stress(res)
     lines += results_field.section_field(res, load, case_by_name, table, e)
+    lines += results_rate.section_rate(res, load, table, e, fig)
     lines += section_allan(allan)
     lines += section_disagreements(d_draws, load(res, 'draws_sigma_paper.json'), allan,
                                    load(res, 'allan_sigma_paper.json'))
