@@ -12,6 +12,7 @@ add_library(qfusion_sim_model STATIC
   src/model/binomial.cpp
   src/model/truth.cpp
   src/model/profiles.cpp
+  src/model/anti_alias.cpp
   src/model/classical_sensor.cpp
   src/model/atom_sensor.cpp
   src/model/scenario.cpp

@@ -1,6 +1,6 @@
 // qfusion-sim montecarlo --study NAME [--runs N] [--duration S] [--seed N]
 //   [--threads N] [--bin S] [--cases a,b] [--out PREFIX] [--keep-runs]
-//   [--no-predict] [--progress] [--quiet]
+//   [--classical-rate HZ] [--no-predict] [--progress] [--quiet]
 //
 // Runs a named study (docs/montecarlo-schema.md) on a thread pool, writes
 // PREFIX.json and PREFIX.csv (and PREFIX.runs.csv with --keep-runs), and
@@ -32,6 +32,7 @@ struct McArgs {
   std::uint64_t seed = 1;
   unsigned threads = 0;
   double bin = 1.0;
+  double classical_rate = 0.0;  // 0: each case's own
   std::vector<std::string> cases;
   std::string out;
   bool keep_runs = false;
@@ -151,6 +152,14 @@ int run_montecarlo(const McArgs& a) {
     }
     st.cases = keep;
   }
+  if (a.classical_rate > 0.0) {
+    try {
+      set_classical_rate(st, a.classical_rate);
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "qfusion-sim montecarlo: --classical-rate: %s\n", e.what());
+      return 2;
+    }
+  }
   if (!(a.bin >= 1e-3 && a.bin <= st.duration_s)) {
     std::fprintf(stderr, "qfusion-sim montecarlo: --bin must be in [0.001, duration] s (got %g)\n", a.bin);
     return 2;
@@ -233,6 +242,10 @@ MontecarloCommand add_montecarlo_command(CLI::App& app) {
   c->add_option("--threads", a->threads, "Worker threads [default: hardware concurrency]")
       ->check(CLI::Range(1u, 1024u));
   c->add_option("--bin", a->bin, "Width of the time bins of the RMS curves [s]")->capture_default_str();
+  c->add_option("--classical-rate", a->classical_rate,
+                "Classical sample rate of every case [Hz]: the same sensor (white noise at constant density) "
+                "[default: each case's own, 200 Hz unless the case says otherwise]")
+      ->check(CLI::Range(kMinClassicalRateHz, kMaxClassicalRateHz));
   c->add_option("--cases", a->cases, "Run only these cases of the study (comma-separated names)")->delimiter(',');
   c->add_option("--out", a->out, "Write PREFIX.json and PREFIX.csv");
   c->add_flag("--keep-runs", a->keep_runs, "Also write every run's errors at the bin ends to PREFIX.runs.csv");

@@ -25,6 +25,7 @@
 #include "csv_writer.hpp"
 #include "enum_options.hpp"
 #include "qfusion/core/config.hpp"
+#include "qfusion/sim/montecarlo.hpp"
 #include "qfusion/sim/run.hpp"
 #include "qfusion/sim/scenario.hpp"
 #include "report.hpp"
@@ -52,6 +53,7 @@ struct RunArgs {
   double sigma_a = sim::GaussMarkovTruthConfig{}.sigma_a;
   double corner_hz = sim::GaussMarkovTruthConfig{}.corner_hz;
   double detection_sigma = sim::AtomSensorConfig{}.noise.detection_sigma;
+  double classical_rate = sim::ClassicalSensorConfig{}.rate_hz;
   std::string csv;
   std::uint64_t csv_every = 1;
   bool quiet = false;
@@ -127,6 +129,8 @@ int cmd_run(const RunArgs& a) {
   sc.truth.sigma_a = a.sigma_a;
   sc.truth.corner_hz = a.corner_hz;
   sc.classical.scale_factor = a.scale_factor_ppm * 1e-6;
+  // The same sensor at another rate: white noise at constant density.
+  if (a.classical_rate != sc.classical.rate_hz) sim::set_classical_rate(sc.classical, a.classical_rate);
   sc.atom.atom.channels = a.channels;
   sc.atom.noise.model = sim::app::enum_of<core::QuantumNoise>(a.noise);
   sc.atom.noise.sigma_choice = sim::app::enum_of<core::SigmaChoice>(a.sigma);
@@ -220,8 +224,13 @@ int main(int argc, char** argv) {
   run->add_option("--detection-sigma", a.detection_sigma, "Detection model: sigma of the noise on S/N")
       ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();
+  run->add_option("--classical-rate", a.classical_rate,
+                  "Classical sample rate [Hz]: the same sensor, its white noise at constant density "
+                  "(sigma per sample x sqrt(rate / 200))")
+      ->check(CLI::Range(sim::kMinClassicalRateHz, sim::kMaxClassicalRateHz))
+      ->capture_default_str();
   CLI::Option* csv = run->add_option("--csv", a.csv, "Write the time series to FILE and the shots to FILE.shots.csv");
-  run->add_option("--csv-every", a.csv_every, "Write every N-th 200 Hz sample to the time series")
+  run->add_option("--csv-every", a.csv_every, "Write every N-th classical sample to the time series")
       ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1} << 40))
       ->needs(csv)
       ->capture_default_str();

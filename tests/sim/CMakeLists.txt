@@ -1,5 +1,5 @@
 qfusion_add_test(sim_unit_tests
-  SOURCES test_rng.cpp test_binomial.cpp test_truth.cpp test_sensors.cpp test_scenario.cpp
+  SOURCES test_rng.cpp test_binomial.cpp test_truth.cpp test_sensors.cpp test_scenario.cpp test_anti_alias.cpp
   LIBS qfusion::sim_model
   LABELS sim unit)
 
@@ -21,7 +21,7 @@ qfusion_add_test(sim_results_tests
 
 qfusion_add_test(sim_montecarlo_tests
   SOURCES test_montecarlo.cpp test_montecarlo_faults.cpp test_profiles.cpp test_study_table.cpp
-          test_covariance_propagator.cpp
+          test_covariance_propagator.cpp test_classical_rate.cpp
   LIBS qfusion::sim_studies
   LABELS sim integration)
 
@@ -59,4 +59,12 @@ if(TARGET qfusion-sim AND NOT CMAKE_CROSSCOMPILING)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_scale_factor_test.sh $<TARGET_FILE:qfusion-sim>
                    ${CMAKE_CURRENT_BINARY_DIR}/cli_scale_factor)
   set_tests_properties(sim_cli_scale_factor PROPERTIES LABELS "sim;unit" TIMEOUT 60)
+endif()
+
+# qfusion-sim's --classical-rate (run and montecarlo) and its errors.
+if(TARGET qfusion-sim AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME sim_cli_classical_rate
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_classical_rate_test.sh $<TARGET_FILE:qfusion-sim>
+                   ${CMAKE_CURRENT_BINARY_DIR}/cli_classical_rate)
+  set_tests_properties(sim_cli_classical_rate PROPERTIES LABELS "sim;unit" TIMEOUT 60)
 endif()

@@ -19,6 +19,11 @@ double one_minus_exp_neg(double x) {
   return sum;
 }
 
+void set_classical_rate(ClassicalSensorConfig& c, double rate_hz) {
+  c.white_sigma *= dm::sqrt(rate_hz / c.rate_hz);
+  c.rate_hz = rate_hz;
+}
+
 ClassicalSensor::ClassicalSensor(const ClassicalSensorConfig& cfg, hal::TimeNs period_ns,
                                  std::uint64_t noise_seed, std::uint64_t bias_seed)
     : cfg_(cfg), noise_rng_(noise_seed), bias_rng_(bias_seed) {

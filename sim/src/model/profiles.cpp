@@ -17,6 +17,7 @@ void add_to(TruthPoint& p, const TruthPoint& d) {
   p.jerk += d.jerk;
   p.v += d.v;
   p.p += d.p;
+  p.a_sensed += d.a_sensed;
 }
 
 }  // namespace
@@ -27,6 +28,7 @@ VibrationTruth::VibrationTruth(std::unique_ptr<TruthProfile> base, std::vector<T
     : base_(std::move(base)), tones_(std::move(tones)) {
   if (!base_) contract_violation("VibrationTruth: no base profile");
   t0_ = base_->state().t;
+  for (const Tone& k : tones_) start_.push_back(StartPhase{dm::sin(k.phase_rad), dm::cos(k.phase_rad)});
   last_added_ = added(t0_);
 }
 
@@ -53,14 +55,16 @@ TruthPoint VibrationTruth::added(hal::TimeNs t) const {
   TruthPoint d{};
   d.t = t;
   const double tau = ns_to_s(t - t0_);
-  for (const Tone& k : tones_) {
+  for (std::size_t i = 0; i < tones_.size(); ++i) {
+    const Tone& k = tones_[i];
     const double w = dm::kTwoPi * k.frequency_hz;
     const double ph = w * tau + k.phase_rad;
     const double s = dm::sin(ph);
     const double c = dm::cos(ph);
-    const double s0 = dm::sin(k.phase_rad);
-    const double c0 = dm::cos(k.phase_rad);
+    const double s0 = start_[i].s0;  // sin and cos of the start phase, once
+    const double c0 = start_[i].c0;
     const double A = k.amplitude;
+    if (!gains_.empty()) d.a_sensed += A * (gains_[i].re * s + gains_[i].im * c);
     d.a += A * s;
     d.jerk += A * w * c;
     d.v += (A / w) * (c0 - c);
@@ -75,6 +79,13 @@ void VibrationTruth::advance(std::span<const hal::TimeNs> times, std::span<Truth
     last_added_ = added(times[i]);
     add_to(out[i], last_added_);
   }
+}
+
+void VibrationTruth::set_sensor_filter(const AntiAliasFilter& f) {
+  base_->set_sensor_filter(f);
+  gains_.clear();
+  if (!f.on()) return;
+  for (const Tone& k : tones_) gains_.push_back(f.gain(k.frequency_hz));
 }
 
 TruthPoint VibrationTruth::state() const {
@@ -140,14 +151,32 @@ TruthPoint SledTruth::added(hal::TimeNs t) const {
   std::size_t seg = 0;
   TruthPoint d = eval(ns_to_s(t - t0_), seg);
   d.t = t;
+  if (sensed_) {
+    const double td = ns_to_s(t - t0_) - delay_s_;
+    std::size_t sd = 0;
+    d.a_sensed = td < 0.0 ? 0.0 : eval(td, sd).a;
+  }
   return d;
+}
+
+void SledTruth::set_sensor_filter(const AntiAliasFilter& f) {
+  base_->set_sensor_filter(f);
+  sensed_ = f.on();
+  delay_s_ = f.group_delay_s();
+  seg_delayed_ = 0;
 }
 
 void SledTruth::advance(std::span<const hal::TimeNs> times, std::span<TruthPoint> out) {
   base_->advance(times, out);
   for (std::size_t i = 0; i < times.size(); ++i) {
-    last_added_ = eval(ns_to_s(times[i] - t0_), seg_);
+    const double tau = ns_to_s(times[i] - t0_);
+    last_added_ = eval(tau, seg_);
     last_added_.t = times[i];
+    if (sensed_) {
+      // The sled starts from rest: no force before its start.
+      const double td = tau - delay_s_;
+      last_added_.a_sensed = td < 0.0 ? 0.0 : eval(td, seg_delayed_).a;
+    }
     add_to(out[i], last_added_);
   }
 }

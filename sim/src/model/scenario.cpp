@@ -64,6 +64,9 @@ ScenarioError validate(const ScenarioConfig& cfg) {
   if (!in_range(c.timestamp_jitter_s, 0.0, 0.49 / c.rate_hz)) {
     return fail("classical.timestamp_jitter_s", "in [0, 0.49 / classical.rate_hz] s", c.timestamp_jitter_s);
   }
+  if (const char* aa = anti_alias_error(c.anti_alias)) {
+    return fail("classical.anti_alias", aa, c.anti_alias.kind == AntiAliasKind::Butterworth ? c.anti_alias.order : -1);
+  }
 
   const auto& t = cfg.truth;
   if (!in_range(t.sigma_a, 0.0, 1e4)) return fail("truth.sigma_a", "in [0, 1e4] m/s^2", t.sigma_a);
@@ -118,6 +121,8 @@ core::EngineConfig engine_config(const ScenarioConfig& cfg, core::EngineConfig b
   // Quantisation adds a uniform error of variance LSB^2 / 12.
   base.classical.white_sigma = dm::sqrt(c.white_sigma * c.white_sigma + c.quantisation * c.quantisation / 12.0);
   base.classical.range = c.range;
+  base.classical.group_delay_s = AntiAliasFilter(c.anti_alias, c.rate_hz).group_delay_s();
+  if (base.classical.max_gap_s * c.rate_hz < 2.0) base.classical.max_gap_s = 2.0 / c.rate_hz;
   base.filter.gm_sigma = c.gm_sigma;
   base.filter.gm_tau_s = c.gm_tau_s;
   // The filter's priors: 3 sigma of the simulated truth. In qfusion mode no
@@ -146,10 +151,12 @@ Scenario::Scenario(const ScenarioConfig& cfg, std::unique_ptr<TruthProfile> trut
       truth_(std::move(truth)),
       classical_(cfg.classical, period_for(cfg), derive_seed(cfg.seed, cfg.run_index, Stream::ClassicalNoise),
                  derive_seed(cfg.seed, cfg.run_index, Stream::ClassicalBias)),
+      aa_(cfg.classical.anti_alias, cfg.classical.rate_hz),
       atom_(cfg.atom, derive_seed(cfg.seed, cfg.run_index, Stream::AtomNoise)),
       clock_(cfg.t_start_ns) {
   if (!truth_) contract_violation("Scenario: no truth profile");
   if (truth_->state().t != cfg.t_start_ns) contract_violation("Scenario: truth must start at t_start_ns");
+  if (aa_.on()) truth_->set_sensor_filter(aa_);
   t_start_ = cfg.t_start_ns;
   const hal::TimeNs duration = to_ns(cfg.duration_s);
   t_end_ = t_start_ + duration;
@@ -239,6 +246,7 @@ void Scenario::fill_block() {
   const double bias_before = classical_.bias();  // bias at the last sample of the previous block
   std::size_t ci = 0;
   std::size_t nn = 0;
+  const bool sensed = aa_.on();
   for (std::size_t i = 0; i < np; ++i) {
     const TruthPoint& tp = pt_truth_[i];
     if (pt_node_[i] < 0) {
@@ -247,6 +255,7 @@ void Scenario::fill_block() {
       ct.t_stamp = tp.t;
       ct.seq = seq++;
       ct.a = tp.a;
+      ct.a_sensed = sensed ? tp.a_sensed : tp.a;
       ct.jerk = tp.jerk;
       ct.v = tp.v;
       ct.p = tp.p;
@@ -259,7 +268,7 @@ void Scenario::fill_block() {
   classical_.prepare(ci);
   ClassicalTruth* blk = block_.data();
   classical_.take_block(
-      ci, [blk](std::size_t k) { return blk[k].a; },
+      ci, [blk](std::size_t k) { return blk[k].a_sensed; },
       [blk](std::size_t k, const ClassicalSensor::Reading& r) {
         blk[k].bias = r.bias;
         blk[k].accel = r.accel;

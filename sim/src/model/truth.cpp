@@ -199,6 +199,9 @@ void GaussMarkovTruth::advance(std::span<const hal::TimeNs> times, std::span<Tru
     out[i] = st;
   }
   s_ = st;
+  if (sensed_) {
+    for (std::size_t i = 0; i < times.size(); ++i) out[i].a_sensed = out[i].a - delay_s_ * out[i].jerk;
+  }
 }
 
 // --- SineTruth ---------------------------------------------------------------
@@ -239,6 +242,10 @@ void SineTruth::advance(std::span<const hal::TimeNs> times, std::span<TruthPoint
       s_.t = t;
     }
     out[i] = s_;
+    if (sensed_) {
+      const double ph = w * ns_to_s(t - t0_) + cfg_.phase_rad;
+      out[i].a_sensed = cfg_.offset + cfg_.amplitude * (gain_.re * dm::sin(ph) + gain_.im * dm::cos(ph));
+    }
   }
 }
 

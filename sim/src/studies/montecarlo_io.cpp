@@ -47,6 +47,14 @@ void put_case(JsonWriter& j, const CaseConfig& c, const CampaignResult& r, const
   j.key("classical_gm_tau_s"); j.value(sc.classical.gm_tau_s);
   j.key("classical_scale_factor"); j.value(sc.classical.scale_factor);
   j.key("classical_timestamp_jitter_s"); j.value(sc.classical.timestamp_jitter_s);
+  // Only for a sensor other than the 200 Hz ideal sampler (older outputs stay as they were).
+  const AntiAliasFilter aa(sc.classical.anti_alias, sc.classical.rate_hz);
+  if (sc.classical.rate_hz != kReferenceRateHz || aa.on()) {
+    j.key("classical_rate_hz"); j.value(sc.classical.rate_hz);
+    j.key("classical_aa_order"); j.value(static_cast<std::uint64_t>(aa.on() ? sc.classical.anti_alias.order : 0));
+    j.key("classical_aa_cutoff_hz"); j.value(aa.cutoff_hz());
+    j.key("classical_group_delay_s"); j.value(aa.group_delay_s());
+  }
   j.key("atoms"); j.value(sc.atom.atom.atoms_nominal);
   j.key("paper_sigma"); j.value(sc.atom.noise.paper_sigma);
   j.key("detection_sigma"); j.value(sc.atom.noise.detection_sigma);

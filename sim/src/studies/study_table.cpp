@@ -4,6 +4,7 @@
 
 #include "qfusion/core/names.hpp"
 
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -69,8 +70,25 @@ void fig9_cases(const ScenarioConfig& sc, std::vector<CaseConfig>& cases) {
   }
 }
 
+// The classical sensor of the faster cases: a 2nd-order Butterworth low-pass
+// at a quarter of the rate (a MEMS or quartz digitiser's usual front end:
+// -3 dB at rate / 4, -12 dB at Nyquist; flat to 0.1 % and 0.3 ms of group
+// delay over 5-50 Hz at 1 kHz), the same physical sensor otherwise.
+ScenarioConfig fast_sensor(const ScenarioConfig& sc, double rate_hz) {
+  ScenarioConfig s = sc;
+  set_classical_rate(s.classical, rate_hz);
+  s.classical.anti_alias = AntiAliasConfig{AntiAliasKind::Butterworth, 2, 0.25};
+  return s;
+}
+
+// The same truth in every case (seed, tones); the fast cases only change the
+// classical sensor.
 void vibration_cases(const ScenarioConfig& sc, std::vector<CaseConfig>& cases) {
   for (const auto& m : kModes) cases.push_back(make_case(m, m + ", GM + vibration", sc, base_for(m), ProfileKind::Vibration));
+  cases.push_back(make_case("qfusion-1khz", "qfusion, GM + vibration, classical 1 kHz (2nd-order low-pass at 250 Hz)",
+                            fast_sensor(sc, 1000.0), base_for("qfusion"), ProfileKind::Vibration));
+  cases.push_back(make_case("qfusion-4khz", "qfusion, GM + vibration, classical 4 kHz (2nd-order low-pass at 1 kHz)",
+                            fast_sensor(sc, 4000.0), base_for("qfusion"), ProfileKind::Vibration));
 }
 
 // qfusion without the filter's scale-factor state (its prior variance carries
@@ -170,6 +188,24 @@ const std::vector<std::string>& study_names() {
     return v;
   }();
   return names;
+}
+
+void set_classical_rate(StudyConfig& st, double rate_hz) {
+  char rate[32];
+  std::snprintf(rate, sizeof rate, "%g Hz", rate_hz);
+  if (!(rate_hz >= kMinClassicalRateHz && rate_hz <= kMaxClassicalRateHz)) {
+    throw std::invalid_argument(std::string("classical rate must be in [100, 4000] Hz (got ") + rate + ")");
+  }
+  for (CaseConfig& c : st.cases) {
+    set_classical_rate(c.scenario.classical, rate_hz);
+    const ScenarioError e = validate(c.scenario);
+    if (!e.ok) {
+      throw std::invalid_argument("case " + c.name + " at " + rate + ": " + e.field + " must be " + e.rule);
+    }
+    // engine_config takes every sensor field from the scenario and keeps the
+    // method (the case's engine), so applying it again only follows the rate.
+    c.engine = engine_config(c.scenario, c.engine);
+  }
 }
 
 StudyConfig make_study(const std::string& name, std::uint64_t seed, std::uint64_t runs, double duration_s) {

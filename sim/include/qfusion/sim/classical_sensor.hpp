@@ -22,6 +22,7 @@
 #include "qfusion/core/dmath.hpp"
 #include "qfusion/core/limits.hpp"
 #include "qfusion/hal/events.hpp"
+#include "qfusion/sim/anti_alias.hpp"
 #include "qfusion/sim/rng.hpp"
 
 namespace qfusion::sim {
@@ -42,7 +43,19 @@ struct ClassicalSensorConfig {
   // Timestamp error: each sample is taken on the nominal grid but stamped
   // t + U(-jitter, +jitter) (integer ns, its own random stream); 0 = off.
   double timestamp_jitter_s = 0.0;  // [s], below half the sample period
+  // The sensor's own anti-aliasing low-pass (off: an ideal point sampler).
+  // The scenario applies it to the truth before sampling (anti_alias.hpp).
+  AntiAliasConfig anti_alias{};
 };
+
+// The default rate (core::ClassicalConfig) at which white_sigma is quoted.
+inline constexpr double kReferenceRateHz = core::ClassicalConfig{}.rate_hz;
+
+// The same physical sensor at another rate: the white noise keeps its
+// density, so sigma per sample scales with sqrt(rate_new / rate_old); the
+// filter's cutoff is a fraction of the rate and so follows it. Everything
+// else per sample (the bias's step) follows from the period by itself.
+void set_classical_rate(ClassicalSensorConfig& c, double rate_hz);
 
 // 1 - e^{-x} for x >= 0 without cancellation for small x.
 double one_minus_exp_neg(double x);

@@ -146,6 +146,18 @@ const std::vector<std::string>& study_names();
 // default). Throws std::invalid_argument for an unknown name.
 StudyConfig make_study(const std::string& name, std::uint64_t seed = 1, std::uint64_t runs = 0, double duration_s = 0.0);
 
+// The classical rates a study can be run at (--classical-rate).
+inline constexpr double kMinClassicalRateHz = 100.0;
+inline constexpr double kMaxClassicalRateHz = 4000.0;
+
+// Every case of the study with its classical sensor at rate_hz: the same
+// physical sensor (set_classical_rate: white noise at constant density, the
+// anti-aliasing cutoff a fraction of the rate) and the engine configuration
+// following it (engine_config). Throws std::invalid_argument outside
+// [kMinClassicalRateHz, kMaxClassicalRateHz] or when a case's sensor is not
+// valid at that rate (e.g. a timestamp jitter above half the period).
+void set_classical_rate(StudyConfig& st, double rate_hz);
+
 struct StudyResult {
   StudyConfig config;
   std::vector<CampaignResult> cases;  // same order as config.cases

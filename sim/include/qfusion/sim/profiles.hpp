@@ -44,6 +44,8 @@ class VibrationTruth final : public TruthProfile {
 
   void advance(std::span<const hal::TimeNs> times, std::span<TruthPoint> out) override;
   TruthPoint state() const override;
+  // Each tone through the filter's exact gain H(f_k); the base as it does.
+  void set_sensor_filter(const AntiAliasFilter& f) override;
 
   const std::vector<Tone>& tones() const { return tones_; }
   // The tones' own a, da/dt, v, p at t (v = p = 0 at the start).
@@ -52,6 +54,11 @@ class VibrationTruth final : public TruthProfile {
  private:
   std::unique_ptr<TruthProfile> base_;
   std::vector<Tone> tones_;
+  struct StartPhase {
+    double s0 = 0.0, c0 = 1.0;
+  };
+  std::vector<StartPhase> start_;      // sin, cos of each tone's phase_rad
+  std::vector<AntiAliasGain> gains_;  // H(f_k), with a sensor filter set
   hal::TimeNs t0_ = 0;
   TruthPoint last_added_{};
 };
@@ -81,6 +88,9 @@ class SledTruth final : public TruthProfile {
 
   void advance(std::span<const hal::TimeNs> times, std::span<TruthPoint> out) override;
   TruthPoint state() const override;
+  // The sled's force delayed exactly by the group delay (zero before the
+  // start); the base as it does.
+  void set_sensor_filter(const AntiAliasFilter& f) override;
 
   const std::vector<Segment>& segments() const { return segs_; }
   // The sled's own a, da/dt, v, p at t.
@@ -93,6 +103,9 @@ class SledTruth final : public TruthProfile {
   std::vector<Segment> segs_;
   hal::TimeNs t0_ = 0;
   std::size_t seg_ = 0;  // segment of the last evaluated time (times only move forward)
+  bool sensed_ = false;
+  double delay_s_ = 0.0;
+  std::size_t seg_delayed_ = 0;  // segment of the last evaluated delayed time
   TruthPoint last_added_{};
 };
 

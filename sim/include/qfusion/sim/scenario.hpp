@@ -58,7 +58,8 @@ ScenarioError validate(const ScenarioConfig& cfg);
 // the scenario: the atom config and quantum-noise config verbatim (model,
 // sigma choice, channels, phi0s, contrast, offset, detection sigma, N), the
 // classical rate, white sigma (with the quantisation variance added), range,
-// and the Gauss-Markov bias sigma and tau.
+// group delay (of its anti-aliasing filter), the Gauss-Markov bias sigma and
+// tau, and max_gap_s raised to two periods if it was shorter.
 core::EngineConfig engine_config(const ScenarioConfig& cfg, core::EngineConfig base = {});
 
 // Truth behind one classical sample.
@@ -67,6 +68,7 @@ struct ClassicalTruth {
   hal::TimeNs t_stamp = 0;  // the time it is stamped with (t unless jittered)
   std::uint32_t seq = 0;
   double a = 0.0;         // true specific force
+  double a_sensed = 0.0;  // what the sensor sampled: a, or a through its anti-aliasing filter
   double jerk = 0.0;
   double v = 0.0;         // true velocity
   double p = 0.0;         // true position
@@ -108,6 +110,7 @@ class Scenario final : public hal::EventSource {
   const ScenarioConfig& config() const { return cfg_; }
   const AtomSensor& atom_sensor() const { return atom_; }
   const ClassicalSensor& classical_sensor() const { return classical_; }
+  const AntiAliasFilter& anti_alias() const { return aa_; }
   const TruthProfile& truth() const { return *truth_; }
 
   hal::TimeNs t_start() const { return t_start_; }
@@ -131,6 +134,7 @@ class Scenario final : public hal::EventSource {
   ScenarioConfig cfg_{};
   std::unique_ptr<TruthProfile> truth_;
   ClassicalSensor classical_;
+  AntiAliasFilter aa_;
   AtomSensor atom_;
   WindowQuadrature quad_{};
   VirtualClock clock_{};

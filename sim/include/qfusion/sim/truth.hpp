@@ -23,6 +23,7 @@
 #include <span>
 
 #include "qfusion/hal/events.hpp"
+#include "qfusion/sim/anti_alias.hpp"
 #include "qfusion/sim/rng.hpp"
 
 namespace qfusion::sim {
@@ -33,6 +34,9 @@ struct TruthPoint {
   double jerk = 0.0;  // da/dt [m/s^3]
   double v = 0.0;     // velocity [m/s]
   double p = 0.0;     // position [m]
+  // What a classical sensor with an anti-aliasing filter sees at t (its
+  // filter's output): filled only after set_sensor_filter(); else unset.
+  double a_sensed = 0.0;
 };
 
 class TruthProfile {
@@ -46,6 +50,12 @@ class TruthProfile {
 
   // The current state (the last time advanced to, or the start).
   virtual TruthPoint state() const = 0;
+
+  // From now on advance() also fills TruthPoint::a_sensed: the truth through
+  // the classical sensor's anti-aliasing filter (anti_alias.hpp). A profile
+  // passes its sinusoids through the exact gain H(f) and delays the rest by
+  // the filter's group delay; its base profile gets the same call.
+  virtual void set_sensor_filter(const AntiAliasFilter& f) = 0;
 
   // One time (convenience; one virtual call per point).
   TruthPoint advance_to(hal::TimeNs t) {
@@ -105,6 +115,12 @@ class GaussMarkovTruth final : public TruthProfile {
 
   void advance(std::span<const hal::TimeNs> times, std::span<TruthPoint> out) override;
   TruthPoint state() const override { return s_; }
+  // The slow process delayed by tau_g to first order: a(t - tau) ~ a - tau da/dt
+  // (docs/simulation.md gives the error: ~1e-4 sigma_a at tau = 3 ms).
+  void set_sensor_filter(const AntiAliasFilter& f) override {
+    sensed_ = f.on();
+    delay_s_ = f.group_delay_s();
+  }
 
   // Non-virtual single step for callers that hold the concrete type.
   const TruthPoint& step_to(hal::TimeNs t);
@@ -153,6 +169,8 @@ class GaussMarkovTruth final : public TruthProfile {
   double z_[kZ] = {};  // deviates drawn ahead, consumed in order from zpos_
   std::size_t zpos_ = 0;
   std::size_t zlen_ = 0;
+  bool sensed_ = false;
+  double delay_s_ = 0.0;
 };
 
 // ---------------------------------------------------------------------------
@@ -172,11 +190,18 @@ class SineTruth final : public TruthProfile {
 
   void advance(std::span<const hal::TimeNs> times, std::span<TruthPoint> out) override;
   TruthPoint state() const override { return s_; }
+  // The offset as it is, the sinusoid through H(f).
+  void set_sensor_filter(const AntiAliasFilter& f) override {
+    sensed_ = f.on();
+    gain_ = f.gain(cfg_.frequency_hz);
+  }
 
   // Analytic a, v, p at t (v(t0) = p(t0) = 0).
   TruthPoint exact(hal::TimeNs t) const;
 
  private:
+  bool sensed_ = false;
+  AntiAliasGain gain_{};
   SineTruthConfig cfg_{};
   hal::TimeNs t0_ = 0;
   TruthPoint s_{};
