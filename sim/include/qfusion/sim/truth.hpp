@@ -116,7 +116,7 @@ class GaussMarkovTruth final : public TruthProfile {
   void advance(std::span<const hal::TimeNs> times, std::span<TruthPoint> out) override;
   TruthPoint state() const override { return s_; }
   // The slow process delayed by tau_g to first order: a(t - tau) ~ a - tau da/dt
-  // (docs/simulation.md gives the error: ~1e-4 sigma_a at tau = 3 ms).
+  // (error sqrt(q tau^3 / 3): 1.7e-4 sigma_a at tau = 4.5 ms; docs/simulation.md).
   void set_sensor_filter(const AntiAliasFilter& f) override {
     sensed_ = f.on();
     delay_s_ = f.group_delay_s();
