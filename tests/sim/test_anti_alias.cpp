@@ -3,8 +3,10 @@
 // and of the sled's ramps through it.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "qfusion/sim/anti_alias.hpp"
@@ -61,7 +63,7 @@ TEST_CASE("anti-alias: Butterworth gain, phase and group delay against the close
   CHECK(phase_of(f2.gain(37.0)) == Approx(-std::atan2(std::sqrt(2.0) * x, 1.0 - x * x)).epsilon(1e-12));
 }
 
-TEST_CASE("anti-alias: configs outside order 1..4 or cutoff (0, 0.5] of the rate are refused", "[sim][classical][anti-alias]") {
+TEST_CASE("anti-alias: configs outside order 1 to 4 or a cutoff above half the rate are refused", "[sim][classical][anti-alias]") {
   CHECK(sim::anti_alias_error(butterworth(2, 0.25)) == nullptr);
   CHECK(sim::anti_alias_error(butterworth(0, 0.25)) != nullptr);
   CHECK(sim::anti_alias_error(butterworth(5, 0.25)) != nullptr);
