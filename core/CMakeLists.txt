@@ -6,6 +6,7 @@ set(QFUSION_CORE_SOURCES
   src/atom_model.cpp
   src/fringe_resolver.cpp
   src/classical_window.cpp
+  src/classical_window_cubic.cpp
   src/prior_error.cpp
   src/fringe_tracker.cpp
   src/bias_filter.cpp

@@ -36,10 +36,17 @@ std::ptrdiff_t ClassicalRing::last_at_or_before(hal::TimeNs time) const {
   return -1;
 }
 
-WindowPrediction ClassicalRing::predict_window(hal::TimeNs t0, hal::TimeNs two_T_ns,
+WindowPrediction ClassicalRing::predict_window(hal::TimeNs t0, hal::TimeNs two_T_ns, hal::TimeNs max_gap_ns,
+                                               WindowOrder order) const {
+  if (order == WindowOrder::Cubic) return predict_cubic(t0, two_T_ns, max_gap_ns);
+  return predict_linear(t0, two_T_ns, max_gap_ns);
+}
+
+WindowPrediction ClassicalRing::predict_linear(hal::TimeNs t0, hal::TimeNs two_T_ns,
                                                hal::TimeNs max_gap_ns) const {
   WindowPrediction out;
   const std::ptrdiff_t first = last_at_or_before(t0);
+  if (first < 0) out.evicted = evicted_before(t0);
   if (first < 0 || size_ == 0 || newest().t < t0 + two_T_ns) return out;
   const auto i0 = static_cast<std::size_t>(first);
   const double T = 0.5 * static_cast<double>(two_T_ns) * kNsToS;
@@ -94,7 +101,10 @@ WindowPrediction ClassicalRing::nearest(hal::TimeNs time, hal::TimeNs max_gap_ns
   }
   const BufferedSample& s = at(pick);
   const hal::TimeNs dist = s.t > time ? s.t - time : time - s.t;
-  if (!s.valid || dist > max_gap_ns) return out;
+  if (!s.valid || dist > max_gap_ns) {
+    out.evicted = before < 0 && evicted_before(time);
+    return out;
+  }
   out.ok = true;
   out.accel = s.accel;
   out.weight_sq_sum = 1.0;

@@ -38,13 +38,33 @@ Engine::Engine(const EngineConfig& cfg, hal::OutputSink& sink) : cfg_(cfg), sink
   max_gap_ns_ = to_ns(cfg_.classical.max_gap_s);
   shots_ = ShotMatcher(a.channels, two_T_ns_, to_ns(cfg_.timing.max_readout_latency_s),
                        to_ns(cfg_.timing.readout_timeout_s));
-  // Two samples past the window: the curvature around it (prior_error.hpp).
-  if (cfg_.mode == Mode::QFusion) shots_.set_lookahead(to_ns(2.5 / cfg_.classical.rate_hz));
+  // Sample k stamped t_k measured a(t_k - group_delay_s): a window is
+  // looked for that much later on the samples' time base (0: as before).
+  delay_ns_ = to_ns(cfg_.classical.group_delay_s);
+  window_order_ = window_order(cfg_);
+  // Qfusion mode waits for the samples past the window that its error terms
+  // look at (prior_error.hpp): two for the second differences, three for the
+  // fourth differences of the cubic order; both modes wait for the delay.
+  hal::TimeNs lookahead_ns = 0;
+  if (cfg_.mode == Mode::QFusion) {
+    lookahead_ns = to_ns((window_order_ == WindowOrder::Cubic ? 3.5 : 2.5) / cfg_.classical.rate_hz);
+  }
+  shots_.set_lookahead(delay_ns_ + lookahead_ns);
   min_trigger_period_ns_ = to_ns(cfg_.timing.min_trigger_period_s);
   aiding_timeout_ns_ = to_ns(cfg_.timing.aiding_timeout_s);
   classical_var_ = cfg_.classical.white_sigma * cfg_.classical.white_sigma;
   unknown_stamp_sigma_s_ = 1.0 / (cfg_.classical.rate_hz * dm::sqrt(12.0));
   refresh_output_sigma();
+}
+
+WindowOrder window_order(const EngineConfig& cfg) {
+  // Cubic once a sample period is at most T (1 kHz for T = 1 ms): there its
+  // own error on the vibration study's fastest tone (50 Hz, 5 m/s^2) is
+  // below sigma_q where the linear one is 50x above it; at sparser rates
+  // neither follows that tone and the cubic weights cost 14-16 % more white
+  // noise on every shot (docs/method.md).
+  if (cfg.mode != Mode::QFusion) return WindowOrder::Linear;
+  return cfg.classical.rate_hz * cfg.atom.half_interrogation_s >= 1.0 ? WindowOrder::Cubic : WindowOrder::Linear;
 }
 
 void Engine::on_event(const hal::InputEvent& ev) {
@@ -233,10 +253,11 @@ Engine::Prior Engine::make_prior(TimeNs t0) {
 
   WindowPrediction wp;
   if (cfg_.mode == Mode::Paper) {
-    wp = ring_.nearest(t_mid, max_gap_ns_);  // the raw a_c of eq 3.3
+    wp = ring_.nearest(t_mid + delay_ns_, max_gap_ns_);  // the raw a_c of eq 3.3
     pr.var_c = classical_var_;
   } else {
-    wp = ring_.predict_window(t0, two_T_ns_, max_gap_ns_);
+    wp = ring_.predict_window(t0 + delay_ns_, two_T_ns_, max_gap_ns_, window_order_);
+    if (wp.evicted) ++counters_.shots_window_evicted;
     if (!wp.ok) return pr;
     const double ps = cfg_.classical.prediction_sigma;
     PriorErrorInputs in;
@@ -252,7 +273,10 @@ Engine::Prior Engine::make_prior(TimeNs t0) {
     pr.errors = window_error(ring_, wp, in);
     pr.var_c = classical_var_ * wp.weight_sq_sum + ps * ps + pr.errors.total();
   }
-  if (!wp.ok) return pr;
+  if (!wp.ok) {
+    if (wp.evicted && cfg_.mode == Mode::Paper) ++counters_.shots_window_evicted;
+    return pr;
+  }
   pr.ok = true;
   pr.a_c_raw = wp.accel;
   if (cfg_.mode == Mode::Paper) {

@@ -21,6 +21,49 @@ double slope(const BufferedSample& a, const BufferedSample& b) {
   return (b.accel - a.accel) / (static_cast<double>(b.t - a.t) * kNsToS);
 }
 
+// 24 times the fourth divided difference of samples k - 2 .. k + 2: a''''
+// for a smooth signal (a quartic exactly).
+double fourth_difference(const ClassicalRing& ring, std::size_t k) {
+  double x[5], f[5];
+  for (int j = 0; j < 5; ++j) {
+    const BufferedSample& s = ring.at(k - 2 + static_cast<std::size_t>(j));
+    x[j] = static_cast<double>(s.t - ring.at(k).t) * kNsToS;
+    f[j] = s.accel;
+  }
+  for (int order = 1; order < 5; ++order) {
+    for (int j = 4; j >= order; --j) f[j] = (f[j] - f[j - 1]) / (x[j] - x[j - order]);
+  }
+  return 24.0 * f[4];
+}
+
+// The cubic interpolation misses a''''/24 prod_j (t - t_j) of the signal
+// (classical_window.hpp): a'''' from the fourth divided differences centred
+// on the samples from the one bracketing the window's start to the one
+// bracketing its end, less what white noise (70 sigma^2 / h^8: 1 + 16 + 36
+// + 16 + 1) and the stamp jitter put there; the same guard and safety as
+// the linear term (docs/method.md).
+double unresolved_cubic(const ClassicalRing& ring, const WindowPrediction& wp, const PriorErrorInputs& in,
+                        double slope_sq, double h) {
+  const std::size_t n = ring.size();
+  double d4_sq = 0.0;
+  int centres = 0;
+  for (std::size_t k = wp.first > 2 ? wp.first : 2; k <= wp.last && k + 2 < n; ++k) {
+    const double d4 = fourth_difference(ring, k);
+    d4_sq += d4 * d4;
+    ++centres;
+  }
+  if (centres == 0) return 0.0;
+  d4_sq /= centres;
+  const double h4 = (h * h) * (h * h);
+  const double h8 = h4 * h4;
+  const double white = 70.0 * in.white_var / h8;
+  const double jitter = 70.0 * slope_sq * in.stamp_var / h8;
+  const double excess = d4_sq - kNoiseGuard * white - jitter;
+  if (!(excess > 0.0)) return 0.0;
+  const double lever = wp.interp_lever / 24.0;
+  return kUnresolvedSafety * lever * lever * excess;
+}
+
 }  // namespace
 
 void StampJitter::add(hal::TimeNs interval_ns) {
@@ -79,6 +122,10 @@ PriorErrorTerms window_error(const ClassicalRing& ring, const WindowPrediction& 
   if (segments == 0) return out;
   slope_sq /= segments;
   out.timing = slope_sq * (in.stamp_var * wp.weight_sq_sum + in.trigger_var);
+  if (wp.order == WindowOrder::Cubic) {
+    out.unresolved = unresolved_cubic(ring, wp, in, slope_sq, span_s / segments);
+    return out;
+  }
 
   double d2_sq = 0.0;
   int centres = 0;

@@ -2,10 +2,13 @@
 //
 // The interferometer phase is k_eff * integral g(tau) a(t0 + tau) dtau with the
 // triangular sensitivity g(tau) = tau on [0, T] and 2T - tau on [T, 2T]
-// (integral T^2). The classical samples are linearly interpolated, so on every
-// piece both g and a are linear and Simpson's rule integrates them exactly.
-// The prediction is a weighted sum of samples; the sum of squared weights
-// gives its white-noise variance factor.
+// (integral T^2). The classical samples are interpolated, linearly (on every
+// piece both g and a are linear: Simpson's rule is exact) or, when they are
+// dense, by cubic Lagrange interpolation over the four samples around each
+// segment (g a is of degree 4 on a piece: 3-point Gauss-Legendre is exact);
+// docs/method.md, "Classical prediction over the shot window", says which
+// and why. The prediction is a weighted sum of samples; the sum of squared
+// weights gives its white-noise variance factor.
 #pragma once
 
 #include <array>
@@ -22,22 +25,47 @@ struct BufferedSample {
   bool valid = true;  // false: saturated or substituted by a hold
 };
 
+// How the samples are interpolated across the window.
+enum class WindowOrder : std::uint8_t {
+  Linear,  // two samples per segment: exact for linear a(t)
+  Cubic,   // four samples per segment: exact for cubic a(t)
+};
+
 struct WindowPrediction {
   bool ok = false;
+  // Not ok because the window's first samples have already left a full ring
+  // (a readout later than the ring holds: ClassicalRing::kCapacity).
+  bool evicted = false;
   double accel = 0.0;          // sensitivity-weighted classical acceleration
   double weight_sq_sum = 0.0;  // sum of squared sample weights (noise factor)
-  // Ring indices of the first and last sample the prediction uses.
+  WindowOrder order = WindowOrder::Linear;
+  // Ring indices of the samples that bracket the window (the last one at or
+  // before its start, the first one at or after its end); the cubic order
+  // also uses one more on each side (first - 1, last + 1).
   std::size_t first = 0, last = 0;
-  // (1/T^2) integral of g(tau) (t - ta)(tb - t) over the window [s^2], [ta, tb]
-  // the interpolation segment at t: the lever from a'' to the interpolation
-  // error, -a''/2 times this (prior_error.hpp).
+  // The lever from the signal's derivative to the interpolation error
+  // (prior_error.hpp), with [ta, tb] the segment at t and t_j its stencil:
+  //   linear  (1/T^2) int g(tau) (t - ta)(tb - t) [s^2]; error -a''/2 times it;
+  //   cubic   (1/T^2) int g(tau) prod_j (t - t_j) [s^4]; error a''''/24 times it.
   double interp_lever = 0.0;
 };
 
 // Fixed-capacity ring of the most recent classical samples (oldest dropped).
 class ClassicalRing {
  public:
-  static constexpr std::size_t kCapacity = 1024;  // 5.1 s at 200 Hz
+  // A shot's window must still be here when the shot is resolved, which is
+  // when its readout is in and the samples reach past the window. At the
+  // highest rate the engine is built for (4 kHz) the worst case the default
+  // timing accepts is a readout at the default readout_timeout_s (0.5 s; the
+  // simulated latency is ~20 ms) after the trigger, with the window moved
+  // later by the largest group delay (0.1 s), plus the window (2 ms), the
+  // lookahead (3.5 periods) and the stencil's sample before it:
+  //   (0.5 + 0.1 + 0.002) s * 4000 /s + 3.5 + 2 = 2414 samples,
+  // rounded up to a power of two: 4096 = 1.02 s at 4 kHz (50x the simulated
+  // latency), 4.1 s at 1 kHz, 20.5 s at 200 Hz. A readout later than that
+  // finds its window gone: the shot is RejectedNoClassical and counted in
+  // shots_window_evicted. 24 bytes a sample: 96 KiB.
+  static constexpr std::size_t kCapacity = 4096;
 
   void clear() { head_ = 0; size_ = 0; }
   void push(const BufferedSample& s) {
@@ -55,16 +83,23 @@ class ClassicalRing {
   // Index of the last sample with t <= time, or -1 if none.
   std::ptrdiff_t last_at_or_before(hal::TimeNs time) const;
 
-  // Sensitivity-weighted prediction over [t0, t0 + 2T]. Fails when the window
-  // is not bracketed by samples, a bracketing gap exceeds max_gap_ns, or a
-  // sample in use is invalid.
-  WindowPrediction predict_window(hal::TimeNs t0, hal::TimeNs two_T_ns,
-                                  hal::TimeNs max_gap_ns) const;
+  // Sensitivity-weighted prediction over [t0, t0 + 2T] (t0 on the samples'
+  // time base). Fails when the window is not bracketed by samples (for the
+  // cubic order: with one more on each side), a gap between the samples in
+  // use exceeds max_gap_ns, or a sample in use is invalid.
+  WindowPrediction predict_window(hal::TimeNs t0, hal::TimeNs two_T_ns, hal::TimeNs max_gap_ns,
+                                  WindowOrder order = WindowOrder::Linear) const;
 
   // The sample nearest to time (the paper's raw a_c).
   WindowPrediction nearest(hal::TimeNs time, hal::TimeNs max_gap_ns) const;
 
  private:
+  WindowPrediction predict_linear(hal::TimeNs t0, hal::TimeNs two_T_ns, hal::TimeNs max_gap_ns) const;
+  WindowPrediction predict_cubic(hal::TimeNs t0, hal::TimeNs two_T_ns, hal::TimeNs max_gap_ns) const;
+  // The window's start has left the ring: full, and its oldest sample is
+  // after time.
+  bool evicted_before(hal::TimeNs time) const { return size_ == kCapacity && at(0).t > time; }
+
   std::array<BufferedSample, kCapacity> buf_{};
   std::size_t head_ = 0;  // next write position
   std::size_t size_ = 0;

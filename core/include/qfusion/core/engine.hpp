@@ -33,6 +33,11 @@
 
 namespace qfusion::core {
 
+// How a configuration's classical samples are interpolated over a shot's
+// window: linear in paper mode and for sparse samples, cubic once the sample
+// period is at most the half interrogation time (docs/method.md).
+WindowOrder window_order(const EngineConfig& cfg);
+
 class Engine {
  public:
   static constexpr int kMaxPendingShots = ShotMatcher::kMaxPending;
@@ -141,6 +146,8 @@ class Engine {
   hal::TimeNs max_gap_ns_ = 0;
   hal::TimeNs min_trigger_period_ns_ = 0;
   hal::TimeNs aiding_timeout_ns_ = 0;
+  hal::TimeNs delay_ns_ = 0;  // classical.group_delay_s
+  WindowOrder window_order_ = WindowOrder::Linear;
 
   // Classical stream state.
   bool have_classical_ = false;
