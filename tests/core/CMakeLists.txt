@@ -12,6 +12,8 @@ qfusion_add_test(qfusion_core_tests
     test_atom_model.cpp
     test_fringe_resolver.cpp
     test_classical_window.cpp
+    test_window_rate.cpp
+    test_engine_rate.cpp
     test_bias_filter.cpp
     test_nav1d.cpp
     test_config.cpp
