@@ -92,6 +92,12 @@ WindowPrediction ClassicalRing::nearest(hal::TimeNs time, hal::TimeNs max_gap_ns
   WindowPrediction out;
   if (size_ == 0) return out;
   const std::ptrdiff_t before = last_at_or_before(time);
+  // The samples around time have left a full ring: the oldest one left is
+  // not the nearest.
+  if (before < 0 && evicted_before(time)) {
+    out.evicted = true;
+    return out;
+  }
   std::size_t pick;
   if (before < 0) {
     pick = 0;
@@ -101,10 +107,7 @@ WindowPrediction ClassicalRing::nearest(hal::TimeNs time, hal::TimeNs max_gap_ns
   }
   const BufferedSample& s = at(pick);
   const hal::TimeNs dist = s.t > time ? s.t - time : time - s.t;
-  if (!s.valid || dist > max_gap_ns) {
-    out.evicted = before < 0 && evicted_before(time);
-    return out;
-  }
+  if (!s.valid || dist > max_gap_ns) return out;
   out.ok = true;
   out.accel = s.accel;
   out.weight_sq_sum = 1.0;

@@ -318,6 +318,38 @@ TEST_CASE("engine does not allocate in steady state, random faults included", "[
   }
 }
 
+TEST_CASE("engine does not allocate at 4 kHz classical input, faults and evicted windows included", "[alloc][rate]") {
+  // The cubic window, its fourth differences and the 4096-sample ring; the
+  // second run's readouts come after their window left the ring.
+  for (double latency : {0.05, 1.04}) {
+    GenConfig g = faulty(25.0, 303);
+    g.classical_rate_hz = 4000.0;
+    g.readout_latency_s = latency;
+    const Generated gen = generate(g);
+    for (Mode mode : {Mode::QFusion, Mode::Paper}) {
+      EngineConfig cfg = mode == Mode::Paper ? paper_config() : EngineConfig{};
+      cfg.classical.rate_hz = 4000.0;
+      cfg.classical.group_delay_s = 3e-4;
+      cfg.timing.max_readout_latency_s = 2.0;
+      cfg.timing.readout_timeout_s = 2.0;
+      REQUIRE(validate(cfg).ok);
+      HashingSink sink;
+      Engine eng(cfg, sink);
+      Measure m;
+      for (const hal::InputEvent& e : gen.events) eng.on_event(e);
+      eng.flush();
+      m.stop();
+      INFO((mode == Mode::Paper ? "paper" : "qfusion") << ", latency " << latency << ": "
+                                                       << describe(m.counts, m.eigen_failures));
+      CHECK(m.counts.total() == 0);
+      CHECK(m.eigen_failures == 0);
+      CHECK(sink.fused_count > 90000);  // the engine did run
+      CHECK(sink.shot_count > 15);
+      if (latency > 1.0) CHECK(eng.counters().shots_window_evicted > 5);
+    }
+  }
+}
+
 TEST_CASE("engine allocates nothing over a stream that drives every fault reaction", "[alloc][faults]") {
   for (int channels : {1, 2}) {
     GenConfig base = clean_gen(0.0, 11);

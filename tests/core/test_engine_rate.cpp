@@ -68,14 +68,14 @@ TEST_CASE("at 4 kHz the ring holds a shot's window for a readout 0.99 s late and
   // resolved when its readout arrives (t_rx = t0 + latency) and the cubic
   // window needs the sample before the one at or before t0: it is there
   // for latencies up to 4095 h - 2 h = 1.0233 s.
-  REQUIRE(ClassicalRing::kCapacity == 4096);
-  for (double latency : {0.99, 1.04}) {
-    DYNAMIC_SECTION("latency " << latency) {
+  CHECK(ClassicalRing::kCapacity == 4096);
+  for (double latency : {0.99, 1.04}) for (bool paper : {false, true}) {
+    DYNAMIC_SECTION("latency " << latency << (paper ? " paper" : " qfusion")) {
       GenConfig g = clean_gen(20.0, 5);
       g.classical_rate_hz = kRate;
       g.readout_latency_s = latency - 2e-3;  // t_rx = t0 + 2T + this
       const Generated gen = generate(g);
-      EngineConfig cfg = config_4k();
+      EngineConfig cfg = config_4k(paper);
       cfg.timing.max_readout_latency_s = 2.0;
       cfg.timing.readout_timeout_s = 2.0;
       REQUIRE(validate(cfg).ok);
@@ -87,9 +87,10 @@ TEST_CASE("at 4 kHz the ring holds a shot's window for a readout 0.99 s late and
       if (latency < 1.0) {
         CHECK(r.counters.shots_window_evicted == 0);
         CHECK(no_classical == 0);
-        CHECK(r.counters.shot_count(ShotDecision::Accepted) >= shots - 1);
+        if (!paper) CHECK(r.counters.shot_count(ShotDecision::Accepted) >= shots - 1);
       } else {
-        // Every shot whose readout came in: refused, each counted once.
+        // Every shot: refused, each counted once (paper mode too: the oldest
+        // sample left is not the one nearest the shot).
         CHECK(r.counters.shots_window_evicted == shots);
         CHECK(no_classical == shots);
       }
