@@ -6,6 +6,9 @@
 //                      -a''/2 (t - ta)(tb - t) of the signal; a'' from the
 //                      divided second differences around the window, less
 //                      what the white noise and the stamp jitter put there;
+//                      the cubic order (classical_window.hpp) misses
+//                      a''''/24 prod_j (t - t_j), a'''' from the fourth
+//                      divided differences, less the same;
 //   timing             a sample stamped delta off reads a' delta off: the
 //                      classical stamps' jitter times sum w^2, and the
 //                      trigger stamp's jitter, each from the spread of its
