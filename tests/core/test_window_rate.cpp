@@ -46,7 +46,8 @@ double cubic_truth(const double (&c)[4], long double u0) {
     const LD x[3] = {m - node * T / 2, m, m + node * T / 2};
     for (int q = 0; q < 3; ++q) {
       const LD tau = x[q], g = tau <= T ? tau : 2 * T - tau, u = u0 + tau;
-      const LD p = c[0] + u * (c[1] + u * (c[2] + u * c[3]));
+      const LD c0 = static_cast<LD>(c[0]), c1 = static_cast<LD>(c[1]), c2 = static_cast<LD>(c[2]), c3 = static_cast<LD>(c[3]);
+      const LD p = c0 + u * (c1 + u * (c2 + u * c3));
       sum += wq[q] * (T / 2) * g * p;
     }
   }
