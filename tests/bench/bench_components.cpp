@@ -122,6 +122,32 @@ void BM_PredictWindow(benchmark::State& st) {
 }
 BENCHMARK(BM_PredictWindow)->Name("ring/predict_window");
 
+// The same at 4 kHz with the cubic order (once per shot in qfusion mode at
+// 1 kHz and up): 9 segments of 4-point stencils, windows ending 50-50.25 ms
+// before the newest sample.
+void BM_PredictWindowCubic4k(benchmark::State& st) {
+  core::ClassicalRing ring;
+  constexpr hal::TimeNs kDt = 250'000;
+  std::mt19937_64 rng(14);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  for (std::size_t k = 0; k < core::ClassicalRing::kCapacity; ++k) {
+    ring.push({static_cast<hal::TimeNs>(k) * kDt + 1'000'000'000, 2.0 + 1.4e-3 * unit(rng), true});
+  }
+  const hal::TimeNs newest = ring.newest().t;
+  std::uniform_int_distribution<hal::TimeNs> jitter(0, kDt);
+  std::vector<hal::TimeNs> t0(kTable);
+  for (auto& t : t0) t = newest - 50'000'000 - jitter(rng);
+  constexpr hal::TimeNs kTwoT = 2'000'000;
+  constexpr hal::TimeNs kMaxGap = 100'000'000;
+  std::size_t i = 0;
+  for (auto _ : st) {
+    core::WindowPrediction p = ring.predict_window(t0[i], kTwoT, kMaxGap, core::WindowOrder::Cubic);
+    benchmark::DoNotOptimize(p);
+    i = (i + 1) & kMask;
+  }
+}
+BENCHMARK(BM_PredictWindowCubic4k)->Name("ring/predict_window/4khz_cubic");
+
 // Elementary functions: qfusion's deterministic versions against libm.
 template <class F>
 void run_unary(benchmark::State& st, const std::vector<double>& xs, F f) {

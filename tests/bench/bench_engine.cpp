@@ -31,7 +31,9 @@ static_assert(std::is_copy_constructible_v<core::Engine>,
 class Replay {
  public:
   explicit Replay(const Stream& s) : stream_(s) {
-    snapshot_ = std::make_unique<core::Engine>(core::EngineConfig{}, sink);
+    core::EngineConfig cfg{};
+    cfg.classical.rate_hz = s.rate_hz;
+    snapshot_ = std::make_unique<core::Engine>(cfg, sink);
     for (std::size_t i = 0; i < s.warmup_end; ++i) snapshot_->on_event(s.events[i]);
     rewind();
   }
@@ -76,9 +78,9 @@ void add_converged_counters(benchmark::State& st, const Replay& r) {
 // driver hands over a sample it just received, so the timed loop does not
 // measure streaming the pre-generated stream out of memory. The reported
 // iteration time is for kBatch samples (counter batch; the table divides).
-void BM_EngineClassical(benchmark::State& st) {
+void engine_classical(benchmark::State& st, const Stream& stream) {
   constexpr std::size_t kBatch = 100;
-  Replay r(default_stream());
+  Replay r(stream);
   std::array<hal::ClassicalSample, kBatch> buf{};
   std::uint64_t shots_during_classical = 0;
   for (auto _ : st) {
@@ -114,7 +116,14 @@ void BM_EngineClassical(benchmark::State& st) {
   st.counters["rewinds"] = static_cast<double>(r.rewinds);
   add_converged_counters(st, r);
 }
+void BM_EngineClassical(benchmark::State& st) { engine_classical(st, default_stream()); }
 BENCHMARK(BM_EngineClassical)->Name("engine/on_classical")->UseManualTime();
+
+// (a) at 4 kHz classical input: the cubic window and its fourth differences
+// are per shot (20x fewer shots per sample than at 200 Hz), the per-sample
+// work is the same O(1) push and output.
+void BM_EngineClassical4k(benchmark::State& st) { engine_classical(st, stream_4khz()); }
+BENCHMARK(BM_EngineClassical4k)->Name("engine/on_classical/4khz")->UseManualTime();
 
 // (a') The same calls, each timed on its own, for the distribution per call:
 // p50_ns, p99_ns and max_ns counters (CallTimes). A single ~10 ns call is

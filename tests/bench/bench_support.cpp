@@ -17,9 +17,8 @@ double truth_accel(double t) {
 
 double classical_bias(double t) { return 1e-3 + 5e-4 * std::sin(2.0 * kPi * t / 3000.0); }
 
-Stream make_stream(double warmup_s, double measured_s) {
+Stream make_stream(double warmup_s, double measured_s, double rate) {
   const core::EngineConfig cfg{};
-  const double rate = cfg.classical.rate_hz;
   const double lambda = cfg.atom.wavelength_m;
   const double T = cfg.atom.half_interrogation_s;
   const double atoms = cfg.atom.atoms_nominal;
@@ -101,7 +100,18 @@ double calibrate_pair_overhead() {
 }  // namespace
 
 const Stream& default_stream() {
-  static const Stream s = make_stream(300.0, 1000.0);
+  static const Stream s = make_stream(300.0, 1000.0, core::EngineConfig{}.classical.rate_hz);
+  return s;
+}
+
+const Stream& stream_4khz() {
+  // 100 s of warm-up converge the bias to ~1e-4 m/s^2 (1 Hz shots); 150 s
+  // measured: 1.0 M events (48 MB) instead of the 200 Hz stream's 5.2 M.
+  static const Stream s = [] {
+    Stream st = make_stream(100.0, 150.0, 4000.0);
+    st.rate_hz = 4000.0;
+    return st;
+  }();
   return s;
 }
 

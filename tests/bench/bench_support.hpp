@@ -45,10 +45,13 @@ struct Stream {
   std::size_t warmup_end = 0;  // first event after the warm-up
   double warmup_s = 0.0;
   double measured_s = 0.0;
+  double rate_hz = 200.0;  // classical rate (the engine is configured for it)
 };
 
 // Generated once per process (deterministic seed).
 const Stream& default_stream();
+// The same scenario with the classical sensor at 4 kHz (shorter).
+const Stream& stream_4khz();
 
 // steady_clock with its own read overhead measured, so a timed stretch can
 // subtract the cost of the two clock reads around it.
