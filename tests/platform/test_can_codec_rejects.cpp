@@ -33,7 +33,7 @@ TEST_CASE("every rejection reason") {
   SECTION("unknown id, RTR, error frames, 29-bit variant of a known id") {
     Decoder dec(kIds);
     CanFrame f = good_c;
-    for (std::uint32_t id : {0x0u, 0x101u, 0x200u, 0x210u, 0x100u | kCanEffFlag, 0x100u | kCanRtrFlag,
+    for (std::uint32_t id : {0x0u, 0x102u, 0x200u, 0x210u, 0x100u | kCanEffFlag, 0x100u | kCanRtrFlag,
                              0x100u | kCanErrFlag, 0x7FFu}) {
       f.id = id;
       reseal(f);

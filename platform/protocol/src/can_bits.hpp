@@ -58,11 +58,13 @@ inline std::int64_t quantise(double x, double scale, std::int64_t lo, std::int64
 
 inline void seal(CanFrame& f) {
   f.dlc = 8;
+  f.flags = 0;
   f.data[7] = frame_crc(f.id, f.data);
 }
 
+// A classic 8-byte frame on `id` with a valid CRC.
 inline bool frame_ok(const CanFrame& f, std::uint32_t id) {
-  return f.id == id && f.dlc == 8 && frame_crc(f.id, f.data) == f.data[7];
+  return f.id == id && f.dlc == 8 && !is_fd(f) && frame_crc(f.id, f.data) == f.data[7];
 }
 
 inline constexpr std::uint8_t kClassicalStatusMask = 0x07;

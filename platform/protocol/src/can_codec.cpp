@@ -35,11 +35,30 @@ std::uint8_t crc8(const std::uint8_t* data, std::size_t n, std::uint8_t init) {
   return static_cast<std::uint8_t>(crc ^ 0xFFu);
 }
 
-std::uint8_t frame_crc(std::uint32_t id, const std::uint8_t data[8]) {
-  std::uint8_t buf[11];
-  put_u32(buf, id);
-  for (int i = 0; i < 7; ++i) buf[4 + i] = data[i];
-  return crc8(buf, sizeof buf, 0xFF);
+std::uint8_t frame_crc(std::uint32_t id, const std::uint8_t data[8]) { return frame_crc(id, data, 7); }
+
+std::uint8_t frame_crc(std::uint32_t id, const std::uint8_t* data, std::size_t n) {
+  std::uint8_t idb[4];
+  put_u32(idb, id);
+  return crc8(data, n, static_cast<std::uint8_t>(crc8(idb, sizeof idb, 0xFF) ^ 0xFFu));
+}
+
+// ------------------------------------------------------ FD lengths ----
+
+bool is_fd_length(std::size_t len) { return len <= 64 && fd_length_at_least(len) == len; }
+
+std::uint8_t fd_length_at_least(std::size_t len) {
+  if (len <= 8) return static_cast<std::uint8_t>(len);
+  if (len <= 24) return static_cast<std::uint8_t>((len + 3u) / 4u * 4u);  // 12, 16, 20, 24
+  if (len <= 32) return 32;
+  if (len <= 48) return 48;
+  if (len <= 64) return 64;
+  return 0;
+}
+
+std::uint8_t batch_frame_length(int n) {
+  if (n < 1 || n > kMaxBatchSamples) return 0;
+  return fd_length_at_least(static_cast<std::size_t>(kBatchHeaderBytes + kBatchRecordBytes * n + 1));
 }
 
 }  // namespace qfusion::protocol

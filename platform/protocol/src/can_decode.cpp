@@ -12,7 +12,24 @@ using namespace detail;  // the shared layout helpers (can_bits.hpp)
 
 // ------------------------------------------------------------ Decoder ----
 
-Decoder::Decoder(const FrameIds& ids) : ids_(ids) {}
+namespace {
+
+// The period used to stamp batch samples: the default for <= 0, at most 1 s
+// (so t - age - 10 * period cannot overflow its offset).
+std::int64_t batch_period(std::int64_t p) {
+  if (p <= 0) return kDefaultClassicalPeriodNs;
+  return p > 1'000'000'000 ? 1'000'000'000 : p;
+}
+
+// t - off, saturating at the lowest time (hostile stamps never wrap).
+hal::TimeNs earlier(hal::TimeNs t, std::int64_t off) {
+  return t < std::numeric_limits<hal::TimeNs>::min() + off ? std::numeric_limits<hal::TimeNs>::min() : t - off;
+}
+
+}  // namespace
+
+Decoder::Decoder(const FrameIds& ids, std::int64_t classical_period_ns)
+    : ids_(ids), period_ns_(batch_period(classical_period_ns)) {}
 
 void Decoder::reset() {
   counters_ = {};
@@ -25,15 +42,21 @@ void Decoder::reset() {
 }
 
 Reject Decoder::decode(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, std::uint32_t latest_trigger_seq,
-                       hal::InputEvent& out) {
+                       hal::InputEvent (&out)[kMaxFrameEvents], int& count) {
   ++counters_.frames;
+  count = 0;
   Reject r = Reject::UnknownId;
   if (f.id == ids_.classical) {
-    r = decode_classical(f, t, src, out);
+    r = decode_classical(f, t, src, out[0]);
+    if (r == Reject::None) count = 1;
+  } else if (f.id == ids_.classical_batch) {
+    r = decode_batch(f, t, src, out, count);
   } else if (f.id == ids_.readout[0]) {
-    r = decode_readout(f, 0, t, latest_trigger_seq, out);
+    r = decode_readout(f, 0, t, latest_trigger_seq, out[0]);
+    if (r == Reject::None) count = 1;
   } else if (f.id == ids_.readout[1]) {
-    r = decode_readout(f, 1, t, latest_trigger_seq, out);
+    r = decode_readout(f, 1, t, latest_trigger_seq, out[0]);
+    if (r == Reject::None) count = 1;
   }
   if (r == Reject::None) {
     ++counters_.accepted;
@@ -43,23 +66,24 @@ Reject Decoder::decode(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, st
   return r;
 }
 
-Reject Decoder::decode_classical(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, hal::InputEvent& out) {
-  if (f.dlc != 8) return Reject::WrongDlc;
-  if (frame_crc(f.id, f.data) != f.data[7]) return Reject::BadCrc;
-  const std::int32_t raw = get_i32(f.data);
-  const bool na = raw == kNa32;
-  if (!na && (raw > kClassicalMaxRaw || raw < -kClassicalMaxRaw)) return Reject::OutOfRange;
-  const std::uint8_t status = f.data[6];
-  if ((status & ~kClassicalStatusMask) != 0) return Reject::OutOfRange;
+Reject Decoder::decode(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, std::uint32_t latest_trigger_seq,
+                       hal::InputEvent& out) {
+  hal::InputEvent ev[kMaxFrameEvents];
+  int n = 0;
+  const Reject r = decode(f, t, src, latest_trigger_seq, ev, n);
+  if (r == Reject::None) out = ev[0];
+  return r;
+}
 
-  const auto counter = static_cast<std::uint16_t>(get_u16(f.data + 4));
+Reject Decoder::accept_counter(std::uint16_t counter, int n, std::uint32_t& first_seq) {
   std::uint32_t seq = counter;
   if (have_classical_) {
-    const auto d = static_cast<std::uint16_t>(counter - last_counter_);
-    if (d == 0) {
+    const auto back = static_cast<std::uint16_t>(last_counter_ - counter);
+    if (back < static_cast<unsigned>(n)) {  // the frame holds the last accepted counter
       stale_run_ = 0;
       return Reject::BadCounter;
     }
+    const auto d = static_cast<std::uint16_t>(counter - last_counter_);
     if (d >= 0x8000u) {
       if (++stale_run_ <= kResyncAfter) return Reject::BadCounter;
       ++counters_.classical_resyncs;
@@ -70,17 +94,83 @@ Reject Decoder::decode_classical(const CanFrame& f, hal::TimeNs t, hal::TimeSour
     seq = last_classical_seq_ + d;
   }
   have_classical_ = true;
-  last_counter_ = counter;
-  last_classical_seq_ = seq;
-  if (na) ++counters_.not_available;
+  last_counter_ = static_cast<std::uint16_t>(counter + n - 1);
+  last_classical_seq_ = seq + static_cast<std::uint32_t>(n - 1);
+  first_seq = seq;
+  return Reject::None;
+}
 
+namespace {
+
+// Accel and Status of one sample record: OutOfRange for a code outside
+// +-full scale (INT32_MIN = not available is fine) or a reserved status bit.
+bool classical_record_ok(std::int32_t raw, std::uint8_t status) {
+  if (raw != kNa32 && (raw > kClassicalMaxRaw || raw < -kClassicalMaxRaw)) return false;
+  return (status & ~kClassicalStatusMask) == 0;
+}
+
+void classical_event(hal::InputEvent& out, hal::TimeNs t, hal::TimeSource src, std::int32_t raw, std::uint8_t status,
+                     std::uint32_t seq) {
   out = hal::InputEvent{};
   out.kind = hal::InputEvent::Kind::Classical;
   out.classical.t = t;
-  out.classical.accel = na ? std::numeric_limits<double>::quiet_NaN() : static_cast<double>(raw) / 1e6;
+  out.classical.accel = raw == kNa32 ? std::numeric_limits<double>::quiet_NaN() : static_cast<double>(raw) / 1e6;
   out.classical.seq = seq;
   out.classical.status = status;
   out.classical.time_source = src;
+}
+
+}  // namespace
+
+Reject Decoder::decode_classical(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, hal::InputEvent& out) {
+  if (f.dlc != 8 || is_fd(f)) return Reject::WrongDlc;
+  if (frame_crc(f.id, f.data) != f.data[7]) return Reject::BadCrc;
+  const std::int32_t raw = get_i32(f.data);
+  const std::uint8_t status = f.data[6];
+  if (!classical_record_ok(raw, status)) return Reject::OutOfRange;
+
+  std::uint32_t seq = 0;
+  const Reject r = accept_counter(static_cast<std::uint16_t>(get_u16(f.data + 4)), 1, seq);
+  if (r != Reject::None) return r;
+  if (raw == kNa32) ++counters_.not_available;
+  classical_event(out, t, src, raw, status, seq);
+  return Reject::None;
+}
+
+Reject Decoder::decode_batch(const CanFrame& f, hal::TimeNs t, hal::TimeSource src,
+                             hal::InputEvent (&out)[kMaxFrameEvents], int& count) {
+  // The length must be an FD length that can hold a batch before anything is read.
+  if (!is_fd(f) || f.dlc < batch_frame_length(1) || !is_fd_length(f.dlc)) return Reject::WrongDlc;
+  const std::size_t len = f.dlc;
+  if (frame_crc(f.id, f.data, len - 1) != f.data[len - 1]) return Reject::BadCrc;
+  const int n = f.data[2] & 0x0F;
+  if (n < 1 || n > kMaxBatchSamples || (f.data[2] & 0xF0u) != 0 || f.data[3] != 0) return Reject::OutOfRange;
+  if (len != batch_frame_length(n)) return Reject::WrongDlc;
+  const std::size_t used = static_cast<std::size_t>(kBatchHeaderBytes + kBatchRecordBytes * n);
+  for (std::size_t k = used; k + 1 < len; ++k) {
+    if (f.data[k] != 0) return Reject::OutOfRange;  // padding is reserved
+  }
+  std::int32_t raw[kMaxBatchSamples];
+  std::uint8_t status[kMaxBatchSamples];
+  for (int i = 0; i < n; ++i) {
+    const std::uint8_t* r = f.data + kBatchHeaderBytes + kBatchRecordBytes * i;
+    raw[i] = get_i32(r);
+    status[i] = r[4];
+    if (!classical_record_ok(raw[i], status[i])) return Reject::OutOfRange;
+  }
+  std::uint32_t seq = 0;
+  const Reject rc = accept_counter(static_cast<std::uint16_t>(get_u16(f.data)), n, seq);
+  if (rc != Reject::None) return rc;
+
+  const std::int64_t age_ns = static_cast<std::int64_t>(get_u16(f.data + 4)) * 1000;
+  for (int i = 0; i < n; ++i) {
+    const hal::TimeNs ti = earlier(t, age_ns + static_cast<std::int64_t>(n - 1 - i) * period_ns_);
+    classical_event(out[i], ti, src, raw[i], status[i], seq + static_cast<std::uint32_t>(i));
+    if (raw[i] == kNa32) ++counters_.not_available;
+  }
+  count = n;
+  ++counters_.batch_frames;
+  counters_.batch_samples += static_cast<std::uint64_t>(n);
   return Reject::None;
 }
 

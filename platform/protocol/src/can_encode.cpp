@@ -12,27 +12,57 @@ using namespace detail;  // the shared layout helpers (can_bits.hpp)
 
 Encoder::Encoder(const FrameIds& ids) : ids_(ids) {}
 
+namespace {
+
+// A sample's Accel code (saturated at full scale, with the saturated bit set)
+// and its Status byte: the same in the classical and the batch frame.
+std::int32_t classical_code(const hal::ClassicalSample& s, std::uint8_t& status) {
+  status = s.status & kClassicalStatusMask;
+  if (!dm::is_finite(s.accel)) return kNa32;
+  double a = s.accel;
+  if (a > kFullScale) {
+    a = kFullScale;
+    status |= hal::classical_status::kSaturated;
+  } else if (a < -kFullScale) {
+    a = -kFullScale;
+    status |= hal::classical_status::kSaturated;
+  }
+  return static_cast<std::int32_t>(quantise(a, 1e6, -kClassicalMaxRaw, kClassicalMaxRaw, 0));
+}
+
+}  // namespace
+
 CanFrame Encoder::classical(const hal::ClassicalSample& s) {
   CanFrame f{};
   f.id = ids_.classical;
-  std::uint8_t status = s.status & kClassicalStatusMask;
-  std::int32_t raw = kNa32;
-  if (dm::is_finite(s.accel)) {
-    double a = s.accel;
-    if (a > kFullScale) {
-      a = kFullScale;
-      status |= hal::classical_status::kSaturated;
-    } else if (a < -kFullScale) {
-      a = -kFullScale;
-      status |= hal::classical_status::kSaturated;
-    }
-    raw = static_cast<std::int32_t>(quantise(a, 1e6, -kClassicalMaxRaw, kClassicalMaxRaw, 0));
-  }
+  std::uint8_t status = 0;
+  const std::int32_t raw = classical_code(s, status);
   put_u32(f.data, static_cast<std::uint32_t>(raw));
   put_u16(f.data + 4, s.seq & 0xFFFFu);
   f.data[6] = status;
   seal(f);
   return f;
+}
+
+bool Encoder::classical_batch(const hal::ClassicalSample* s, int n, std::uint32_t last_sample_age_us, CanFrame& out) {
+  const std::uint8_t len = batch_frame_length(n);
+  if (len == 0 || s == nullptr) return false;
+  CanFrame f{};
+  f.id = ids_.classical_batch;
+  f.flags = kCanFdFdf | kCanFdBrs;
+  f.dlc = len;
+  put_u16(f.data, s[0].seq & 0xFFFFu);
+  f.data[2] = static_cast<std::uint8_t>(n);
+  put_u16(f.data + 4, last_sample_age_us > 0xFFFFu ? 0xFFFFu : last_sample_age_us);
+  for (int i = 0; i < n; ++i) {
+    std::uint8_t* r = f.data + kBatchHeaderBytes + kBatchRecordBytes * i;
+    std::uint8_t status = 0;
+    put_u32(r, static_cast<std::uint32_t>(classical_code(s[i], status)));
+    r[4] = status;
+  }
+  f.data[len - 1] = frame_crc(f.id, f.data, static_cast<std::size_t>(len - 1));
+  out = f;
+  return true;
 }
 
 CanFrame Encoder::readout(const hal::ShotReadout& r) {

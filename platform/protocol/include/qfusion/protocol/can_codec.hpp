@@ -5,8 +5,9 @@
 // here is normative for the code.
 //
 // General rules
-//   * Classic CAN, DLC 8 for every frame. Multi-byte signals little-endian
-//     (Intel byte order), signed values two's complement.
+//   * Classic CAN, DLC 8, for every frame except the classical batch frame
+//     (CAN FD, below). Multi-byte signals little-endian (Intel byte order),
+//     signed values two's complement.
 //   * Byte 7 of every frame is a CRC-8 (SAE J1850) over the 4-byte
 //     little-endian CAN id (the "data id", Linux convention: bit 31 = EFF flag
 //     for 29-bit ids) followed by data bytes 0..6. A frame sent on the wrong id
@@ -29,6 +30,25 @@
 //     byte  6    Status       bit0 saturated, bit1 self-test fail, bit2 over-temp
 //                             (hal::classical_status), bits 3-7 reserved
 //     byte  7    CRC
+//   Classical batch, id FrameIds::classical_batch (default 0x101), CAN FD
+//   (FDF set; BRS as the bus is configured), n = 1..kMaxBatchSamples samples:
+//     bytes 0-1  SampleCounter uint16 counter of sample 0; sample i has counter + i
+//     byte  2    bits 0-3 Count n (1..11), bits 4-7 reserved
+//     byte  3    reserved (0)
+//     bytes 4-5  LastSampleAge uint16 us from the last sample's instant to the
+//                             frame's transmission (saturating at 65535)
+//     bytes 6+5i..10+5i  record i (i = 0..n-1): Accel int32 (as the classical
+//                             frame: LSB 1e-6 m/s^2, range, INT32_MIN = n/a),
+//                             then Status (the classical frame's byte 6 bits)
+//     zero padding up to the FD length
+//     last byte  CRC over the data id and every byte before it
+//   Length = the smallest FD length >= 7 + 5n (batch_frame_length(n)): 8
+//   samples -> 47 bytes -> 48. Receive time of sample i of n:
+//   t_rx - age - (n - 1 - i) * classical period (Decoder's classical_period_ns,
+//   from engine.classical.rate_hz). Counters: the 16-bit counter runs on across
+//   frames (and across classical frames, same stream); the first sample of a
+//   batch is checked as a classical frame's counter, a batch that contains the
+//   last accepted counter is a repeat. Any bad record rejects the whole frame.
 //   Atom readout, id FrameIds::readout[ch] (defaults 0x110 channel 0, 0x111 channel 1):
 //     bytes 0-2  Signal       int24  LSB 2^-22 (normalised S/N), range +-(2 - 2^-22);
 //                                    0x800000 = not available
@@ -83,17 +103,51 @@ inline constexpr std::uint32_t kCanErrFlag = 0x20000000u;  // error frame
 inline constexpr std::uint32_t kCanSffMask = 0x000007FFu;
 inline constexpr std::uint32_t kCanEffMask = 0x1FFFFFFFu;
 
-// A classic CAN frame. id uses the Linux convention: the 11- or 29-bit
+// Linux canfd_frame.flags bits (same values as <linux/can.h>). kCanFdFdf
+// marks an FD frame here (the kernel tells FD frames by their size).
+inline constexpr std::uint8_t kCanFdBrs = 0x01;  // bit rate switch (data phase at the data bit rate)
+inline constexpr std::uint8_t kCanFdEsi = 0x02;  // error state indicator of the sender
+inline constexpr std::uint8_t kCanFdFdf = 0x04;  // FD frame format
+inline constexpr std::uint8_t kCanFdFlagsMask = 0x07;
+
+inline constexpr std::uint8_t kCanMaxLen = 8;     // classic CAN payload
+inline constexpr std::uint8_t kCanFdMaxLen = 64;  // CAN FD payload
+
+// A classic or FD CAN frame. id uses the Linux convention: the 11- or 29-bit
 // identifier, plus kCanEffFlag for 29-bit ids (and kCanRtrFlag/kCanErrFlag).
+// dlc is the payload length in bytes (classic 0..8; FD 0..8, 12, 16, 20, 24,
+// 32, 48, 64), not the 4-bit DLC code. Classic frames have flags == 0 and use
+// data[0..7]; every byte at or beyond dlc is 0 in frames made here.
 struct CanFrame {
   std::uint32_t id = 0;
   std::uint8_t dlc = 0;
-  std::uint8_t data[8] = {};
+  std::uint8_t data[kCanFdMaxLen] = {};
+  std::uint8_t flags = 0;  // kCanFd* bits; 0 for a classic frame
 };
+
+inline constexpr bool is_fd(const CanFrame& f) { return (f.flags & kCanFdFdf) != 0; }
+
+// True for the payload lengths an FD frame can have (0..8, 12, 16, 20, 24, 32, 48, 64).
+bool is_fd_length(std::size_t len);
+// The smallest FD length >= len; 0 when len > 64.
+std::uint8_t fd_length_at_least(std::size_t len);
+
+// The classical batch frame (layout above).
+inline constexpr int kMaxBatchSamples = 11;
+inline constexpr int kBatchHeaderBytes = 6;
+inline constexpr int kBatchRecordBytes = 5;
+// The FD length of a batch of n samples (smallest FD length >= 7 + 5n); 0 if
+// n is outside 1..kMaxBatchSamples.
+std::uint8_t batch_frame_length(int n);
+// Most events one frame decodes into (a full batch frame).
+inline constexpr int kMaxFrameEvents = kMaxBatchSamples;
+// The default classical period (200 Hz) used to stamp batch samples.
+inline constexpr std::int64_t kDefaultClassicalPeriodNs = 5'000'000;
 
 // The configurable frame ids (config keys can.ids.*).
 struct FrameIds {
   std::uint32_t classical = 0x100;
+  std::uint32_t classical_batch = 0x101;  // CAN FD, several classical samples
   std::uint32_t readout[2] = {0x110, 0x111};
   std::uint32_t fused = 0x200;
   std::uint32_t status = 0x210;
@@ -103,8 +157,8 @@ struct FrameIds {
 enum class Reject : std::uint8_t {
   None = 0,
   UnknownId,    // id is not one of the input ids (also RTR / error frames)
-  WrongDlc,     // DLC != 8
-  BadCrc,       // CRC-8 over data id + bytes 0..6 does not match byte 7
+  WrongDlc,     // length != 8 (batch: != batch_frame_length(n)), or classic / FD format wrong for the id
+  BadCrc,       // CRC-8 over data id + bytes before the last does not match the last byte
   OutOfRange,   // value outside its valid range, reserved bit set, channel mismatch
   BadCounter,   // rolling counter repeated (or stale: behind the last accepted one)
   kCount
@@ -138,7 +192,9 @@ struct DecodeCounters {
   std::uint64_t classical_gaps = 0;          // missing classical sample counters (frames)
   std::uint64_t readout_gaps = 0;            // missing shot counters, per channel, summed (frames)
   std::uint64_t classical_resyncs = 0;       // counter re-synchronised after repeated stale frames
-  std::uint64_t not_available = 0;           // accepted frames carrying a "not available" value
+  std::uint64_t not_available = 0;           // accepted samples / readouts carrying a "not available" value
+  std::uint64_t batch_frames = 0;            // accepted classical batch frames (also in accepted)
+  std::uint64_t batch_samples = 0;           // samples they carried
 
   std::uint64_t rejected_total() const {
     std::uint64_t s = 0;
@@ -150,8 +206,11 @@ struct DecodeCounters {
 // Stateful, allocation-free decoder of the input frames. It unwraps the
 // 16-bit classical counter to the 32-bit hal seq and counts gaps and repeats.
 //
-// Classical counter: d = (counter - last) mod 2^16. d == 0: repeat, rejected
-// BadCounter. 1 <= d < 2^15: accepted, seq = last_seq + d, d - 1 frames
+// Classical counter (classical and batch frames share it; a batch frame's
+// counter is that of its first sample, and it then advances last by n - 1):
+// a frame containing the last accepted counter is a repeat, rejected
+// BadCounter (for one sample: d == 0). Otherwise d = (counter - last) mod 2^16:
+// 1 <= d < 2^15: accepted, seq = last_seq + d, d - 1 samples
 // counted in classical_gaps. d >= 2^15: stale (behind), rejected BadCounter;
 // after kResyncAfter consecutive stale frames the decoder re-synchronises on
 // the next one (seq = last_seq + d, counted in classical_resyncs) so a sensor
@@ -165,13 +224,24 @@ class Decoder {
  public:
   static constexpr int kResyncAfter = 4;
 
-  explicit Decoder(const FrameIds& ids);
+  // classical_period_ns: the sensor's sample period (1 / engine.classical.rate_hz),
+  // used to stamp the samples of a batch frame; <= 0 means the default.
+  explicit Decoder(const FrameIds& ids, std::int64_t classical_period_ns = kDefaultClassicalPeriodNs);
 
-  // Turns one received frame into a HAL event (t and src become the event's
-  // time and time source). Returns Reject::None and fills `out` on success;
-  // otherwise `out` is untouched and the reason is counted.
+  // Turns one received frame into HAL events (t and src become the events'
+  // receive time and time source): 1 event, or n classical samples of a batch
+  // frame in counter order, stamped t - age - (n - 1 - i) * period. Returns
+  // Reject::None and fills out[0..count-1] on success; otherwise `out` is
+  // untouched, count is 0 and the reason is counted.
+  Reject decode(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, std::uint32_t latest_trigger_seq,
+                hal::InputEvent (&out)[kMaxFrameEvents], int& count);
+  // The one-event form (classic frames): a batch frame is decoded in full but
+  // only its first sample is returned -- use the form above wherever batch
+  // frames can arrive.
   Reject decode(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, std::uint32_t latest_trigger_seq,
                 hal::InputEvent& out);
+
+  std::int64_t classical_period_ns() const { return period_ns_; }
 
   const DecodeCounters& counters() const { return counters_; }
   const FrameIds& ids() const { return ids_; }
@@ -179,10 +249,16 @@ class Decoder {
 
  private:
   Reject decode_classical(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, hal::InputEvent& out);
+  Reject decode_batch(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, hal::InputEvent (&out)[kMaxFrameEvents],
+                      int& count);
+  // The counter rule for a frame carrying n consecutive counters from `counter`;
+  // on success returns the seq of the first and advances the state.
+  Reject accept_counter(std::uint16_t counter, int n, std::uint32_t& first_seq);
   Reject decode_readout(const CanFrame& f, int channel, hal::TimeNs t, std::uint32_t latest_trigger_seq,
                         hal::InputEvent& out);
 
   FrameIds ids_;
+  std::int64_t period_ns_ = kDefaultClassicalPeriodNs;
   DecodeCounters counters_{};
   bool have_classical_ = false;
   std::uint16_t last_counter_ = 0;
@@ -200,6 +276,11 @@ class Encoder {
   explicit Encoder(const FrameIds& ids);
 
   CanFrame classical(const hal::ClassicalSample& s);
+  // n (1..kMaxBatchSamples) consecutive samples as one FD batch frame (BRS
+  // set): s[0].seq is sent as the counter (the others' seqs are implied:
+  // s[0].seq + i), last_sample_age_us saturates at 65535. False (out
+  // untouched) when n is out of range.
+  bool classical_batch(const hal::ClassicalSample* s, int n, std::uint32_t last_sample_age_us, CanFrame& out);
   CanFrame readout(const hal::ShotReadout& r);
   CanFrame fused(const hal::FusedOutput& o);
 
@@ -225,6 +306,8 @@ std::uint8_t crc8(const std::uint8_t* data, std::size_t n, std::uint8_t init = 0
 
 // The frame CRC (byte 7): crc8 over the 4-byte little-endian id then data[0..6].
 std::uint8_t frame_crc(std::uint32_t id, const std::uint8_t data[8]);
+// The CRC over the id then data[0..n-1] (a batch frame: n = length - 1).
+std::uint8_t frame_crc(std::uint32_t id, const std::uint8_t* data, std::size_t n);
 
 // --- Readback of the output frames, for tests and HIL assertions ----------
 
