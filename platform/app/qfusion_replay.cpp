@@ -68,7 +68,7 @@ class CsvSink final : public hal::OutputSink {
 };
 
 std::string frame_text(const protocol::CanFrame& f) {
-  char buf[96];
+  char buf[protocol::kCandumpLineMax];
   protocol::format_candump_line(buf, sizeof buf, 0, "-", f);
   std::string s(buf);
   const std::size_t sp = s.rfind(' ');
@@ -168,8 +168,8 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < n; ++i) {
       const auto& a = expect.records[i].frame;
       const auto& b = produced[i];
-      bool same = a.id == b.id && a.dlc == b.dlc;
-      for (int k = 0; same && k < a.dlc && k < 8; ++k) same = a.data[k] == b.data[k];
+      bool same = a.id == b.id && a.dlc == b.dlc && a.flags == b.flags;
+      for (int k = 0; same && k < a.dlc && k < protocol::kCanFdMaxLen; ++k) same = a.data[k] == b.data[k];
       if (!same) {
         first_bad = i;
         break;

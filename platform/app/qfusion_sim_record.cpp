@@ -3,6 +3,10 @@
 // (protocol::record_events), so qfusion-replay can be tested on the host.
 //
 //   qfusion-sim-record --config qfusiond.toml --out DIR [--seed N] [--duration S] [--expect]
+//                      [--fd [--batch N] [--batch-age-us A]]
+//
+// --fd sends the classical samples as CAN FD batch frames (can.ids.classical_batch,
+// N samples each, sent A us after the last one) instead of one classic frame each.
 //
 // DIR/can.log, DIR/gpio.log; with --expect also DIR/out.log, the frames a live
 // qfusiond would transmit (from protocol::Replayer), for `qfusion-replay --expect`.
@@ -34,6 +38,9 @@ int main(int argc, char** argv) {
   double t_start = 1.0;
   unsigned line = 0;
   bool expect = false;
+  bool fd = false;
+  int batch = 8;
+  unsigned batch_age_us = 20;
   app.add_option("--config", config_path, "qfusiond configuration (TOML): [engine], [sim], [can.ids], [gpio]")
       ->required()
       ->check(CLI::ExistingFile);
@@ -44,6 +51,13 @@ int main(int argc, char** argv) {
   app.add_option("--chip", chip, "Chip name written in the edge log")->capture_default_str();
   app.add_option("--line", line, "Line offset written in the edge log")->capture_default_str();
   app.add_flag("--expect", expect, "Also write out.log: the output frames a live run transmits");
+  app.add_flag("--fd", fd, "Classical samples in CAN FD batch frames (can.ids.classical_batch)");
+  app.add_option("--batch", batch, "Samples per FD batch frame (with --fd)")
+      ->check(CLI::Range(1, protocol::kMaxBatchSamples))
+      ->capture_default_str();
+  app.add_option("--batch-age-us", batch_age_us, "LastSampleAge of the batch frames [us] (with --fd)")
+      ->check(CLI::Range(0u, 65535u))
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -82,7 +96,13 @@ int main(int argc, char** argv) {
     return 2;
   }
   sim::Scenario scen(sc);
-  const protocol::RecordStats st = protocol::record_events(scen, cfg.can.ids, cfg.trigger(), w, chip.c_str(), line);
+  protocol::WireOptions wire;
+  if (fd) {
+    wire.batch = batch;
+    wire.batch_age_us = batch_age_us;
+  }
+  const protocol::RecordStats st =
+      protocol::record_events(scen, cfg.can.ids, cfg.trigger(), w, chip.c_str(), line, wire);
   if (!w.close(err)) {
     std::fprintf(stderr, "qfusion-sim-record: %s\n", err.c_str());
     return 2;

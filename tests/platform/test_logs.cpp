@@ -105,7 +105,7 @@ TEST_CASE("candump hostile lines give errors, never crash") {
   parse_err("(1.0) vcan0 123#0");                     // odd digits
   parse_err("(1.0) vcan0 123#GG");
   parse_err("(1.0) vcan0 123#001122334455667788");    // 9 bytes
-  parse_err("(1.0) vcan0 123##1AABB");                // CAN FD
+  parse_err("(1.0) vcan0 123##8AABB");                // CAN FD flags digit with an unknown bit
   parse_err("(1.0) vcan0 123#R9");
   parse_err("(1.0) vcan0 123#00_F");                  // _ without 8 bytes
   parse_err("(1.0) vcan0 123#00 junk");

@@ -60,7 +60,7 @@ struct TempDir {
 };
 
 bool same_frame(const CanFrame& a, const CanFrame& b) {
-  return a.id == b.id && a.dlc == b.dlc && std::memcmp(a.data, b.data, 8) == 0;
+  return a.id == b.id && a.dlc == b.dlc && a.flags == b.flags && std::memcmp(a.data, b.data, sizeof a.data) == 0;
 }
 
 // Environment health, as the Linux loop would see it: a bus warning now and then.
@@ -86,14 +86,16 @@ TriggerConfig trigger_for(const sim::ScenarioConfig& sc) {
 enum class Faults { None, Some };
 
 // Runs the scenario live (into files) and returns the pipeline.
-std::unique_ptr<LiveRun> run_live(const sim::ScenarioConfig& sc, const TempDir& dir, Faults faults) {
+// wire: classic frames, or FD batch frames for the classical samples.
+std::unique_ptr<LiveRun> run_live(const sim::ScenarioConfig& sc, const TempDir& dir, Faults faults,
+                                  const WireOptions& wire = {}) {
   const core::EngineConfig cfg = sim::engine_config(sc);
   RecordingWriter* w = new RecordingWriter();
   std::string err;
   REQUIRE(w->open(dir.file("can.log"), dir.file("gpio.log"), "", "vcan0", err));
   auto live = std::make_unique<LiveRun>(pipeline::PipelineConfig{kIds, trigger_for(sc), cfg}, w, some_warnings);
   sim::Scenario scen(sc);
-  WireFeed feed(scen, kIds, "gpiochip0", 0);
+  WireFeed feed(scen, kIds, "gpiochip0", 0, wire);
   WireItem wi;
   std::uint64_t n = 0;
   while (feed.next(wi)) {
@@ -298,4 +300,61 @@ TEST_CASE("record_events writes a replayable recording of a scenario") {
   CHECK(rp.sink.fused.size() == 4001);
   CHECK(rp.sink.shots.size() == 20);
   CHECK(rp.health_used == 0);
+}
+
+TEST_CASE("FD batch frames: replay of a recording is bit-identical to the live run") {
+  TempDir dir;
+  const sim::ScenarioConfig sc = scenario(60.0, 42);
+  WireOptions wire;
+  wire.batch = 8;
+  wire.batch_age_us = 30;
+  const auto live = run_live(sc, dir, Faults::None, wire);
+  const DecodeCounters& dc = live->pipe().assembler().decode_counters();
+  // 60 s at the scenario's rate in batches of 8: every sample went in a batch frame.
+  CHECK(dc.batch_samples == live->pipe().engine().counters().classical_received);
+  CHECK(dc.batch_frames * 8 >= dc.batch_samples);
+  CHECK(dc.batch_frames > 1000);
+  CHECK(dc.rejected_total() == 0);
+  REQUIRE(live->sink.shots.size() > 50);
+  // The receiver's stamps t_rx - age - (n - 1 - i) * period are the samples'
+  // own (microsecond) times: the scenario samples on a fixed grid.
+  sim::Scenario scen(sc);
+  hal::InputEvent ev;
+  std::size_t k = 0, off_grid = 0;
+  while (scen.next(ev)) {
+    if (ev.kind != hal::InputEvent::Kind::Classical) continue;
+    if (k < live->sink.fused.size() && live->sink.fused[k].t != quantise_can_time(ev.classical.t)) ++off_grid;
+    ++k;
+  }
+  CHECK(k == live->sink.fused.size());
+  CHECK(off_grid == 0);
+
+  Recording rec;
+  std::vector<std::string> errors;
+  REQUIRE(load_recording(dir.file("can.log"), dir.file("gpio.log"), rec, errors));
+  CHECK(errors.empty());
+  std::size_t fd = 0;
+  for (const CandumpRecord& r : rec.frames) fd += is_fd(r.frame) ? 1 : 0;
+  CHECK(fd == dc.batch_frames);
+  require_identical(*live, run_replay(sc, rec));
+  CHECK(run_replay(sc, rec).dc.batch_samples == dc.batch_samples);
+}
+
+TEST_CASE("FD batch frames with wire faults replay bit-identically") {
+  TempDir dir;
+  const sim::ScenarioConfig sc = scenario(60.0, 7);
+  WireOptions wire;
+  wire.batch = 5;
+  wire.batch_age_us = 0;
+  const auto live = run_live(sc, dir, Faults::Some, wire);
+  const DecodeCounters& dc = live->pipe().assembler().decode_counters();
+  CHECK(dc.rejected[static_cast<int>(Reject::BadCrc)] > 0);
+  CHECK(dc.rejected[static_cast<int>(Reject::WrongDlc)] > 0);
+  CHECK(dc.rejected[static_cast<int>(Reject::BadCounter)] > 0);
+  CHECK(dc.classical_gaps > 0);
+  Recording rec;
+  std::vector<std::string> errors;
+  REQUIRE(load_recording(dir.file("can.log"), dir.file("gpio.log"), rec, errors));
+  CHECK(errors.empty());
+  require_identical(*live, run_replay(sc, rec));
 }

@@ -5,7 +5,7 @@
 namespace qfusion::pipeline {
 
 Pipeline::Pipeline(const PipelineConfig& cfg, const hal::Clock& clock, Port& port, Record* record)
-    : clock_(clock), port_(port), record_(record), asm_(cfg.ids, cfg.trigger), out_(cfg.ids), engine_(cfg.engine, *this) {}
+    : clock_(clock), port_(port), record_(record), asm_(cfg.ids, cfg.trigger, protocol::classical_period_ns(cfg.engine.classical.rate_hz)), out_(cfg.ids), engine_(cfg.engine, *this) {}
 
 void Pipeline::release(hal::TimeNs watermark) {
   protocol::AssembledItem item;
@@ -21,7 +21,7 @@ void Pipeline::handle(const protocol::AssembledItem& item) {
   if (record_ != nullptr) record_->item(item);
   if (!item.has_event) return;
   processing_t_ = item.t;
-  engine_.on_event(item.event);
+  item.for_each_event([this](const hal::InputEvent& ev) { engine_.on_event(ev); });  // a batch frame: n samples
   processing_t_ = -1;
 }
 

@@ -56,6 +56,13 @@ std::uint8_t fd_length_at_least(std::size_t len) {
   return 0;
 }
 
+std::int64_t classical_period_ns(double rate_hz) {
+  if (!(rate_hz > 0.0) || !dm::is_finite(rate_hz)) return kDefaultClassicalPeriodNs;
+  const double p = dm::round_half_away(1e9 / rate_hz);
+  if (p < 1.0) return 1;
+  return p > 1e18 ? 1'000'000'000'000'000'000 : static_cast<std::int64_t>(p);
+}
+
 std::uint8_t batch_frame_length(int n) {
   if (n < 1 || n > kMaxBatchSamples) return 0;
   return fd_length_at_least(static_cast<std::size_t>(kBatchHeaderBytes + kBatchRecordBytes * n + 1));

@@ -134,14 +134,72 @@ bool parse_iface(std::string_view tok, CandumpRecord& out, std::string& err) {
   return true;
 }
 
-// "ID#DATA", "ID#R[len]", "ID##..." (CAN FD: refused).
+// Hex data bytes (at most max_len; '.' separators skipped) into f. Classic
+// frames may end in "_X" (a raw DLC 9..F of an 8-byte frame); an FD frame's
+// byte count must be an FD length.
+bool parse_data(std::string_view data, std::size_t max_len, std::string_view all, CanFrame& f, std::string& err) {
+  const bool fd = max_len > kCanMaxLen;
+  std::size_t n = 0;
+  while (!data.empty() && data.front() != '_') {
+    if (data.front() == '.') {
+      data.remove_prefix(1);
+      continue;
+    }
+    if (data.size() < 2) {
+      err = "odd number of hex digits in the data";
+      return false;
+    }
+    const int hi = hex_value(data[0]);
+    const int lo = hex_value(data[1]);
+    if (hi < 0 || lo < 0) {
+      err = "data is not hexadecimal: '" + printable(all) + "'";
+      return false;
+    }
+    if (n == max_len) {
+      err = fd ? "more than 64 data bytes (CAN FD)" : "more than 8 data bytes (classic CAN)";
+      return false;
+    }
+    f.data[n++] = static_cast<std::uint8_t>((hi << 4) | lo);
+    data.remove_prefix(2);
+  }
+  if (!data.empty()) {  // "_X": raw DLC 9..F of an 8-byte frame (len8_dlc)
+    if (fd || n != 8 || data.size() != 2 || hex_value(data[1]) < 9) {
+      err = "invalid '_' DLC suffix (only _9.._F after 8 data bytes of a classic frame)";
+      return false;
+    }
+  }
+  if (fd && !is_fd_length(n)) {
+    err = "CAN FD frame with " + std::to_string(n) + " data bytes (an FD length is 0-8, 12, 16, 20, 24, 32, 48 or 64)";
+    return false;
+  }
+  f.dlc = static_cast<std::uint8_t>(n);
+  return true;
+}
+
+// "ID#DATA", "ID#R[len]", "ID##<flags><DATA>" (CAN FD: one hex digit of
+// canfd_frame flags, then 0..64 data bytes; '.' separators allowed).
 bool parse_compact(std::string_view tok, CanFrame& f, std::string& err) {
   const std::size_t hash = tok.find('#');
   if (!parse_id(tok.substr(0, hash), f.id, err)) return false;
   std::string_view data = tok.substr(hash + 1);
   if (!data.empty() && data.front() == '#') {
-    err = "CAN FD frame ('##'): only classic CAN is supported";
-    return false;
+    data.remove_prefix(1);
+    const int fl = data.empty() ? -1 : hex_value(data.front());
+    if (fl < 0) {
+      err = "CAN FD frame ('##') needs one hex digit of flags after '##'";
+      return false;
+    }
+    if ((fl & ~(kCanFdBrs | kCanFdEsi | kCanFdFdf)) != 0) {
+      err = "CAN FD flags digit has an unknown bit (known: 1 BRS, 2 ESI, 4 FDF)";
+      return false;
+    }
+    if ((f.id & (kCanRtrFlag | kCanErrFlag)) != 0) {
+      err = "CAN FD frame with an error-frame id";
+      return false;
+    }
+    data.remove_prefix(1);
+    f.flags = static_cast<std::uint8_t>(fl | kCanFdFdf);
+    return parse_data(data, kCanFdMaxLen, tok.substr(hash + 1), f, err);
   }
   if (!data.empty() && (data.front() == 'R' || data.front() == 'r')) {
     f.id |= kCanRtrFlag;
@@ -156,50 +214,22 @@ bool parse_compact(std::string_view tok, CanFrame& f, std::string& err) {
     }
     return true;
   }
-  std::uint8_t n = 0;
-  while (!data.empty() && data.front() != '_') {
-    if (data.front() == '.') {
-      data.remove_prefix(1);
-      continue;
-    }
-    if (data.size() < 2) {
-      err = "odd number of hex digits in the data";
-      return false;
-    }
-    const int hi = hex_value(data[0]);
-    const int lo = hex_value(data[1]);
-    if (hi < 0 || lo < 0) {
-      err = "data is not hexadecimal: '" + printable(tok.substr(hash + 1)) + "'";
-      return false;
-    }
-    if (n == 8) {
-      err = "more than 8 data bytes (classic CAN)";
-      return false;
-    }
-    f.data[n++] = static_cast<std::uint8_t>((hi << 4) | lo);
-    data.remove_prefix(2);
-  }
-  if (!data.empty()) {  // "_X": raw DLC 9..F of an 8-byte frame (len8_dlc)
-    if (n != 8 || data.size() != 2 || hex_value(data[1]) < 9) {
-      err = "invalid '_' DLC suffix (only _9.._F after 8 data bytes)";
-      return false;
-    }
-  }
-  f.dlc = n;
-  return true;
+  return parse_data(data, kCanMaxLen, tok.substr(hash + 1), f, err);
 }
 
 }  // namespace
 
 int format_candump_line(char* buf, std::size_t n, hal::TimeNs t, const char* iface, const CanFrame& f) {
-  if (buf == nullptr || n == 0 || t < 0 || f.dlc > 8) return -1;
+  const bool fd = is_fd(f);
+  if (buf == nullptr || n == 0 || t < 0 || f.dlc > (fd ? kCanFdMaxLen : kCanMaxLen)) return -1;
+  if (fd && ((f.id & (kCanRtrFlag | kCanErrFlag)) != 0 || !is_fd_length(f.dlc))) return -1;
   const std::int64_t sec = t / 1'000'000'000;
   const std::int64_t usec = (t % 1'000'000'000) / 1000;
   int len = std::snprintf(buf, n, "(%lld.%06lld) %s ", static_cast<long long>(sec), static_cast<long long>(usec),
                           iface != nullptr ? iface : "can0");
   if (len < 0 || static_cast<std::size_t>(len) >= n) return -1;
   auto pos = static_cast<std::size_t>(len);
-  char tmp[40];
+  char tmp[8 + 3 + 2 * kCanFdMaxLen + 1];
   std::size_t k = 0;
   auto put_hex = [&](std::uint32_t v, int digits) {
     for (int d = digits - 1; d >= 0; --d) {
@@ -214,7 +244,12 @@ int format_candump_line(char* buf, std::size_t n, hal::TimeNs t, const char* ifa
     put_hex(f.id & kCanSffMask, 3);
   }
   tmp[k++] = '#';
-  if ((f.id & kCanRtrFlag) != 0) {
+  if (fd) {
+    // can-utils: '##', the flags digit (BRS, ESI; FDF is implied), the data.
+    tmp[k++] = '#';
+    tmp[k++] = kHex[f.flags & (kCanFdBrs | kCanFdEsi)];
+    for (int i = 0; i < f.dlc; ++i) put_hex(f.data[i], 2);
+  } else if ((f.id & kCanRtrFlag) != 0) {
     tmp[k++] = 'R';
     if (f.dlc > 0) tmp[k++] = static_cast<char>('0' + f.dlc);
   } else {

@@ -27,11 +27,11 @@ hal::TimeNs quantise_can_time(hal::TimeNs t) {
 
 int order_rank(const FrameIds& ids, bool is_edge, const CanFrame& f) {
   if (is_edge) return 1;
-  return f.id == ids.classical ? 0 : 2;
+  return f.id == ids.classical || f.id == ids.classical_batch ? 0 : 2;
 }
 
-EventAssembler::EventAssembler(const FrameIds& ids, const TriggerConfig& trigger)
-    : ids_(ids), decoder_(ids), trig_(trigger), next_seq_(trigger.first_seq) {}
+EventAssembler::EventAssembler(const FrameIds& ids, const TriggerConfig& trigger, std::int64_t classical_period_ns)
+    : ids_(ids), decoder_(ids, classical_period_ns), trig_(trigger), next_seq_(trigger.first_seq) {}
 
 bool EventAssembler::before(const Slot& a, const Slot& b) {
   if (a.t != b.t) return a.t < b.t;
@@ -114,11 +114,16 @@ AssembledItem EventAssembler::process_frame(const CanFrame& f, hal::TimeNs t, ha
   item.frame = f;
   // The counter is expanded near the latest trigger in the sensor's numbering.
   const std::uint32_t latest = (have_trigger_ ? last_seq_ : trig_.first_seq) + offset_;
-  item.reject = decoder_.decode(f, item.t, src, latest, item.event);
-  item.has_event = item.reject == Reject::None;
-  if (item.has_event && item.event.kind == hal::InputEvent::Kind::Readout) {
-    item.has_event = resync_readout(item.event.readout);
+  hal::InputEvent ev[kMaxFrameEvents];
+  int n = 0;
+  item.reject = decoder_.decode(f, item.t, src, latest, ev, n);
+  if (item.reject == Reject::None && ev[0].kind == hal::InputEvent::Kind::Readout && !resync_readout(ev[0].readout)) {
+    n = 0;  // withheld
   }
+  if (n > 0) item.event = ev[0];
+  for (int i = 1; i < n; ++i) item.more[i - 1] = ev[i];
+  item.event_count = static_cast<std::uint8_t>(n);
+  item.has_event = n > 0;
   ++frames_processed_;
   return item;
 }
@@ -232,6 +237,7 @@ AssembledItem EventAssembler::process_edge(const GpioEdge& e) {
   item.edge.seq = last_seq_;
   item.verdict = EdgeVerdict::Trigger;
   item.has_event = true;
+  item.event_count = 1;
   item.event.kind = hal::InputEvent::Kind::Trigger;
   item.event.trigger.t = e.t;
   item.event.trigger.seq = last_seq_;

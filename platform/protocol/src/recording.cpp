@@ -68,7 +68,7 @@ bool RecordingWriter::open(const std::string& candump_path, const std::string& e
 }
 
 void RecordingWriter::item(const AssembledItem& it) {
-  char line[128];
+  char line[kCandumpLineMax];
   if (it.kind == AssembledItem::Kind::Frame) {
     if (can_ == nullptr) return;
     const int n = format_candump_line(line, sizeof line, it.t, iface_, it.frame);
@@ -82,14 +82,14 @@ void RecordingWriter::item(const AssembledItem& it) {
 
 void RecordingWriter::health(hal::TimeNs t, std::uint16_t flags, std::uint64_t frames_before) {
   if (gpio_ == nullptr) return;
-  char line[128];
+  char line[kCandumpLineMax];
   const int n = format_edge_line(line, sizeof line, health_record(t, flags, frames_before));
   if (n < 0 || std::fwrite(line, 1, static_cast<std::size_t>(n), gpio_) != static_cast<std::size_t>(n)) failed_ = true;
 }
 
 void RecordingWriter::output(hal::TimeNs t, const CanFrame& f) {
   if (out_ == nullptr) return;
-  char line[128];
+  char line[kCandumpLineMax];
   const int n = format_candump_line(line, sizeof line, t, iface_, f);
   if (n < 0 || std::fwrite(line, 1, static_cast<std::size_t>(n), out_) != static_cast<std::size_t>(n)) failed_ = true;
 }
@@ -106,10 +106,10 @@ bool RecordingWriter::close(std::string& error) {
 }
 
 RecordStats record_events(hal::EventSource& src, const FrameIds& ids, const TriggerConfig& trigger,
-                          RecordingWriter& w, const char* chip, std::uint32_t line) {
+                          RecordingWriter& w, const char* chip, std::uint32_t line, const WireOptions& wire) {
   RecordStats st;
   EventAssembler a(ids, trigger);
-  WireFeed feed(src, ids, chip, line);
+  WireFeed feed(src, ids, chip, line, wire);
   WireItem wi;
   while (feed.next(wi)) {
     receive(a, wi, [&](const AssembledItem& it) {

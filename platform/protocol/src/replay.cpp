@@ -3,7 +3,7 @@
 namespace qfusion::protocol {
 
 Replayer::Replayer(const core::EngineConfig& engine, const FrameIds& ids, const TriggerConfig& trigger)
-    : asm_(ids, trigger), out_(ids), engine_(std::make_unique<core::Engine>(engine, *this)) {}
+    : asm_(ids, trigger, classical_period_ns(engine.classical.rate_hz)), out_(ids), engine_(std::make_unique<core::Engine>(engine, *this)) {}
 
 void Replayer::run(const Recording& rec) {
   rec_ = &rec;
@@ -15,7 +15,7 @@ void Replayer::run(const Recording& rec) {
 void Replayer::feed(const AssembledItem& item) {
   if (item_fn_) item_fn_(item);
   now_ = item.t;
-  if (item.has_event) engine_->on_event(item.event);
+  item.for_each_event([this](const hal::InputEvent& ev) { engine_->on_event(ev); });
 }
 
 void Replayer::finish() { engine_->flush(); }

@@ -144,6 +144,10 @@ inline constexpr int kMaxFrameEvents = kMaxBatchSamples;
 // The default classical period (200 Hz) used to stamp batch samples.
 inline constexpr std::int64_t kDefaultClassicalPeriodNs = 5'000'000;
 
+// The classical period for a sample rate (round(1e9 / rate_hz)); the default
+// for a rate that is not finite and > 0, at least 1 ns.
+std::int64_t classical_period_ns(double rate_hz);
+
 // The configurable frame ids (config keys can.ids.*).
 struct FrameIds {
   std::uint32_t classical = 0x100;

@@ -3,6 +3,9 @@
 //   (1700000000.123456) vcan0 123#DEADBEEF        candump -l / -L (log format)
 //   (1700000000.123456) vcan0 12345678#0011       29-bit id: 8 hex digits
 //   (1700000000.123456) vcan0 123#R               remote frame (RTR)
+//   (1700000000.123456) vcan0 101##1DEADBEEF      CAN FD: '##', one hex digit of
+//                                                 flags (1 BRS, 2 ESI, 4 FDF), 0..64
+//                                                 bytes (an FD length); lib.c format
 //   (1700000000.123456)  vcan0  123   [4]  DE AD BE EF     candump -ta (also accepted)
 //
 // In a qfusion recording the timestamp field is the frame's receive time
@@ -31,9 +34,12 @@ struct CandumpRecord {
   CanFrame frame{};
 };
 
-// Writes "(sec.usec) iface id#data\n" into buf, NUL-terminated; returns the
-// length without NUL or -1 if it does not fit (>= 64 bytes always fits).
-// t is floored to microseconds. Allocation-free.
+// Writes "(sec.usec) iface id#data\n" (FD: "id##<flags>data", the flags digit
+// carrying BRS and ESI) into buf, NUL-terminated; returns the length without
+// NUL or -1 if it does not fit (kCandumpLineMax always fits) or the frame
+// cannot be written (t < 0, a length beyond the format, an FD length that is
+// none). t is floored to microseconds. Allocation-free.
+inline constexpr std::size_t kCandumpLineMax = 192;
 int format_candump_line(char* buf, std::size_t n, hal::TimeNs t, const char* iface, const CanFrame& f);
 
 struct CandumpParseResult {

@@ -6,7 +6,8 @@
 // Two stages:
 //   1. Ordering (push_frame / push_edge, then pop): a fixed-size buffer that
 //      releases items in (time, rank, arrival) order once their time is at or
-//      below the caller's watermark. rank: classical frames 0, GPIO edges 1,
+//      below the caller's watermark. rank: classical frames 0 (batch frames
+//      too, at their receive time), GPIO edges 1,
 //      every other frame 2 (readouts, unknown ids) -- the same tie rule as the
 //      simulator. The live loop pushes everything it drained in one wakeup and
 //      pops with watermark = now - hold (hold 0 by default: release all).
@@ -15,7 +16,8 @@
 //   2. Processing (process_frame / process_edge, called by pop, or directly by
 //      a replay that knows the recorded order): CAN times are floored to 1 us
 //      (the candump resolution, so the recording holds exactly what the engine
-//      saw); frames are decoded with the latest trigger seq; rising edges go
+//      saw); frames are decoded with the latest trigger seq (a batch frame
+//      into its n classical samples, in order); rising edges go
 //      through the trigger rule below. The result says what to record and what
 //      (if anything) to give the engine.
 //
@@ -77,7 +79,7 @@ inline constexpr hal::TimeNs kCanTimeQuantumNs = 1000;  // candump: microseconds
 // Floors t to the candump resolution.
 hal::TimeNs quantise_can_time(hal::TimeNs t);
 
-// Tie rank at equal times: classical frames 0, edges 1, other frames 2.
+// Tie rank at equal times: classical (and batch) frames 0, edges 1, other frames 2.
 int order_rank(const FrameIds& ids, bool is_edge, const CanFrame& f);
 
 struct TriggerConfig {
@@ -114,15 +116,33 @@ struct AssembledItem {
   GpioEdge edge{};                            // Kind::Edge (seq and frames_before filled in)
   EdgeVerdict verdict = EdgeVerdict::Ignored; // Kind::Edge
   Reject reject = Reject::None;               // Kind::Frame: decode result
-  bool has_event = false;                     // feed `event` to the engine
-  hal::InputEvent event{};
+  bool has_event = false;                     // feed event_at(0 .. event_count - 1) to the engine
+  hal::InputEvent event{};                    // the first (usually only) event
+  std::uint8_t event_count = 0;               // 0, 1, or the n samples of a batch frame
+  hal::InputEvent more[kMaxFrameEvents - 1]{};  // events 1 .. event_count - 1 (batch frames)
+
+  const hal::InputEvent& event_at(std::size_t i) const { return i == 0 ? event : more[i - 1]; }
+  // The events to feed: none without has_event, else event_count (at least 1,
+  // so an item filled in by hand with has_event and event alone works).
+  std::size_t events() const {
+    if (!has_event) return 0;
+    return event_count > 0 ? (event_count < kMaxFrameEvents ? event_count : kMaxFrameEvents) : 1;
+  }
+  // Calls fn(const hal::InputEvent&) for every event, in order.
+  template <class Fn>
+  void for_each_event(Fn&& fn) const {
+    const std::size_t n = events();
+    for (std::size_t i = 0; i < n; ++i) fn(event_at(i));
+  }
 };
 
 class EventAssembler {
  public:
   static constexpr std::size_t kCapacity = 512;
 
-  explicit EventAssembler(const FrameIds& ids, const TriggerConfig& trigger = {});
+  // classical_period_ns stamps the samples of batch frames (Decoder).
+  explicit EventAssembler(const FrameIds& ids, const TriggerConfig& trigger = {},
+                          std::int64_t classical_period_ns = kDefaultClassicalPeriodNs);
 
   // Stage 1. False when the buffer is full (the item is not taken: pop first).
   bool push_frame(const CanFrame& f, hal::TimeNs t, hal::TimeSource src);

@@ -21,6 +21,7 @@
 #include "qfusion/protocol/candump.hpp"
 #include "qfusion/protocol/event_assembler.hpp"
 #include "qfusion/protocol/gpio_log.hpp"
+#include "qfusion/protocol/wire_feed.hpp"
 
 namespace qfusion::protocol {
 
@@ -117,7 +118,9 @@ struct RecordStats {
   std::uint64_t frames = 0;
   std::uint64_t edges = 0;
 };
+// wire: classical frames or FD batch frames (WireFeed).
 RecordStats record_events(hal::EventSource& src, const FrameIds& ids, const TriggerConfig& trigger,
-                          RecordingWriter& w, const char* chip = "gpiochip0", std::uint32_t line = 0);
+                          RecordingWriter& w, const char* chip = "gpiochip0", std::uint32_t line = 0,
+                          const WireOptions& wire = {});
 
 }  // namespace qfusion::protocol
