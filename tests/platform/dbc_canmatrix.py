@@ -1,11 +1,16 @@
 #!/usr/bin/env python3
 """Reads platform/dbc/qfusion.dbc with canmatrix (Debian: python3-canmatrix), an
 independent DBC reader, and decodes the frames qfusion's own codec produced in
-qfusion-sim-record sessions (one with one interferometer, one with two).
+qfusion-sim-record sessions (one with one interferometer, one with two, one
+with the classical samples in CAN FD batch frames, --fd).
 
 For every frame:
 - the CRC is recomputed (CRC-8 SAE J1850 over the little-endian id and bytes
-  0..6) and equals byte 7 and canmatrix's Crc signal;
+  0..6; batch frames: every byte before the last) and equals the last byte and
+  canmatrix's Crc signal;
+- the batch frame is an FD frame in the DBC (VFrameFormat StandardCAN_FD) of
+  48 bytes, the 8-sample layout; batches of another count (the last of a
+  session) are checked against the layout only;
 - canmatrix decodes exactly the signals the documented layout
   (docs/can-protocol.md, written out below without the DBC) has for that frame
   and multiplexor value, each with the same raw value and physical value;
@@ -55,7 +60,9 @@ def read_candump(path):
             if not line or line.startswith("#"):
                 continue
             _, _, frame = line.split()
-            ident, data = frame.split("#")
+            ident, data = frame.split("#", 1)
+            if data.startswith("#"):  # CAN FD: '##', the flags digit, the data
+                data = data[2:]
             frames.append((int(ident, 16), bytes.fromhex(data)))
     return frames
 
@@ -72,6 +79,12 @@ FUSED = dict({"FusedAccel": (0, 32, True, 1e-6), "FusedAccelSigma": (32, 12, Fal
               "FusedCounter": (44, 4, False, 1)},
              **BITS("Flag", ["BiasConverged", "NoQuantumAiding", "ClassicalSaturated", "ClassicalGap", "Held",
                              "ScaleFactorEstimated", "Reacquiring", "ClassicalSuspect"], 48), **CRC)
+BATCH_N = 8  # the DBC's QF_ClassicalBatch layout
+BATCH = dict({"SampleCounter": (0, 16, False, 1), "Count": (16, 4, False, 1), "LastSampleAge": (32, 16, False, 1),
+              "Crc": (8 * (48 - 1), 8, False, 1)},  # 6 + 5 * 8 = 46 bytes, 1 padding byte, the CRC
+             **{"Accel%d" % i: (8 * (6 + 5 * i), 32, True, 1e-6) for i in range(BATCH_N)},
+             **{k: v for i in range(BATCH_N)
+                for k, v in BITS("Status%d" % i, ["Saturated", "SelfTestFail", "OverTemp"], 8 * (10 + 5 * i)).items()})
 STATUS_COMMON = dict({"StatusMux": (0, 2, False, 1), "StatusCounter": (2, 6, False, 1)}, **CRC)
 STATUS = {
     0: {"Fringe": (8, 24, True, 1), "Decision": (32, 4, False, 1), "Branch": (36, 2, True, 1),
@@ -96,6 +109,8 @@ INT32_MAX, INT24_MAX = 2 ** 31 - 1, 2 ** 23 - 1
 def layout(ident, data):
     if ident == 0x100:
         return CLASSICAL
+    if ident == 0x101:
+        return BATCH
     if ident in (0x110, 0x111):
         return READOUT
     if ident == 0x200:
@@ -141,10 +156,13 @@ class Checker:
         if frame is None:
             self.fail("%s: id not in the DBC" % tag)
             return {}
+        if frame.is_fd != (ident == 0x101) or frame.size != len(data):
+            self.fail("%s: the DBC has %s, %d bytes" % (tag, "CAN FD" if frame.is_fd else "classic CAN", frame.size))
+            return {}
         dec = {k: (int(v.raw_value), float(v.phys_value)) for k, v in frame.decode(bytearray(data)).items()}
-        crc = crc8(ident.to_bytes(4, "little") + data[:7])
-        if crc != data[7] or dec.get("Crc", (None,))[0] != crc:
-            self.fail("%s: CRC 0x%02X, byte 7 0x%02X, canmatrix Crc %r" % (tag, crc, data[7], dec.get("Crc")))
+        crc = crc8(ident.to_bytes(4, "little") + data[:-1])
+        if crc != data[-1] or dec.get("Crc", (None,))[0] != crc:
+            self.fail("%s: CRC 0x%02X, last byte 0x%02X, canmatrix Crc %r" % (tag, crc, data[-1], dec.get("Crc")))
         want = layout(ident, data)
         if set(dec) != set(want):
             self.fail("%s: canmatrix decodes %s, the layout has %s" % (tag, sorted(dec), sorted(want)))
@@ -179,12 +197,36 @@ def run(cmd):
         sys.exit("%s failed (exit %d):\n%s" % (" ".join(cmd), r.returncode, r.stdout))
 
 
-def session(chk, args, runner, work, name, config_text, duration):
+def batch_samples(chk, name, ident, data):
+    """A batch frame's samples as {"SampleCounter", "Accel"} dicts of (raw, phys): canmatrix for the
+    DBC's 8-sample layout, the documented layout for other counts (not in the DBC)."""
+    n = data[2] & 0x0F
+    want_len = next(x for x in (12, 16, 20, 24, 32, 48, 64) if x >= 7 + 5 * n)
+    if len(data) != want_len:
+        chk.fail("%s batch %s: %d bytes for %d samples" % (name, data.hex(), len(data), n))
+    if n == BATCH_N:
+        dec = chk.decode(ident, data)
+        if not dec:
+            return []
+        chk.same("%s batch Count" % name, dec["Count"][0], n)
+        return [{"SampleCounter": ((dec["SampleCounter"][0] + i) & 0xFFFF,), "Accel": dec["Accel%d" % i]}
+                for i in range(n)]
+    if crc8(ident.to_bytes(4, "little") + data[:-1]) != data[-1]:
+        chk.fail("%s batch %s: bad CRC" % (name, data.hex()))
+    c0 = field(data, 0, 16, False)
+    out = []
+    for i in range(n):
+        raw = field(data, 8 * (6 + 5 * i), 32, True)
+        out.append({"SampleCounter": ((c0 + i) & 0xFFFF,), "Accel": (raw, raw * 1e-6)})
+    return out
+
+
+def session(chk, args, runner, work, name, config_text, duration, extra=()):
     d = os.path.join(work, name)
     cfg = os.path.join(work, name + ".toml")
     with open(cfg, "w") as f:
         f.write(config_text)
-    run(runner + [args.sim_record, "--config", cfg, "--out", d, "--duration", str(duration), "--expect"])
+    run(runner + [args.sim_record, "--config", cfg, "--out", d, "--duration", str(duration), "--expect"] + list(extra))
     fused_csv = os.path.join(d, "fused.csv")
     run(runner + [args.replay, "--config", cfg, "--candump", os.path.join(d, "can.log"), "--gpio",
                   os.path.join(d, "gpio.log"), "--expect", os.path.join(d, "out.log"), "--csv", fused_csv, "-q"])
@@ -203,7 +245,12 @@ def session(chk, args, runner, work, name, config_text, duration):
 
     # Classical inputs: one fused output each (clean sessions), whose accel is
     # (a_c - b) / (1 + s) of the value the codec decoded.
-    classical = [chk.decode(i, d) for i, d in inputs if i == 0x100]
+    classical = []
+    for i, dat in inputs:
+        if i == 0x100:
+            classical.append(chk.decode(i, dat))
+        elif i == 0x101:
+            classical += batch_samples(chk, name, i, dat)
     shot_seqs = {int(r["seq"]) & 0xFF for r in shot_rows}
     for i, dat in inputs:
         if i in (0x110, 0x111):
@@ -285,7 +332,8 @@ def main():
     with tempfile.TemporaryDirectory() as work:
         shots = session(chk, a, runner, work, "one-channel", one, 10)
         shots += session(chk, a, runner, work, "two-channel", two, 10)
-    need = {0x100, 0x110, 0x111, 0x200, (0x210, 0), (0x210, 1), (0x210, 2), (0x210, 3)}
+        shots += session(chk, a, runner, work, "fd-batch", one, 10, ["--fd", "--batch", str(BATCH_N)])
+    need = {0x100, 0x101, 0x110, 0x111, 0x200, (0x210, 0), (0x210, 1), (0x210, 2), (0x210, 3)}
     if need - chk.seen:
         chk.fail("frames not seen: %s" % sorted(map(str, need - chk.seen)))
     print("%d frames (%d shots) decoded with canmatrix, %d problems" % (chk.frames, shots, chk.problems))

@@ -8,6 +8,7 @@
 // independent reader.)
 #include <catch2/catch.hpp>
 
+#include <bitset>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -155,9 +156,12 @@ Dbc load(const std::string& path) {
 }
 
 std::int64_t raw(const Signal& s, const CanFrame& f) {
-  std::uint64_t word = 0;
-  for (int i = 0; i < 8; ++i) word |= static_cast<std::uint64_t>(f.data[i]) << (8 * i);
-  std::uint64_t v = (word >> s.start) & ((s.length == 64) ? ~0ULL : ((1ULL << s.length) - 1));
+  // Little-endian bit numbering over all 64 bytes (FD frames).
+  std::uint64_t v = 0;
+  for (int b = 0; b < s.length && b < 64; ++b) {
+    const int bit = s.start + b;
+    if (bit >= 0 && bit < 8 * kCanFdMaxLen && ((f.data[bit / 8] >> (bit % 8)) & 1) != 0) v |= 1ULL << b;
+  }
   if (s.is_signed && ((v >> (s.length - 1)) & 1) != 0) {
     return static_cast<std::int64_t>(v) - (static_cast<std::int64_t>(1) << s.length);
   }
@@ -194,37 +198,42 @@ TEST_CASE("DBC structure") {
   for (const auto& e : d.errors) UNSCOPED_INFO(e);
   CHECK(d.errors.empty());
   const FrameIds ids{};
-  for (std::uint32_t id : {ids.classical, ids.readout[0], ids.readout[1], ids.fused, ids.status}) {
+  for (std::uint32_t id :
+       {ids.classical, ids.classical_batch, ids.readout[0], ids.readout[1], ids.fused, ids.status}) {
     INFO("id " << id);
     REQUIRE(d.messages.count(id) == 1);
   }
-  CHECK(d.messages.size() == 5);
+  CHECK(d.messages.size() == 6);
   for (const auto& [id, m] : d.messages) {
     INFO(m.name);
-    CHECK(m.dlc == 8);
+    // The batch message is the 8-sample layout (48 bytes); the others classic, 8 bytes.
+    CHECK(m.dlc == (id == ids.classical_batch ? batch_frame_length(8) : 8));
     const Signal* crc = m.find("Crc");
     REQUIRE(crc != nullptr);
-    CHECK(crc->start == 56);
+    CHECK(crc->start == 8 * m.dlc - 8);
     CHECK(crc->length == 8);
     // Bounds and overlaps: per multiplex group (plain signals belong to all).
-    std::map<int, std::uint64_t> used;  // mux -> bits
-    std::uint64_t plain = 0;
+    using Bits = std::bitset<8 * kCanFdMaxLen>;
+    std::map<int, Bits> used;  // mux -> bits
+    Bits plain;
     for (const auto& s : m.signals) {
       INFO(s.name);
       CHECK(s.little_endian);
       CHECK(s.length >= 1);
-      CHECK(s.start + s.length <= 64);
-      const std::uint64_t bits = (s.length == 64 ? ~0ULL : ((1ULL << s.length) - 1)) << s.start;
+      CHECK(s.length <= 64);
+      CHECK(s.start + s.length <= 8 * m.dlc);
+      Bits bits;
+      for (int b = s.start; b < s.start + s.length && b < 8 * kCanFdMaxLen; ++b) bits.set(static_cast<std::size_t>(b));
       if (s.mux < 0) {
-        CHECK((plain & bits) == 0);
+        CHECK((plain & bits).none());
         plain |= bits;
       } else {
-        CHECK((used[s.mux] & bits) == 0);
+        CHECK((used[s.mux] & bits).none());
         used[s.mux] |= bits;
       }
       CHECK(s.min <= s.max);
     }
-    for (const auto& [mx, bits] : used) CHECK((bits & plain) == 0);
+    for (const auto& [mx, bits] : used) CHECK((bits & plain).none());
     if (id == ids.status) {
       CHECK(used.size() == 4);
       for (int k = 0; k < 4; ++k) CHECK(used.count(k) == 1);
@@ -294,6 +303,61 @@ TEST_CASE("DBC decodes the encoder's input frames") {
   hal::ClassicalSample nan_sample;
   nan_sample.accel = std::nan("");
   CHECK(accel_sig->values.at(raw(*accel_sig, enc.classical(nan_sample))) == "NotAvailable");
+}
+
+TEST_CASE("DBC decodes the encoder's batch frames") {
+  const Dbc& d = dbc();
+  const FrameIds ids{};
+  Encoder enc(ids);
+  Decoder dec(ids, 250'000);
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> ua(-2000.0, 2000.0);
+  const Message& mb = d.messages.at(ids.classical_batch);
+  std::uint32_t seq = 65000;  // through the 16-bit wrap
+  for (int k = 0; k < 500; ++k) {
+    hal::ClassicalSample s[8];
+    for (int i = 0; i < 8; ++i) {
+      s[i].accel = (k % 50 == 7 && i == 3) ? std::nan("") : ua(rng);
+      s[i].seq = seq + static_cast<std::uint32_t>(i);
+      s[i].status = static_cast<std::uint8_t>(rng() & 7);
+    }
+    const auto age = static_cast<std::uint32_t>(rng() % 70000);
+    CanFrame f;
+    REQUIRE(enc.classical_batch(s, 8, age, f));
+    REQUIRE(static_cast<int>(f.dlc) == mb.dlc);
+    hal::InputEvent ev[kMaxFrameEvents];
+    int n = 0;
+    REQUIRE(dec.decode(f, 1'000'000'000, hal::TimeSource::Kernel, 0, ev, n) == Reject::None);
+    REQUIRE(n == 8);
+    const auto v = decode(mb, f);
+    CHECK(v.at("SampleCounter") == static_cast<double>(seq & 0xFFFF));
+    CHECK(v.at("Count") == 8.0);
+    CHECK(v.at("LastSampleAge") == static_cast<double>(age > 65535 ? 65535 : age));
+    CHECK(v.at("Crc") == static_cast<double>(f.data[f.dlc - 1]));
+    for (int i = 0; i < 8; ++i) {
+      INFO("record " << i);
+      const std::string a = "Accel" + std::to_string(i), st = "Status" + std::to_string(i);
+      const Signal* sig = mb.find(a);
+      REQUIRE(sig != nullptr);
+      if (std::isnan(ev[i].classical.accel)) {
+        CHECK(sig->values.at(raw(*sig, f)) == "NotAvailable");
+      } else {
+        CHECK(close(v.at(a), ev[i].classical.accel, 1e-9));
+      }
+      CHECK(v.at(st + "Saturated") == static_cast<double>(ev[i].classical.status & 1));
+      CHECK(v.at(st + "SelfTestFail") == static_cast<double>((ev[i].classical.status >> 1) & 1));
+      CHECK(v.at(st + "OverTemp") == static_cast<double>((ev[i].classical.status >> 2) & 1));
+    }
+    seq += 8;
+  }
+  // The DBC marks the frame as CAN FD with bit rate switch (VFrameFormat, CANFD_BRS).
+  std::ifstream in(QFUSION_DBC_FILE);
+  std::ostringstream all;
+  all << in.rdbuf();
+  const std::string text = all.str();
+  CHECK(text.find("BA_ \"VFrameFormat\" BO_ 257 14;") != std::string::npos);
+  CHECK(text.find("BA_ \"CANFD_BRS\" BO_ 257 1;") != std::string::npos);
+  CHECK(text.find("\"StandardCAN\",\"ExtendedCAN\",\"reserved\"") != std::string::npos);
 }
 
 TEST_CASE("DBC decodes the encoder's output frames") {
