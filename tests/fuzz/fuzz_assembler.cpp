@@ -4,7 +4,8 @@
 // resync, with hostile times and configurations.
 //
 // Input: an 8-byte header (the trigger configuration) and then 8-byte
-// operations: a valid classical frame, a valid readout frame, a raw frame, a
+// operations: a valid classical frame (or, with p[5] bit 7, a valid FD batch
+// frame of 1..11 samples), a valid readout frame, a raw classic or FD frame, a
 // rising, falling or health edge (each after a time step), a pop up to
 // now - hold, or a jump of "now" anywhere in the int64 range.
 // Checked: never a crash or UB; the buffer holds at most kCapacity items and a
@@ -12,7 +13,8 @@
 // the watermark it was popped with; rising edges are accepted, glitches or
 // backwards, nothing else; each trigger's seq is the last one + 1 + the
 // cycles counted missing in between;
-// decoded events are finite; the decoder's and the trigger rule's counters
+// decoded events are finite; a batch frame's samples have consecutive seqs
+// and non-decreasing times; the decoder's and the trigger rule's counters
 // add up; and a second assembler fed the same input releases the same items
 // (the replay property the daemon relies on).
 #include <cmath>
@@ -153,24 +155,41 @@ struct Run {
         QF_FUZZ_CHECK(!it.has_event, "an edge that is not a trigger produced an event");
       }
     }
-    if (!it.has_event) return;
-    digest.add(it.event.kind);
-    switch (it.event.kind) {
+    QF_FUZZ_CHECK(it.has_event == (it.events() > 0), "has_event disagrees with the event count");
+    QF_FUZZ_CHECK(it.event_count <= protocol::kMaxFrameEvents, "more events than a frame can carry");
+    const bool batch = it.kind == AssembledItem::Kind::Frame && it.frame.id == ids.classical_batch;
+    QF_FUZZ_CHECK(it.events() <= 1 || batch, "several events from a frame that is no batch frame");
+    digest.add(it.event_count);
+    for (std::size_t i = 0; i < it.events(); ++i) {
+      const hal::InputEvent& ev = it.event_at(i);
+      check_event(ev);
+      if (i > 0) {
+        const hal::ClassicalSample& prev = it.event_at(i - 1).classical;
+        QF_FUZZ_CHECK(ev.kind == hal::InputEvent::Kind::Classical && ev.classical.seq == prev.seq + 1u,
+                      "batch samples without consecutive seqs");
+        QF_FUZZ_CHECK(ev.classical.t >= prev.t && ev.classical.t <= it.t, "batch sample times out of order");
+      }
+    }
+  }
+
+  void check_event(const hal::InputEvent& ev) {
+    digest.add(ev.kind);
+    switch (ev.kind) {
       case hal::InputEvent::Kind::Classical:
-        QF_FUZZ_CHECK(std::isfinite(it.event.classical.accel), "non-finite classical sample");
-        digest.add(it.event.classical.seq);
-        digest.add(it.event.classical.accel);
+        QF_FUZZ_CHECK(std::isfinite(ev.classical.accel), "non-finite classical sample");
+        digest.add(ev.classical.seq);
+        digest.add(ev.classical.accel);
+        digest.add(ev.classical.t);
         break;
       case hal::InputEvent::Kind::Readout:
-        QF_FUZZ_CHECK(std::isfinite(it.event.readout.signal) && std::isfinite(it.event.readout.atoms),
-                      "non-finite readout");
-        QF_FUZZ_CHECK(it.event.readout.channel < 2, "readout channel out of range");
-        digest.add(it.event.readout.seq);
-        digest.add(it.event.readout.channel);
-        digest.add(it.event.readout.signal);
+        QF_FUZZ_CHECK(std::isfinite(ev.readout.signal) && std::isfinite(ev.readout.atoms), "non-finite readout");
+        QF_FUZZ_CHECK(ev.readout.channel < 2, "readout channel out of range");
+        digest.add(ev.readout.seq);
+        digest.add(ev.readout.channel);
+        digest.add(ev.readout.signal);
         break;
       case hal::InputEvent::Kind::Trigger:
-        digest.add(it.event.trigger.seq);
+        digest.add(ev.trigger.seq);
         break;
       default:
         break;
@@ -199,14 +218,24 @@ void run(const std::uint8_t* data, std::size_t size, Run& r) {
   for (std::size_t off = 8; off + 8 <= size; off += 8) {
     const std::uint8_t* p = data + off;
     switch (p[0] % 8) {
-      case 0: {  // classical frame, valid encoding
+      case 0: {  // classical frame, valid encoding; p[5] bit 7: an FD batch frame
         r.now = sat_add(r.now, static_cast<std::int64_t>(p[1]) * kMs / 10);
         classical_seq += p[4] % 3u;  // repeats and gaps too
-        hal::ClassicalSample s{};
-        s.t = r.now;
-        s.seq = classical_seq;
-        s.accel = 1e-3 * static_cast<double>(i16(p + 2));
-        r.push_frame(r.enc.classical(s));
+        hal::ClassicalSample s[protocol::kMaxBatchSamples]{};
+        const int n = (p[5] & 0x80u) != 0 ? 1 + (p[5] & 0x7Fu) % protocol::kMaxBatchSamples : 0;
+        for (int i = 0; i < (n > 0 ? n : 1); ++i) {
+          s[i].t = r.now;
+          s[i].seq = classical_seq + static_cast<std::uint32_t>(i);
+          s[i].accel = 1e-3 * static_cast<double>(i16(p + 2)) + 0.25 * i;
+        }
+        if (n == 0) {
+          r.push_frame(r.enc.classical(s[0]));
+        } else {
+          protocol::CanFrame f{};
+          QF_FUZZ_CHECK(r.enc.classical_batch(s, n, 10u * p[6], f), "a valid batch did not encode");
+          classical_seq += static_cast<std::uint32_t>(n - 1);
+          r.push_frame(f);
+        }
         break;
       }
       case 1: {  // readout frame, valid encoding
@@ -220,14 +249,22 @@ void run(const std::uint8_t* data, std::size_t size, Run& r) {
         r.push_frame(r.enc.readout(ro));
         break;
       }
-      case 2: {  // raw frame: known or random id, any DLC and bytes
+      case 2: {  // raw frame: known or random id, any DLC and bytes; p[4] bit 4: FD
         protocol::CanFrame f{};
-        const std::uint32_t pick = p[1] % 6u;
-        const std::uint32_t known[5] = {r.ids.classical, r.ids.readout[0], r.ids.readout[1], r.ids.fused,
-                                        r.ids.status};
-        f.id = pick < 5 ? known[pick] : (static_cast<std::uint32_t>(p[2]) << 24 | p[3]);
-        f.dlc = static_cast<std::uint8_t>(p[4] % 16u);
-        for (int i = 0; i < 8; ++i) f.data[i] = p[1 + (i % 7)] ^ static_cast<std::uint8_t>(i * 37);
+        const std::uint32_t pick = p[1] % 7u;
+        const std::uint32_t known[6] = {r.ids.classical, r.ids.readout[0], r.ids.readout[1], r.ids.fused,
+                                        r.ids.status,    r.ids.classical_batch};
+        f.id = pick < 6 ? known[pick] : (static_cast<std::uint32_t>(p[2]) << 24 | p[3]);
+        const bool fd = (p[4] & 0x10u) != 0;
+        // FD: any length code 0..15 as its FD length, or (code 15 + bit 5) a length beyond 64.
+        static constexpr std::uint8_t kFdLen[16] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64};
+        f.dlc = fd ? ((p[4] & 0x2Fu) == 0x2Fu ? 200 : kFdLen[p[4] % 16u]) : static_cast<std::uint8_t>(p[4] % 16u);
+        f.flags = fd ? static_cast<std::uint8_t>(protocol::kCanFdFdf | (p[4] >> 6)) : 0;
+        const int nbytes = fd ? protocol::kCanFdMaxLen : 8;
+        for (int i = 0; i < nbytes; ++i) f.data[i] = p[1 + (i % 7)] ^ static_cast<std::uint8_t>(i * 37);
+        if (fd && f.dlc > 0 && f.dlc <= protocol::kCanFdMaxLen && (p[5] & 1u) != 0) {
+          f.data[f.dlc - 1] = protocol::frame_crc(f.id, f.data, f.dlc - 1u);  // past the CRC check
+        }
         r.push_frame(f);
         break;
       }

@@ -9,11 +9,18 @@
 //            mux/counter of a well-formed status sequence, before resealing)
 //   [1..4]   raw id (LE), [5] DLC (any value), [6..13] data,
 //   [14..17] latest trigger seq (LE) handed to Decoder::decode.
+// Selector bit 6: a CAN FD record, 74 bytes: [18..73] are data bytes 8..63,
+// selector 0 picks the batch id instead of the classical one, bit 7 sets BRS,
+// bit 3 reseals the last byte (DLC 1..64) and bit 5 frames a batch (n from
+// the length, reserved bytes and padding 0, the counter running on).
 // Every frame goes through the stateful Decoder, decode_fused and the
 // StatusAssembler; every four consecutive frames through decode_status.
 //
 // Promises checked (can_codec.hpp):
-//   * a frame is accepted only with the input id, DLC 8 and a valid CRC;
+//   * a frame is accepted only with the input id, DLC 8, classic format and
+//     a valid CRC; a batch frame only in FD format with its exact length, a
+//     valid last-byte CRC and 1..11 samples with consecutive seqs, stamped
+//     at or before the receive time;
 //   * decoded values are in their documented range (NaN only for the
 //     "not available" codes);
 //   * round trip: for an accepted input frame, Encoder(decoded event) gives
@@ -35,6 +42,7 @@ using protocol::Encoder;
 using protocol::FrameIds;
 
 constexpr std::size_t kRecord = 18;
+constexpr std::size_t kFdRecord = kRecord + 56;
 
 std::uint32_t le32(const std::uint8_t* p) {
   return static_cast<std::uint32_t>(p[0]) | (static_cast<std::uint32_t>(p[1]) << 8) |
@@ -45,6 +53,33 @@ bool same_frame(const CanFrame& a, const CanFrame& b) {
   return a.id == b.id && a.dlc == b.dlc && std::memcmp(a.data, b.data, 8) == 0;
 }
 
+// The batch frame the encoder makes from the decoded samples equals the
+// received one in every byte (BRS and ESI are the bus's, not the layout's).
+void check_batch_round_trip(const FrameIds& ids, const CanFrame& f, const hal::InputEvent (&ev)[protocol::kMaxFrameEvents],
+                            int n, hal::TimeNs t_rx) {
+  QF_FUZZ_CHECK(protocol::is_fd(f) && f.dlc == protocol::batch_frame_length(n), "batch accepted with a wrong length");
+  QF_FUZZ_CHECK(protocol::frame_crc(f.id, f.data, f.dlc - 1u) == f.data[f.dlc - 1], "batch accepted with a bad CRC");
+  QF_FUZZ_CHECK((f.data[2] & 0x0F) == n, "batch event count differs from its Count field");
+  hal::ClassicalSample s[protocol::kMaxBatchSamples];
+  for (int i = 0; i < n; ++i) {
+    QF_FUZZ_CHECK(ev[i].kind == hal::InputEvent::Kind::Classical, "batch event of another kind");
+    const double a = ev[i].classical.accel;
+    QF_FUZZ_CHECK(a != a || (a >= -2000.0 && a <= 2000.0), "batch accel out of range");
+    QF_FUZZ_CHECK(ev[i].classical.t <= t_rx, "batch sample stamped after the frame");
+    if (i > 0) {
+      QF_FUZZ_CHECK(ev[i].classical.seq == ev[i - 1].classical.seq + 1u, "batch seqs not consecutive");
+      QF_FUZZ_CHECK(ev[i].classical.t >= ev[i - 1].classical.t, "batch stamps out of order");
+    }
+    s[i] = ev[i].classical;
+  }
+  QF_FUZZ_CHECK((ev[0].classical.seq & 0xFFFFu) == (f.data[0] | (f.data[1] << 8)), "batch seq != counter");
+  CanFrame back{};
+  QF_FUZZ_CHECK(Encoder(ids).classical_batch(s, n, f.data[4] | (f.data[5] << 8), back), "batch did not re-encode");
+  // Bytes beyond the length are no part of the frame (a caller may leave anything there).
+  QF_FUZZ_CHECK(back.id == f.id && back.dlc == f.dlc && std::memcmp(back.data, f.data, f.dlc) == 0,
+                "batch encode(decode(x)) != x");
+}
+
 FrameIds make_ids(bool extended) {
   FrameIds ids{};
   if (extended) {
@@ -53,6 +88,7 @@ FrameIds make_ids(bool extended) {
     ids.readout[1] = 0x18FF0111u | protocol::kCanEffFlag;
     ids.fused = 0x18FF0200u | protocol::kCanEffFlag;
     ids.status = 0x18FF0210u | protocol::kCanEffFlag;
+    ids.classical_batch = 0x18FF0101u | protocol::kCanEffFlag;
   }
   return ids;
 }
@@ -78,7 +114,7 @@ void check_input_round_trip(const FrameIds& ids, const CanFrame& f, const hal::I
 void check_fused(const FrameIds& ids, const CanFrame& f) {
   hal::FusedOutput o;
   if (!protocol::decode_fused(f, ids, o)) return;
-  QF_FUZZ_CHECK(f.id == ids.fused && f.dlc == 8, "decode_fused accepted a wrong id or DLC");
+  QF_FUZZ_CHECK(f.id == ids.fused && f.dlc == 8 && !protocol::is_fd(f), "decode_fused accepted a wrong id, DLC or format");
   QF_FUZZ_CHECK(o.seq < 16, "fused counter above 4 bits");
   Encoder enc(ids);
   for (std::uint32_t i = 0; i < o.seq; ++i) (void)enc.fused(hal::FusedOutput{});  // step the rolling counter
@@ -141,11 +177,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   hal::TimeNs t = 0;
   std::uint32_t status_frames = 0;
 
-  for (std::size_t off = 0; off + kRecord <= size; off += kRecord, ++n) {
+  std::uint16_t batch_counter = 0;
+  for (std::size_t off = 0; off + kRecord <= size; ++n) {
     const std::uint8_t* r = data + off;
+    const bool fd = (r[0] & 0x40u) != 0;
+    if (fd && off + kFdRecord > size) break;
+    off += fd ? kFdRecord : kRecord;
     CanFrame f{};
     switch (r[0] & 0x07u) {
-      case 0: f.id = ids.classical; break;
+      case 0: f.id = fd ? ids.classical_batch : ids.classical; break;
       case 1: f.id = ids.readout[0]; break;
       case 2: f.id = ids.readout[1]; break;
       case 3: f.id = ids.fused; break;
@@ -154,26 +194,59 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     f.dlc = r[5];
     std::memcpy(f.data, r + 6, 8);
-    if (r[0] & 0x20u) {
-      f.data[0] = static_cast<std::uint8_t>((((status_frames / 4) & 0x3Fu) << 2) | (status_frames & 3u));
-      ++status_frames;
+    if (fd) {
+      std::memcpy(f.data + 8, r + kRecord, kFdRecord - kRecord);
+      f.flags = static_cast<std::uint8_t>(protocol::kCanFdFdf | ((r[0] & 0x80u) != 0 ? protocol::kCanFdBrs : 0));
+      if ((r[0] & 0x20u) != 0 && f.dlc <= protocol::kCanFdMaxLen) {
+        // A well-formed batch header for this length: the most samples it holds.
+        int bn = 0;
+        for (int k = 1; k <= protocol::kMaxBatchSamples; ++k) {
+          if (protocol::batch_frame_length(k) == f.dlc) bn = k;
+        }
+        if (bn > 0) {
+          f.data[0] = static_cast<std::uint8_t>(batch_counter);
+          f.data[1] = static_cast<std::uint8_t>(batch_counter >> 8);
+          f.data[2] = static_cast<std::uint8_t>(bn);
+          f.data[3] = 0;
+          for (int k = protocol::kBatchHeaderBytes + protocol::kBatchRecordBytes * bn; k + 1 < f.dlc; ++k) f.data[k] = 0;
+          batch_counter = static_cast<std::uint16_t>(batch_counter + bn);
+        }
+      }
+      if ((r[0] & 0x08u) != 0 && f.dlc >= 1 && f.dlc <= protocol::kCanFdMaxLen) {
+        f.data[f.dlc - 1] = protocol::frame_crc(f.id, f.data, f.dlc - 1u);
+      }
+    } else {
+      if (r[0] & 0x20u) {
+        f.data[0] = static_cast<std::uint8_t>((((status_frames / 4) & 0x3Fu) << 2) | (status_frames & 3u));
+        ++status_frames;
+      }
+      if (r[0] & 0x08u) f.data[7] = protocol::frame_crc(f.id, f.data);
     }
-    if (r[0] & 0x08u) f.data[7] = protocol::frame_crc(f.id, f.data);
     const std::uint32_t latest_trigger = le32(r + 14);
 
-    hal::InputEvent ev;
-    ev.kind = hal::InputEvent::Kind::Trigger;  // a decoder never writes this kind
-    ev.trigger.seq = 0xDEADBEEFu;
+    hal::InputEvent evs[protocol::kMaxFrameEvents];
+    evs[0].kind = hal::InputEvent::Kind::Trigger;  // a decoder never writes this kind
+    evs[0].trigger.seq = 0xDEADBEEFu;
     t += 1000;
-    const protocol::Reject why = dec.decode(f, t, hal::TimeSource::Kernel, latest_trigger, ev);
+    int count = -1;
+    const protocol::Reject why = dec.decode(f, t, hal::TimeSource::Kernel, latest_trigger, evs, count);
+    const hal::InputEvent& ev = evs[0];
     QF_FUZZ_CHECK(static_cast<int>(why) < protocol::kRejectCount, "reject reason out of range");
     QF_FUZZ_CHECK(protocol::to_string(why)[0] != '\0', "reject reason without a name");
     if (why == protocol::Reject::None) {
-      QF_FUZZ_CHECK(f.dlc == 8 && protocol::frame_crc(f.id, f.data) == f.data[7], "accepted a bad DLC or CRC");
-      QF_FUZZ_CHECK(f.id == ids.classical || f.id == ids.readout[0] || f.id == ids.readout[1],
-                    "accepted a frame on a non-input id");
-      check_input_round_trip(ids, f, ev);
+      QF_FUZZ_CHECK(count >= 1 && count <= protocol::kMaxFrameEvents, "accepted with no or too many events");
+      if (f.id == ids.classical_batch) {
+        check_batch_round_trip(ids, f, evs, count, t);
+      } else {
+        QF_FUZZ_CHECK(count == 1, "a one-event frame gave several events");
+        QF_FUZZ_CHECK(f.dlc == 8 && !protocol::is_fd(f) && protocol::frame_crc(f.id, f.data) == f.data[7],
+                      "accepted a bad DLC, format or CRC");
+        QF_FUZZ_CHECK(f.id == ids.classical || f.id == ids.readout[0] || f.id == ids.readout[1],
+                      "accepted a frame on a non-input id");
+        check_input_round_trip(ids, f, ev);
+      }
     } else {
+      QF_FUZZ_CHECK(count == 0, "rejected frame with events");
       QF_FUZZ_CHECK(ev.kind == hal::InputEvent::Kind::Trigger && ev.trigger.seq == 0xDEADBEEFu,
                     "rejected frame modified the output event");
     }

@@ -4,7 +4,8 @@
 // (parse_candump_line). Checked:
 //   * the parser never crashes, bad lines get a non-empty error, and the
 //     reader reports exactly the lines the line parser refuses;
-//   * accepted records are well formed (DLC <= 8, id within its 11/29-bit
+//   * accepted records are well formed (DLC <= 8, FD frames: an FD length
+//     <= 64 and flags of BRS / ESI / FDF only, id within its 11/29-bit
 //     mask, interface name 1-15 printable characters, time >= 0);
 //   * round trip: format_candump_line(record) parses back to the same record
 //     (time floored to microseconds, as the writer documents).
@@ -25,7 +26,10 @@ using protocol::CandumpRecord;
 
 void check_record(const CandumpRecord& r) {
   const protocol::CanFrame& f = r.frame;
-  QF_FUZZ_CHECK(f.dlc <= 8, "DLC above 8");
+  const bool fd = protocol::is_fd(f);
+  QF_FUZZ_CHECK(fd ? protocol::is_fd_length(f.dlc) : f.dlc <= 8, "length above 8 (classic) or no FD length");
+  QF_FUZZ_CHECK((f.flags & ~protocol::kCanFdFlagsMask) == 0 && (fd || f.flags == 0), "stray frame flags");
+  QF_FUZZ_CHECK(!fd || (f.id & (protocol::kCanRtrFlag | protocol::kCanErrFlag)) == 0, "FD remote or error frame");
   QF_FUZZ_CHECK(r.t >= 0, "negative time");
   const std::size_t len = strnlen(r.iface, sizeof r.iface);
   QF_FUZZ_CHECK(len >= 1 && len < sizeof r.iface, "interface name not 1-15 characters");
@@ -41,10 +45,10 @@ void check_record(const CandumpRecord& r) {
   if ((f.id & protocol::kCanRtrFlag) != 0) {
     for (std::uint8_t b : f.data) QF_FUZZ_CHECK(b == 0, "remote frame with data");
   } else {
-    for (int i = f.dlc; i < 8; ++i) QF_FUZZ_CHECK(f.data[i] == 0, "data beyond the DLC");
+    for (int i = f.dlc; i < protocol::kCanFdMaxLen; ++i) QF_FUZZ_CHECK(f.data[i] == 0, "data beyond the DLC");
   }
 
-  char buf[128];
+  char buf[protocol::kCandumpLineMax];
   const int n = protocol::format_candump_line(buf, sizeof buf, r.t, r.iface, f);
   QF_FUZZ_CHECK(n > 0 && buf[n - 1] == '\n', "format_candump_line failed on a parsed record");
   CandumpRecord back{};
@@ -52,7 +56,8 @@ void check_record(const CandumpRecord& r) {
   QF_FUZZ_CHECK(res.ok, "a formatted line does not parse back");
   QF_FUZZ_CHECK(back.has_time && back.t == r.t / 1000 * 1000, "time changed in the round trip");
   QF_FUZZ_CHECK(std::strcmp(back.iface, r.iface) == 0, "interface changed in the round trip");
-  QF_FUZZ_CHECK(back.frame.id == f.id && back.frame.dlc == f.dlc && std::memcmp(back.frame.data, f.data, 8) == 0,
+  QF_FUZZ_CHECK(back.frame.id == f.id && back.frame.dlc == f.dlc && back.frame.flags == f.flags &&
+                    std::memcmp(back.frame.data, f.data, sizeof f.data) == 0,
                 "frame changed in the round trip");
 }
 

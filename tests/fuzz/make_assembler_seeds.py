@@ -2,7 +2,8 @@
 """Writes the seed inputs of the fuzz_assembler target (tests/fuzz/corpus/fuzz_assembler):
 a nominal 1 Hz interferometer cycle with 200 Hz classical frames and one
 readout 20 ms after each trigger, and the same with one edge 577 ms late,
-one edge missing and one doubled (the resync cases). Encoding: see
+one edge missing and one doubled (the resync cases), and 4 kHz input in CAN FD
+batch frames of 8 samples (fd-batch). Encoding: see
 fuzz_assembler.cpp (an 8-byte header, then 8-byte operations).
 
     tests/fuzz/make_assembler_seeds.py
@@ -28,6 +29,12 @@ def classical(step_tenth_ms, accel_mm, seq_step=1):
     return op(0, step_tenth_ms, lo, hi, seq_step)
 
 
+def batch(step_tenth_ms, accel_mm, n, age_10us=2):
+    """An FD batch frame of n samples (p[5] bit 7), sent age_10us * 10 us after its last one."""
+    lo, hi = struct.pack("<h", accel_mm)
+    return op(0, step_tenth_ms, lo, hi, 1, 0x80 | (n - 1), age_10us)
+
+
 def readout(dt_ms, channel, counter, signal):
     lo, hi = struct.pack("<h", signal)
     return op(1, dt_ms, channel, counter & 0xFF, lo, hi, 100)
@@ -35,6 +42,21 @@ def readout(dt_ms, channel, counter, signal):
 
 def edge(dt_ms):
     return op(3, dt_ms & 0xFF, dt_ms >> 8)
+
+
+def fd_session(cycles=3, per_batch=8):
+    """4 kHz input in batches: a frame of per_batch samples every per_batch * 0.25 ms
+    (op 0 steps in 0.1 ms), a readout 2 ms after each trigger."""
+    step = int(per_batch * 0.25 / 0.1)
+    frames = 1000 * 10 // step  # per 1 s cycle
+    ops = []
+    for k in range(cycles):
+        ops.append(edge(0))
+        ops.append(batch(step, 2000, per_batch))
+        ops.append(readout(0, 0, k, 12000 - 300 * (k % 7)))
+        ops += [batch(step, 2000 + (k % 5), per_batch)] * (frames - 1)
+        ops.append(op(5))
+    return HEADER + b"".join(ops)
 
 
 def session(cycles=6, late=None, missing=None, double=None):
@@ -63,6 +85,7 @@ def main():
         "late-edge": session(late=2),
         "missing-edge": session(missing=2),
         "double-edge": session(double=2),
+        "fd-batch": fd_session(),
     }
     for name, data in seeds.items():
         with open(os.path.join(OUT, name), "wb") as f:

@@ -4,6 +4,10 @@
     qfusion-sim-record --config platform/examples/qfusiond.toml --out REC --duration 12 --expect
     tests/fuzz/make_seeds.py --rec REC --name sim12 [--config-byte 0]
 
+A recording made with --fd (classical samples in CAN FD batch frames, 0x101)
+gives FD codec records (74 bytes, selector bit 6) and the batch samples, at
+their receive stamps (period --period-ns), as engine events.
+
 writes corpus/fuzz_engine/<name> (the recording as the engine target's event
 encoding, see fuzz_engine.cpp) and corpus/fuzz_can_codec/<name>-* (input and
 output frames as the codec target's 18-byte records, see fuzz_can_codec.cpp).
@@ -27,7 +31,9 @@ def read_candump(path):
         stamp, _iface, frame = line.split()[:3]
         sec, frac = stamp.strip("()").split(".")
         t = int(sec) * 1_000_000_000 + int(frac.ljust(9, "0"))
-        cid, data = frame.split("#")
+        cid, data = frame.split("#", 1)
+        if data.startswith("#"):  # CAN FD: '##', the flags digit, the data
+            data = data[2:]
         frames.append((t, int(cid, 16), bytes.fromhex(data)))
     return frames
 
@@ -42,12 +48,17 @@ def read_edges(path):
     return edges
 
 
-def engine_seed(frames, edges, config_byte):
+def engine_seed(frames, edges, config_byte, period_ns=5_000_000):
     events = []
     for t, cid, d in frames:
         if cid == 0x100:
             raw = struct.unpack("<i", d[0:4])[0]
             events.append((t, 0, raw / 1e6, d[6]))
+        elif cid == 0x101:  # batch: sample i at t - age - (n - 1 - i) * period
+            n, age_us = d[2] & 0x0F, struct.unpack("<H", d[4:6])[0]
+            for i in range(n):
+                raw = struct.unpack("<i", d[6 + 5 * i:10 + 5 * i])[0]
+                events.append((t - age_us * 1000 - (n - 1 - i) * period_ns, 0, raw / 1e6, d[10 + 5 * i]))
         elif cid in (0x110, 0x111):
             raw = int.from_bytes(d[0:3], "little", signed=True)
             atoms = int.from_bytes(d[3:5], "little")
@@ -79,6 +90,10 @@ def engine_seed(frames, edges, config_byte):
 def codec_seed(frames, limit):
     out = bytearray()
     for _t, cid, d in frames[:limit]:
+        if cid == 0x101:  # FD record: selector 0 with bit 6 (FD) and bit 7 (BRS), 56 more data bytes
+            out += (bytes([0xC0]) + struct.pack("<I", cid) + bytes([len(d)]) + d[:8].ljust(8, b"\0") +
+                    struct.pack("<I", 0) + d[8:].ljust(56, b"\0"))
+            continue
         sel = IDS.get(cid, 5)
         out += bytes([sel]) + struct.pack("<I", cid) + bytes([len(d)]) + d.ljust(8, b"\0") + struct.pack("<I", 0)
     return bytes(out)
@@ -89,11 +104,12 @@ def main():
     ap.add_argument("--rec", required=True, help="recording dir (can.log, gpio.log, out.log)")
     ap.add_argument("--name", required=True)
     ap.add_argument("--config-byte", type=int, default=0, help="fuzz_engine configuration selector")
+    ap.add_argument("--period-ns", type=int, default=5_000_000, help="classical period of batch frames")
     a = ap.parse_args()
     frames = read_candump(os.path.join(a.rec, "can.log"))
     edges = read_edges(os.path.join(a.rec, "gpio.log"))
     with open(os.path.join(HERE, "corpus", "fuzz_engine", a.name), "wb") as f:
-        f.write(engine_seed(frames, edges, a.config_byte))
+        f.write(engine_seed(frames, edges, a.config_byte, a.period_ns))
     with open(os.path.join(HERE, "corpus", "fuzz_can_codec", a.name + "-in"), "wb") as f:
         f.write(codec_seed(frames, 40))
     out_log = os.path.join(a.rec, "out.log")

@@ -64,6 +64,23 @@ if(TARGET qfusion-sim-record AND TARGET qfusion-replay)
                    -DWORK=${CMAKE_CURRENT_BINARY_DIR}/replay_tool
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/replay_tool_test.cmake)
   set_tests_properties(platform_replay_tool PROPERTIES LABELS "platform;integration")
+  # The same with the classical samples in CAN FD batch frames.
+  add_test(NAME platform_replay_tool_fd
+           COMMAND ${CMAKE_COMMAND}
+                   -DSIM_RECORD=$<TARGET_FILE:qfusion-sim-record> -DREPLAY=$<TARGET_FILE:qfusion-replay>
+                   "-DEMULATOR=${_qf_emu}" "-DRECORD_ARGS=--fd|--batch|8"
+                   -DCONFIG=${PROJECT_SOURCE_DIR}/platform/examples/qfusiond.toml
+                   -DWORK=${CMAKE_CURRENT_BINARY_DIR}/replay_tool_fd
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/replay_tool_test.cmake)
+  set_tests_properties(platform_replay_tool_fd PROPERTIES LABELS "platform;integration")
+  # Written CAN FD lines read by can-utils (log2asc, asc2log) frame for frame.
+  if(_qf_dbc_python)
+    add_test(NAME platform_candump_fd_canutils
+             COMMAND ${_qf_dbc_python} ${CMAKE_CURRENT_SOURCE_DIR}/candump_fd_canutils.py
+                     --sim-record $<TARGET_FILE:qfusion-sim-record>
+                     --config ${PROJECT_SOURCE_DIR}/platform/examples/qfusiond.toml "--emulator=${_qf_emu}")
+    set_tests_properties(platform_candump_fd_canutils PROPERTIES LABELS "platform;integration" SKIP_RETURN_CODE 77)
+  endif()
 endif()
 
 # Allocation check (replaces the global allocator: its own binary).

@@ -1,12 +1,22 @@
 # EMULATOR ('|'-separated, cross builds): runs the target's programs (qemu-user).
+# RECORD_ARGS ('|'-separated): more qfusion-sim-record options (--fd: CAN FD
+# batch frames, which the recording must then hold).
 string(REPLACE "|" ";" EMU "${EMULATOR}")
+string(REPLACE "|" ";" REC_ARGS "${RECORD_ARGS}")
 # qfusion-sim-record writes a recording and the frames a live run transmits;
 # qfusion-replay must reproduce them (--expect) and write the same candump.
 file(REMOVE_RECURSE ${WORK})
-execute_process(COMMAND ${EMU} ${SIM_RECORD} --config ${CONFIG} --out ${WORK} --duration 40 --seed 3 --expect
+execute_process(COMMAND ${EMU} ${SIM_RECORD} --config ${CONFIG} --out ${WORK} --duration 40 --seed 3 --expect ${REC_ARGS}
                 RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "qfusion-sim-record failed: ${rc}")
+endif()
+if(RECORD_ARGS MATCHES "--fd")
+  file(STRINGS ${WORK}/can.log fd_lines REGEX "##")
+  list(LENGTH fd_lines n_fd)
+  if(n_fd LESS 100)
+    message(FATAL_ERROR "--fd recording holds ${n_fd} CAN FD lines")
+  endif()
 endif()
 execute_process(COMMAND ${EMU} ${REPLAY} --config ${CONFIG} --candump ${WORK}/can.log --gpio ${WORK}/gpio.log
                         --out-candump ${WORK}/replay.log --csv ${WORK}/fused.csv --expect ${WORK}/out.log
