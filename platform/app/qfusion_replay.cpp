@@ -199,8 +199,9 @@ int main(int argc, char** argv) {
     for (int r = 1; r < protocol::kRejectCount; ++r) {
       std::printf(" %s %" PRIu64, protocol::to_string(static_cast<protocol::Reject>(r)), dc.rejected[r]);
     }
-    std::printf(" classical_gaps %" PRIu64 " readout_gaps %" PRIu64 " not_available %" PRIu64 "\n",
-                dc.classical_gaps, dc.readout_gaps, dc.not_available);
+    std::printf(" classical_gaps %" PRIu64 " readout_gaps %" PRIu64 " not_available %" PRIu64 " batch_frames %" PRIu64
+                " batch_samples %" PRIu64 "\n",
+                dc.classical_gaps, dc.readout_gaps, dc.not_available, dc.batch_frames, dc.batch_samples);
     std::printf("triggers: edges %" PRIu64 " accepted %" PRIu64 " glitches %" PRIu64 " backwards %" PRIu64
                 " missing %" PRIu64 " readout_mismatches %" PRIu64 " resyncs %" PRIu64 " readout_offset %d\n",
                 tc.edges, tc.accepted, tc.glitches, tc.backwards, tc.missing, tc.readout_mismatches, tc.resyncs,

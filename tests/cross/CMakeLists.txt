@@ -57,6 +57,7 @@ if(TARGET qfusion-replay AND TARGET qfusion-sim-record AND TARGET qfusion-sim)
                    -DSIM=$<TARGET_FILE:qfusion-sim>
                    "-DEMULATOR=${_emu}"
                    -DCONFIG=${CMAKE_CURRENT_SOURCE_DIR}/replay_config.toml
+                   -DFD_RECORDING=${CMAKE_CURRENT_SOURCE_DIR}/fd_recording
                    -DWORK=${CMAKE_CURRENT_BINARY_DIR}/replay_identical
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/replay_identical.cmake)
   set_tests_properties(cross_replay_bit_identical PROPERTIES LABELS "cross;integration")

@@ -7,8 +7,12 @@
 # No committed golden hash: the reference is whatever the native build at
 # QFUSION_REFERENCE_BUILD computes from the same sources.
 #
+# CAN FD (part 5): the simulator's batch-frame recording on both sides, the
+# committed FD recording FD_RECORDING (fd_recording/, made by the command in
+# its README) and a faulty copy of it replayed on both sides.
+#
 # -D: REF_REPLAY REF_RECORD REF_SIM (native), REPLAY RECORD SIM (target),
-#     EMULATOR ('|'-separated), CONFIG, WORK
+#     EMULATOR ('|'-separated), CONFIG, WORK, FD_RECORDING
 foreach(v REF_REPLAY REF_RECORD REF_SIM)
   if(NOT EXISTS "${${v}}")
     message(FATAL_ERROR
@@ -164,3 +168,64 @@ foreach(side native target)
 endforeach()
 same(sim.csv)
 same(sim.csv.shots.csv)
+
+# 5. CAN FD batch frames: recorded on both sides, then the native recording,
+# the committed one and a faulty copy of the committed one replayed on both.
+if(NOT IS_DIRECTORY "${FD_RECORDING}")
+  message(FATAL_ERROR "FD_RECORDING (the committed CAN FD recording) missing: ${FD_RECORDING}")
+endif()
+foreach(side native target)
+  if(side STREQUAL "native")
+    set(exe ${REF_RECORD})
+  else()
+    set(exe ${RECORD})
+  endif()
+  run(${side} record_fd ${exe} --config ${CONFIG} --out rec_fd --seed 11 --duration 60 --fd --batch 8)
+endforeach()
+same(rec_fd/can.log)
+same(rec_fd/gpio.log)
+file(STRINGS ${FD_RECORDING}/can.log fdc)
+set(fout "")
+set(i 0)
+foreach(line IN LISTS fdc)
+  math(EXPR i "${i} + 1")
+  math(EXPR m "${i} % 13")
+  if(m EQUAL 0 AND line MATCHES "^(.*##[0-9A-F]*)([0-9A-F])$")  # the CRC's last digit
+    if(CMAKE_MATCH_2 STREQUAL "0")
+      set(line "${CMAKE_MATCH_1}1")
+    else()
+      set(line "${CMAKE_MATCH_1}0")
+    endif()
+  endif()
+  string(APPEND fout "${line}\n")
+endforeach()
+foreach(side native target)
+  file(WRITE ${WORK}/${side}/faulty_fd_can.log "${fout}")
+endforeach()
+foreach(side native target)
+  if(side STREQUAL "native")
+    set(exe ${REF_REPLAY})
+  else()
+    set(exe ${REPLAY})
+  endif()
+  run(${side} replay_fd ${exe} --config ${CONFIG} --candump ${WORK}/native/rec_fd/can.log
+      --gpio ${WORK}/native/rec_fd/gpio.log --out-candump out_fd.log --csv fused_fd.csv)
+  run(${side} replay_fd_committed ${exe} --config ${CONFIG} --candump ${FD_RECORDING}/can.log
+      --gpio ${FD_RECORDING}/gpio.log --out-candump out_fdc.log --csv fused_fdc.csv)
+  run(${side} replay_fd_faulty ${exe} --config ${CONFIG} --candump faulty_fd_can.log
+      --gpio ${FD_RECORDING}/gpio.log --out-candump out_fdf.log --csv fused_fdf.csv)
+endforeach()
+foreach(f out_fd.log fused_fd.csv fused_fd.csv.shots.csv replay_fd.txt
+          out_fdc.log fused_fdc.csv fused_fdc.csv.shots.csv replay_fd_committed.txt
+          out_fdf.log fused_fdf.csv fused_fdf.csv.shots.csv replay_fd_faulty.txt)
+  same(${f})
+endforeach()
+# The batch frames must have been decoded (and the faulty ones rejected).
+file(READ ${WORK}/native/replay_fd_committed.txt summary)
+if(summary MATCHES "batch_frames 0 " OR NOT summary MATCHES "bad_crc 0 ")
+  message(FATAL_ERROR "the committed FD recording did not replay as batch frames:\n${summary}")
+endif()
+file(READ ${WORK}/native/replay_fd_faulty.txt summary)
+if(summary MATCHES "bad_crc 0 ")
+  message(FATAL_ERROR "the faulty FD recording's CRC errors did not show:\n${summary}")
+endif()
