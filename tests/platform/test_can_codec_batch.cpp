@@ -247,10 +247,16 @@ TEST_CASE("batch rejects: format, length, CRC, reserved bits, count, range") {
     reseal_fd(f);
     CHECK(reject_of(f) == Reject::OutOfRange);
   }
-  SECTION("an FD frame on the classical id") {
+  SECTION("an FD frame on the classical or a readout id") {
     CanFrame f = enc.classical(classical(1.0, 1));
     f.flags = kCanFdFdf;
     CHECK(reject_of(f) == Reject::WrongDlc);
+    // fuzz_can_codec finding: the readout decoder took an 8-byte FD frame.
+    for (std::uint8_t ch = 0; ch < 2; ++ch) {
+      f = enc.readout(readout(0.25, 5000, 3, ch));
+      f.flags = kCanFdFdf | kCanFdBrs;
+      CHECK(reject_of(f) == Reject::WrongDlc);
+    }
   }
 }
 

@@ -176,7 +176,7 @@ Reject Decoder::decode_batch(const CanFrame& f, hal::TimeNs t, hal::TimeSource s
 
 Reject Decoder::decode_readout(const CanFrame& f, int channel, hal::TimeNs t, std::uint32_t latest_trigger_seq,
                                hal::InputEvent& out) {
-  if (f.dlc != 8) return Reject::WrongDlc;
+  if (f.dlc != 8 || is_fd(f)) return Reject::WrongDlc;
   if (frame_crc(f.id, f.data) != f.data[7]) return Reject::BadCrc;
   if (f.data[6] != static_cast<std::uint8_t>(channel)) return Reject::OutOfRange;  // channel + reserved bits
   const std::int32_t raw = get_i24(f.data);
