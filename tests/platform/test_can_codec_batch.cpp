@@ -288,6 +288,14 @@ TEST_CASE("batch counter runs across batch and classical frames") {
   REQUIRE(decode_n(dec, encode(enc, 2, 33), ev, n) == Reject::None);
   CHECK(dec.counters().classical_gaps == 8);
   CHECK(dec.counters().classical_resyncs == 0);
+  // A frame repeated many times stays a repeat: it never counts towards the
+  // stale-run resync (which would jump the seq by almost 2^16).
+  const CanFrame last = encode(enc, 8, 35);
+  REQUIRE(decode_n(dec, last, ev, n) == Reject::None);
+  for (int k = 0; k < 3 * Decoder::kResyncAfter; ++k) CHECK(decode_n(dec, last, ev, n) == Reject::BadCounter);
+  CHECK(dec.counters().classical_resyncs == 0);
+  REQUIRE(decode_n(dec, encode(enc, 8, 43), ev, n) == Reject::None);
+  CHECK(ev[0].classical.seq == 43);
 }
 
 TEST_CASE("batch counter resync after a sensor restart") {
