@@ -67,3 +67,32 @@ TEST_CASE("codec, assembler, output stage and line formatters do not allocate") 
   CHECK(accepted > 19000);
   CHECK(c.total() == 0);
 }
+
+TEST_CASE("CAN FD batch frames: encoder, decoder, assembler and the candump line do not allocate") {
+  const FrameIds ids{};
+  Encoder enc(ids);
+  EventAssembler a(ids, TriggerConfig{}, 250'000);
+  char line[kCandumpLineMax];
+  reset_alloc_counts();
+  std::uint64_t samples = 0;
+  for (std::uint32_t k = 0; k < 5000; ++k) {
+    hal::ClassicalSample s[kMaxBatchSamples];
+    for (int i = 0; i < 8; ++i) {
+      s[i].seq = 8 * k + static_cast<std::uint32_t>(i);
+      s[i].accel = 1e-3 * s[i].seq;
+    }
+    CanFrame f;
+    enc.classical_batch(s, 8, 20, f);
+    if (k % 100 == 7) f.data[9] ^= 1;  // some rejects too
+    const hal::TimeNs t = static_cast<hal::TimeNs>(k) * 2'000'000;
+    a.push_frame(f, t, hal::TimeSource::Kernel);
+    AssembledItem it;
+    while (a.pop(t, it)) {
+      it.for_each_event([&](const hal::InputEvent&) { ++samples; });
+      format_candump_line(line, sizeof line, it.t, "vcan0", it.frame);
+    }
+  }
+  const auto c = alloc_counts();
+  CHECK(samples == 8u * (5000u - 50u));
+  CHECK(c.total() == 0);
+}

@@ -10,8 +10,10 @@
 //     signed values two's complement.
 //   * Byte 7 of every frame is a CRC-8 (SAE J1850) over the 4-byte
 //     little-endian CAN id (the "data id", Linux convention: bit 31 = EFF flag
-//     for 29-bit ids) followed by data bytes 0..6. A frame sent on the wrong id
-//     therefore fails the CRC even if its payload is intact.
+//     for 29-bit ids) followed by data bytes 0..6 (the batch frame: its last
+//     byte, over the id and every byte before it). A frame sent on the wrong id
+//     therefore fails the CRC even if its payload is intact. The format
+//     (classic / FD) is part of each id's layout: the wrong one is WrongDlc.
 //   * Every frame carries a rolling counter (see each layout).
 //   * Reserved bits are sent as 0; a received input frame with a reserved bit
 //     set is rejected (OutOfRange): another producer or protocol version.
