@@ -68,7 +68,7 @@ class CsvSink final : public hal::OutputSink {
 };
 
 std::string frame_text(const protocol::CanFrame& f) {
-  char buf[96];
+  char buf[protocol::kCandumpLineMax];
   protocol::format_candump_line(buf, sizeof buf, 0, "-", f);
   std::string s(buf);
   const std::size_t sp = s.rfind(' ');
@@ -168,8 +168,8 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < n; ++i) {
       const auto& a = expect.records[i].frame;
       const auto& b = produced[i];
-      bool same = a.id == b.id && a.dlc == b.dlc;
-      for (int k = 0; same && k < a.dlc && k < 8; ++k) same = a.data[k] == b.data[k];
+      bool same = a.id == b.id && a.dlc == b.dlc && a.flags == b.flags;
+      for (int k = 0; same && k < a.dlc && k < protocol::kCanFdMaxLen; ++k) same = a.data[k] == b.data[k];
       if (!same) {
         first_bad = i;
         break;
@@ -199,8 +199,9 @@ int main(int argc, char** argv) {
     for (int r = 1; r < protocol::kRejectCount; ++r) {
       std::printf(" %s %" PRIu64, protocol::to_string(static_cast<protocol::Reject>(r)), dc.rejected[r]);
     }
-    std::printf(" classical_gaps %" PRIu64 " readout_gaps %" PRIu64 " not_available %" PRIu64 "\n",
-                dc.classical_gaps, dc.readout_gaps, dc.not_available);
+    std::printf(" classical_gaps %" PRIu64 " readout_gaps %" PRIu64 " not_available %" PRIu64 " batch_frames %" PRIu64
+                " batch_samples %" PRIu64 "\n",
+                dc.classical_gaps, dc.readout_gaps, dc.not_available, dc.batch_frames, dc.batch_samples);
     std::printf("triggers: edges %" PRIu64 " accepted %" PRIu64 " glitches %" PRIu64 " backwards %" PRIu64
                 " missing %" PRIu64 " readout_mismatches %" PRIu64 " resyncs %" PRIu64 " readout_offset %d\n",
                 tc.edges, tc.accepted, tc.glitches, tc.backwards, tc.missing, tc.readout_mismatches, tc.resyncs,
