@@ -30,6 +30,74 @@ std::string syserr(const std::string& what) { return what + ": " + std::strerror
 constexpr std::size_t kControlBytes = CMSG_SPACE(3 * 16) + CMSG_SPACE(16) + CMSG_SPACE(4) + 128;
 }  // namespace
 
+static_assert(kCanMtu == CAN_MTU && kCanFdMtu == CANFD_MTU && kCanFdMaxLen == CANFD_MAX_DLEN,
+              "the restated frame sizes are <linux/can.h>'s");
+
+RxKind classify_rx_length(long bytes, bool fd_enabled) {
+  if (fd_enabled && bytes == static_cast<long>(CANFD_MTU)) return RxKind::Fd;
+  if (bytes == static_cast<long>(CAN_MTU)) return RxKind::Classic;
+  // Neither size: a socket without CAN_RAW_FD_FRAMES never gets 72 bytes,
+  // one with it gets exactly 16 or 72; anything else is not a frame.
+  return RxKind::Short;
+}
+
+RxKind parse_can_datagram(const void* datagram, long bytes, bool fd_enabled, CanRx& rx) {
+  const RxKind kind = classify_rx_length(bytes, fd_enabled);
+  if (kind == RxKind::Short) return kind;
+  canfd_frame frame{};  // a classic can_frame is its prefix (same id, len, data offsets)
+  std::memcpy(&frame, datagram, static_cast<std::size_t>(bytes));
+  rx.id = frame.can_id;
+  rx.fd = kind == RxKind::Fd;
+  const std::size_t cap = rx.fd ? CANFD_MAX_DLEN : CAN_MAX_DLEN;
+  rx.dlc = static_cast<std::uint8_t>(frame.len > cap ? cap : frame.len);
+  rx.fd_flags = rx.fd ? frame.flags : 0;
+  std::memcpy(rx.data, frame.data, cap);
+  if (cap < sizeof rx.data) std::memset(rx.data + cap, 0, sizeof rx.data - cap);
+  return kind;
+}
+
+std::uint8_t fd_valid_len(std::size_t len) {
+  static constexpr std::uint8_t kLens[] = {8, 12, 16, 20, 24, 32, 48, 64};
+  if (len <= 8) return static_cast<std::uint8_t>(len);
+  for (std::uint8_t l : kLens)
+    if (len <= l) return l;
+  return 64;
+}
+
+std::string check_fd_mtu(const std::string& interface, int mtu) {
+  if (mtu == static_cast<int>(CANFD_MTU)) return "";
+  return "can.fd: interface '" + interface + "' has MTU " + std::to_string(mtu) + ", CAN FD needs " +
+         std::to_string(CANFD_MTU) + " (" +
+         (mtu == static_cast<int>(CAN_MTU) ? "a classic CAN interface: " : "") +
+         "'ip link set " + interface + " mtu 72' for vcan, 'ip link set " + interface +
+         " type can bitrate ... dbitrate ... fd on' for a controller; or can.fd = false)";
+}
+
+bool interface_mtu(const std::string& interface, int& mtu, std::string& error) {
+  if (interface.size() >= IFNAMSIZ) {
+    error = "interface name '" + interface + "' is longer than " + std::to_string(IFNAMSIZ - 1);
+    return false;
+  }
+  // Any socket answers SIOCGIFMTU; a datagram socket exists on every kernel.
+  const int s = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (s < 0) {
+    error = syserr("socket(AF_INET, SOCK_DGRAM) for SIOCGIFMTU");
+    return false;
+  }
+  ifreq ifr{};
+  std::memcpy(ifr.ifr_name, interface.c_str(), interface.size() + 1);
+  const int r = ioctl(s, SIOCGIFMTU, &ifr);
+  const int saved = errno;
+  ::close(s);
+  if (r < 0) {
+    errno = saved;
+    error = syserr("SIOCGIFMTU of '" + interface + "'");
+    return false;
+  }
+  mtu = ifr.ifr_mtu;
+  return true;
+}
+
 CanSocket::~CanSocket() { close(); }
 
 void CanSocket::close() {
@@ -101,6 +169,24 @@ bool CanSocket::open(const CanSocketConfig& cfg, std::string& error) {
     close();
     return false;
   }
+  fd_enabled_ = false;
+  if (cfg.fd) {
+    int mtu = 0;
+    if (!interface_mtu(cfg.interface, mtu, error)) {
+      close();
+      return false;
+    }
+    if (error = check_fd_mtu(cfg.interface, mtu); !error.empty()) {
+      close();
+      return false;
+    }
+    if (setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &one, sizeof one) < 0) {
+      error = syserr("CAN_RAW_FD_FRAMES (can.fd = true)");
+      close();
+      return false;
+    }
+    fd_enabled_ = true;
+  }
   mode_ = StampMode::None;
   if (cfg.timestamping) {
     const int flags = SOF_TIMESTAMPING_RX_SOFTWARE | SOF_TIMESTAMPING_SOFTWARE | SOF_TIMESTAMPING_RX_HARDWARE |
@@ -127,7 +213,7 @@ std::size_t CanSocket::drain(CanRx* out, std::size_t max) {
   std::size_t n = 0;
   alignas(cmsghdr) unsigned char control[kControlBytes];
   while (n < max) {
-    can_frame frame{};
+    canfd_frame frame{};  // a classic can_frame is its prefix (same id, len, data offsets)
     iovec iov{&frame, sizeof frame};
     msghdr msg{};
     msg.msg_iov = &iov;
@@ -141,14 +227,14 @@ std::size_t CanSocket::drain(CanRx* out, std::size_t max) {
       break;
     }
     const Ns mono = mono_now();
-    if (static_cast<std::size_t>(r) < sizeof(can_frame)) {
+    CanRx& rx = out[n];
+    const RxKind kind = parse_can_datagram(&frame, static_cast<long>(r), fd_enabled_, rx);
+    if (kind == RxKind::Short) {
       c_.rx_short++;
       continue;
     }
-    CanRx& rx = out[n++];
-    rx.id = frame.can_id;
-    rx.dlc = frame.can_dlc;
-    std::memcpy(rx.data, frame.data, sizeof rx.data);
+    n++;
+    if (kind == RxKind::Fd) c_.rx_fd_frames++;
     rx.mono_read = mono;
     rx.meta = parse_rx_meta(msg);
     if (rx.meta.truncated) c_.rx_ctrunc++;
@@ -163,9 +249,29 @@ bool CanSocket::send(std::uint32_t id, std::uint8_t dlc, const std::uint8_t data
   f.can_id = id;
   f.can_dlc = dlc > 8 ? 8 : dlc;
   std::memcpy(f.data, data, 8);
+  return write_frame(&f, sizeof f);
+}
+
+bool CanSocket::send_fd(std::uint32_t id, std::uint8_t len, const std::uint8_t* data, bool brs) {
+  if (!fd_enabled_) {
+    c_.tx_errors++;
+    return false;
+  }
+  canfd_frame f{};
+  f.can_id = id;
+  const std::uint8_t given = len > CANFD_MAX_DLEN ? static_cast<std::uint8_t>(CANFD_MAX_DLEN) : len;
+  f.len = fd_valid_len(given);
+  f.flags = brs ? CANFD_BRS : 0;
+  std::memcpy(f.data, data, given);
+  if (!write_frame(&f, sizeof f)) return false;
+  c_.tx_fd_frames++;
+  return true;
+}
+
+bool CanSocket::write_frame(const void* frame, std::size_t size) {
   for (;;) {
-    const ssize_t w = ::write(fd_, &f, sizeof f);
-    if (w == static_cast<ssize_t>(sizeof f)) {
+    const ssize_t w = ::write(fd_, frame, size);
+    if (w == static_cast<ssize_t>(size)) {
       c_.tx_frames++;
       return true;
     }

@@ -6,7 +6,11 @@
 //   * receive stamps: SO_TIMESTAMPING (software rx + hardware rx when the
 //     driver provides them), falling back to SO_TIMESTAMPNS; SO_RXQ_OVFL;
 //   * non-blocking: drain() reads with recvmsg() until EAGAIN into fixed
-//     buffers (no allocation), send() is one write() per frame.
+//     buffers (no allocation), send() is one write() per frame;
+//   * CAN FD (fd = true): CAN_RAW_FD_FRAMES, reads a struct canfd_frame; the
+//     datagram's length tells the frame type (CANFD_MTU: FD, CAN_MTU:
+//     classic, both delivered); open() refuses an interface whose MTU is
+//     not CANFD_MTU (72), the kernel would never pass an FD frame on it.
 // Stamps come out raw (CLOCK_REALTIME); ClockMapper maps them.
 #pragma once
 
@@ -27,26 +31,60 @@ struct CanSocketConfig {
   bool timestamping = true;            // SO_TIMESTAMPING; false: SO_TIMESTAMPNS only
   int rcvbuf = 0;                      // SO_RCVBUF bytes; 0 = kernel default
   bool recv_own_msgs = false;          // receive our own transmitted frames (tests)
+  bool fd = false;                     // CAN FD: CAN_RAW_FD_FRAMES, needs interface MTU 72
 };
+
+// Frame sizes on the socket (<linux/can.h>'s CAN_MTU / CANFD_MTU, restated
+// so callers need not include it) and the FD payload limit.
+inline constexpr std::size_t kCanMtu = 16;
+inline constexpr std::size_t kCanFdMtu = 72;
+inline constexpr std::size_t kCanFdMaxLen = 64;
+
+// What a recvmsg() length means on a raw CAN socket.
+enum class RxKind : std::uint8_t { Classic, Fd, Short };
+// fd_enabled: the socket has CAN_RAW_FD_FRAMES (else a 72-byte read cannot
+// happen and is treated as classic-sized or short like any other length).
+RxKind classify_rx_length(long bytes, bool fd_enabled);
+
+// The FD lengths a DLC can encode: 0..8, 12, 16, 20, 24, 32, 48, 64.
+// Rounds len up to the next valid one (65+ -> 64).
+std::uint8_t fd_valid_len(std::size_t len);
+
+// The MTU rule for FD input: "" when mtu fits, else the message.
+std::string check_fd_mtu(const std::string& interface, int mtu);
+
+// SIOCGIFMTU of an interface (any socket family answers it); false with a
+// message when the interface does not exist.
+bool interface_mtu(const std::string& interface, int& mtu, std::string& error);
 
 // One received frame with its metadata.
 struct CanRx {
   std::uint32_t id = 0;        // can_id incl. EFF/RTR/ERR flags
-  std::uint8_t dlc = 0;        // as received (can_dlc / len), may be != 8
-  std::uint8_t data[8] = {};
+  std::uint8_t dlc = 0;        // payload length as received (can_dlc / len), may be != 8
+  bool fd = false;             // a CAN FD frame (CANFD_MTU datagram)
+  std::uint8_t fd_flags = 0;   // canfd_frame.flags (CANFD_BRS, CANFD_ESI), FD only
+  std::uint8_t data[kCanFdMaxLen] = {};  // dlc bytes valid (classic: up to 8)
   std::int64_t mono_read = 0;  // CLOCK_MONOTONIC right after recvmsg (user time)
   RxMeta meta{};
 };
+
+// One recvmsg() datagram -> rx (id, dlc, fd, fd_flags, data; the metadata
+// is the caller's). Returns the kind; Short leaves rx untouched. A classic
+// frame's data beyond byte 8 is zeroed, a length above the frame type's
+// maximum is clamped to it.
+RxKind parse_can_datagram(const void* datagram, long bytes, bool fd_enabled, CanRx& rx);
 
 enum class StampMode : std::uint8_t { Timestamping, TimestampNs, None };
 
 struct CanSocketCounters {
   std::uint64_t rx_frames = 0;
   std::uint64_t rx_error_frames = 0;
+  std::uint64_t rx_fd_frames = 0;   // of rx_frames: CAN FD frames
   std::uint64_t rx_short = 0;       // datagram shorter than a can_frame (ignored)
   std::uint64_t rx_ctrunc = 0;      // control data truncated
   std::uint64_t rx_errors = 0;      // recvmsg errors other than EAGAIN
   std::uint64_t tx_frames = 0;
+  std::uint64_t tx_fd_frames = 0;   // of tx_frames: CAN FD frames
   std::uint64_t tx_dropped = 0;     // EAGAIN / ENOBUFS on write
   std::uint64_t tx_errors = 0;
   std::uint64_t drains = 0;
@@ -70,15 +108,23 @@ class CanSocket {
   // A return of `max` means more may be pending (call again).
   std::size_t drain(CanRx* out, std::size_t max);
 
-  // One write(); false when the frame could not be queued (counted).
+  // One write() of a classic frame (dlc <= 8, 8 data bytes read); false when
+  // the frame could not be queued (counted).
   bool send(std::uint32_t id, std::uint8_t dlc, const std::uint8_t data[8]);
+  // One write() of a CAN FD frame: len bytes of data (rounded up to a valid
+  // FD length, padded with 0), with the bit-rate switch flag when brs.
+  // Needs an FD socket (fd = true); false (counted in tx_errors) otherwise.
+  bool send_fd(std::uint32_t id, std::uint8_t len, const std::uint8_t* data, bool brs = true);
+  bool fd_enabled() const { return fd_enabled_; }
 
   const CanSocketCounters& counters() const { return c_; }
 
  private:
   int fd_ = -1;
   StampMode mode_ = StampMode::None;
+  bool fd_enabled_ = false;
   CanSocketCounters c_{};
+  bool write_frame(const void* frame, std::size_t size);
 };
 
 }  // namespace qfusion::linux_backend
