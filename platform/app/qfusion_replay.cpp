@@ -21,6 +21,7 @@
 #include "load_config.hpp"
 #include "qfusion/config/daemon_config.hpp"
 #include "qfusion/core/counters.hpp"
+#include "qfusion/pipeline/replay_decimation.hpp"
 #include "qfusion/protocol/candump.hpp"
 #include "qfusion/protocol/recording.hpp"
 #include "qfusion/protocol/replay.hpp"
@@ -132,11 +133,15 @@ int main(int argc, char** argv) {
 
   std::vector<protocol::CanFrame> produced;
   protocol::Replayer rp(cfg.engine, cfg.can.ids, cfg.trigger());
-  rp.set_frame_sink([&](hal::TimeNs t, const protocol::CanFrame& f) {
-    out.output(t, f);
-    if (!expect_path.empty()) produced.push_back(f);
-  });
-  if (!csv_path.empty()) rp.set_output_sink(&csv);
+  // The daemon's [output] decimation, as qfusiond applies it (every engine
+  // output still goes to --csv).
+  pipeline::ReplayDecimation decimation(
+      rp, cfg.can.ids, static_cast<std::uint32_t>(cfg.output.decimation),
+      [&](hal::TimeNs t, const protocol::CanFrame& f) {
+        out.output(t, f);
+        if (!expect_path.empty()) produced.push_back(f);
+      },
+      csv_path.empty() ? nullptr : &csv);
   if (!rp.engine().configured()) {
     std::fprintf(stderr, "qfusion-replay: the engine refuses the configuration\n");
     return 2;
@@ -220,8 +225,9 @@ int main(int argc, char** argv) {
       if (ec.shots[d] != 0) std::printf(" %s %" PRIu64, core::to_string(static_cast<hal::ShotDecision>(d)), ec.shots[d]);
     }
     std::printf(" (total %" PRIu64 ")\n", ec.shots_total());
-    std::printf("outputs: fused %" PRIu64 " frames, status %" PRIu64 " sets (%" PRIu64 " with recorded health)\n",
-                rp.fused_frames(), rp.status_sets(), rp.health_records_used());
+    std::printf("outputs: fused %" PRIu64 " frames (decimation %d), status %" PRIu64 " sets (%" PRIu64
+                " with recorded health)\n",
+                decimation.fused_frames(), cfg.output.decimation, rp.status_sets(), rp.health_records_used());
     std::printf("bias %.9g m/s^2, scale factor %.9g\n", rp.engine().filter().bias(), rp.engine().filter().scale_factor());
   }
   if (accepted == 0) return kExitNothingReplayed;

@@ -63,6 +63,8 @@ lb::LiveConfig live_config(const config::DaemonConfig& c) {
   l.can.interface = c.can.interface;
   l.kernel_filter = c.can.kernel_filter;
   l.use_hw_stamps = c.can.hw_timestamps;
+  l.can.fd = c.can.fd;
+  l.decimation = static_cast<std::uint32_t>(c.output.decimation);
   l.ids = c.can.ids;
   l.readout_channels = c.engine.atom.channels;
   l.gpio_enabled = c.gpio.enabled;

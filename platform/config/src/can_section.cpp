@@ -47,6 +47,7 @@ void read_can(Reader& r, CanSettings& c, std::vector<std::string>& errors) {
   }
   r.boolean("kernel_filter", c.kernel_filter);
   r.boolean("hw_timestamps", c.hw_timestamps);
+  r.boolean("fd", c.fd);
   Reader ids = r.sub("ids");
   ids.boolean("extended", c.extended_ids);
   protocol::FrameIds f{};

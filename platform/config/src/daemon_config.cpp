@@ -61,6 +61,7 @@ ConfigResult parse_config(std::string_view text, DaemonConfig& out, std::string_
   const int b = top.choice("backend", {kBackendNames[0].name, kBackendNames[1].name, "auto"},
                            "\"linux\", \"sim\" or \"auto\" (linux when can.interface is set, else sim)");
   const bool can_interface_given = root["can"]["interface"].node() != nullptr;
+  const bool can_fd_given = root["can"]["fd"].node() != nullptr;
   if (b == 0 || b == 1) {
     c.backend = kBackendNames[b].value;
   } else {
@@ -70,6 +71,9 @@ ConfigResult parse_config(std::string_view text, DaemonConfig& out, std::string_
     Reader r = top.sub("can");
     read_can(r, c.can, errors);
   }
+  // Above 1 kHz one classic frame per sample plus the fused output no longer
+  // fit a 1 Mbit/s bus with margin (docs/deploy.md): FD unless said otherwise.
+  if (!can_fd_given) c.can.fd = c.engine.classical.rate_hz > CanSettings::kFdAboveHz;
   if (!min_cycle_given) c.gpio.min_cycle_s = c.engine.timing.min_trigger_period_s;
   {
     Reader r = top.sub("gpio");

@@ -1,4 +1,4 @@
-// [loop], [realtime], [paths], [recording]: how the daemon runs.
+// [loop], [realtime], [paths], [recording], [output]: how the daemon runs.
 #include "sections.hpp"
 
 namespace qfusion::config::detail {
@@ -33,6 +33,12 @@ void read_runtime(Reader& top, DaemonConfig& c) {
     r.boolean("enabled", c.recording.enabled);
     r.string("dir", c.recording.dir, 4096, false, "a non-empty directory path");
     r.boolean("outputs", c.recording.outputs);
+    r.finish();
+  }
+  {
+    Reader r = top.sub("output");
+    r.integer("decimation", c.output.decimation, 1, OutputSettings::kMaxDecimation,
+              "1 (a fused frame per classical sample) .. 1000 (one per 1000 samples)");
     r.finish();
   }
 }

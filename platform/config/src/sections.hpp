@@ -17,7 +17,7 @@ void read_engine(Reader& r, core::EngineConfig& e);
 void read_can(Reader& r, CanSettings& c, std::vector<std::string>& errors);
 // [gpio] (gpio_section.cpp).
 void read_gpio(Reader& r, GpioSettings& g, std::vector<std::string>& errors);
-// [loop], [realtime], [paths], [recording] (runtime_sections.cpp).
+// [loop], [realtime], [paths], [recording], [output] (runtime_sections.cpp).
 void read_runtime(Reader& top, DaemonConfig& c);
 // [sim], checked against the engine read before it (sim_section.cpp).
 void read_sim(Reader& top, DaemonConfig& c, std::vector<std::string>& errors);

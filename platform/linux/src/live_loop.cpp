@@ -50,8 +50,9 @@ LiveLoop::~LiveLoop() {
 }
 
 bool LiveLoop::setup(std::string& error) {
-  pipe_ = std::make_unique<pipeline::Pipeline>(pipeline::PipelineConfig{cfg_.ids, cfg_.trigger, engine_cfg_}, mono_,
-                                               *this, &rec_);
+  pipeline::PipelineConfig pc{cfg_.ids, cfg_.trigger, engine_cfg_};
+  pc.decimation = cfg_.decimation;
+  pipe_ = std::make_unique<pipeline::Pipeline>(pc, mono_, *this, &rec_);
   rx_ = std::make_unique<CanRx[]>(kCanBatch);
   lat_ = std::make_unique<std::int32_t[]>(kLatencySamples);
 
@@ -119,6 +120,8 @@ bool LiveLoop::setup(std::string& error) {
                                     .c_str()
                               : "no gpio",
             rt_.memory_locked ? 1 : 0, rt_.fifo ? 1 : 0, rt_.pinned ? cfg_.rt.cpu : -1);
+  rec_.text("can: %s input; fused output every %u classical sample(s)",
+            can_.fd_enabled() ? "CAN FD (CAN_RAW_FD_FRAMES) and classic" : "classic", pipe_->decimation());
   if (!pipe_->engine().configured()) rec_.text("warning: engine configuration invalid: every input is refused");
   return true;
 }
@@ -320,7 +323,8 @@ std::string LiveLoop::stats_text() const {
   getrusage(RUSAGE_SELF, &ru);
   o << "maxrss_kb " << ru.ru_maxrss << "\n";
   o << "wakeups " << wakeups_ << "\nticks " << ticks_ << "\n";
-  o << "can_rx_frames " << cc.rx_frames << "\ncan_rx_error_frames " << cc.rx_error_frames << "\n";
+  o << "can_rx_frames " << cc.rx_frames << "\ncan_rx_fd_frames " << cc.rx_fd_frames << "\ncan_rx_error_frames "
+    << cc.rx_error_frames << "\ncan_rx_short " << cc.rx_short << "\ncan_fd " << (can_.fd_enabled() ? 1 : 0) << "\n";
   o << "can_rx_errors " << cc.rx_errors << "\ncan_rx_ctrunc " << cc.rx_ctrunc << "\n";
   o << "can_tx_frames " << cc.tx_frames << "\ncan_tx_dropped " << cc.tx_dropped << "\ncan_tx_errors " << cc.tx_errors
     << "\n";
@@ -349,6 +353,7 @@ std::string LiveLoop::stats_text() const {
     << ec.readouts_no_trigger << "\nengine_readouts_duplicate " << ec.readouts_duplicate << "\n";
   for (int d = 0; d < static_cast<int>(hal::ShotDecision::kCount); ++d)
     o << "shots_" << core::to_string(static_cast<hal::ShotDecision>(d)) << " " << ec.shots[d] << "\n";
+  o << "output_decimation " << pipe_->decimation() << "\n";
   o << "fused_sent " << pipe_->fused_sent() << "\nstatus_sets_sent " << pipe_->status_sets_sent() << "\n";
   o << "bias " << pipe_->engine().filter().bias() << "\n";
   o << "log_dropped " << rec_.dropped() << "\nlog_written " << rec_.written() << "\n";

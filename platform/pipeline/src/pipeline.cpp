@@ -5,7 +5,8 @@
 namespace qfusion::pipeline {
 
 Pipeline::Pipeline(const PipelineConfig& cfg, const hal::Clock& clock, Port& port, Record* record)
-    : clock_(clock), port_(port), record_(record), asm_(cfg.ids, cfg.trigger), out_(cfg.ids), engine_(cfg.engine, *this) {}
+    : clock_(clock), port_(port), record_(record), asm_(cfg.ids, cfg.trigger), out_(cfg.ids),
+      dec_(cfg.decimation), engine_(cfg.engine, *this) {}
 
 void Pipeline::release(hal::TimeNs watermark) {
   protocol::AssembledItem item;
@@ -31,9 +32,11 @@ void Pipeline::send(const protocol::CanFrame& f) {
 }
 
 void Pipeline::on_fused(const hal::FusedOutput& out) {
-  send(out_.fused(out));
+  hal::FusedOutput d;
+  if (!dec_.push(out, d)) return;
+  send(out_.fused(d));
   fused_sent_++;
-  port_.fused_sent(out);
+  port_.fused_sent(d);
 }
 
 void Pipeline::on_shot(const hal::ShotStatus& st) {

@@ -40,7 +40,9 @@ bool mkdir_p(const std::string& d, std::string& err) {
 }
 
 pipeline::PipelineConfig pipeline_config(const config::DaemonConfig& c) {
-  return pipeline::PipelineConfig{c.can.ids, c.trigger(), c.engine};
+  pipeline::PipelineConfig p{c.can.ids, c.trigger(), c.engine};
+  p.decimation = static_cast<std::uint32_t>(c.output.decimation);
+  return p;
 }
 
 }  // namespace

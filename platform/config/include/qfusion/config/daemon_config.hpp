@@ -44,6 +44,18 @@ struct CanSettings {
   bool extended_ids = false;      // can.ids.extended: all ids 29-bit
   bool kernel_filter = true;      // CAN_RAW_FILTER on the input ids
   bool hw_timestamps = true;      // prefer hardware receive stamps when the driver has them
+  // can.fd: CAN FD input (CAN_RAW_FD_FRAMES, batch frames; the interface's
+  // MTU must be 72). Not given: on when engine.classical.rate_hz > kFdAboveHz.
+  bool fd = false;
+  static constexpr double kFdAboveHz = 1000.0;
+};
+
+// [output]: what qfusiond sends.
+struct OutputSettings {
+  // One fused frame per `decimation` classical samples, carrying the mean
+  // of their fused accelerations (pipeline::FusedDecimator); 1: every sample.
+  int decimation = 1;
+  static constexpr int kMaxDecimation = 1000;
 };
 
 struct GpioSettings {
@@ -105,6 +117,7 @@ struct DaemonConfig {
   core::EngineConfig engine{};
   Backend backend = Backend::Sim;
   CanSettings can{};
+  OutputSettings output{};
   GpioSettings gpio{};
   LoopSettings loop{};
   RealtimeSettings realtime{};

@@ -52,6 +52,7 @@ struct LiveConfig {
   std::string record_dir;           // empty: no recording
   bool record_outputs = true;       // also DIR/out.log (transmitted frames)
   bool print_shots = false;         // one text line per shot status
+  std::uint32_t decimation = 1;     // [output] decimation (pipeline::FusedDecimator)
 };
 
 struct LatencyStats {

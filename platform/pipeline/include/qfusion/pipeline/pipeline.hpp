@@ -1,7 +1,7 @@
 // The one data path of qfusiond, shared by the Linux and the simulated
 // backend: wire frames and GPIO edges -> protocol::EventAssembler (order,
 // decode, trigger rules) -> core::Engine -> protocol::OutputStage (CAN
-// frames) -> the wire and the recording, with the counters of what was sent.
+// frames, the fused output decimated by FusedDecimator) -> the wire and the recording, with the counters of what was sent.
 // The backends differ only in where the frames and edges come from and how
 // time passes (the hal::Clock the outputs are stamped with).
 // Allocation-free after construction (the engine and the assembler are).
@@ -11,6 +11,7 @@
 
 #include "qfusion/core/engine.hpp"
 #include "qfusion/hal/interfaces.hpp"
+#include "qfusion/pipeline/fused_decimator.hpp"
 #include "qfusion/protocol/event_assembler.hpp"
 #include "qfusion/protocol/output_stage.hpp"
 
@@ -44,6 +45,7 @@ struct PipelineConfig {
   protocol::FrameIds ids;
   protocol::TriggerConfig trigger{};
   core::EngineConfig engine{};
+  std::uint32_t decimation = 1;  // one fused frame per this many engine outputs (FusedDecimator)
 };
 
 class Pipeline final : public hal::OutputSink {
@@ -79,6 +81,7 @@ class Pipeline final : public hal::OutputSink {
   // an output sent now was caused by it.
   hal::TimeNs processing_t() const { return processing_t_; }
   std::uint64_t fused_sent() const { return fused_sent_; }
+  std::uint32_t decimation() const { return dec_.factor(); }
   std::uint64_t status_sets_sent() const { return status_sets_sent_; }
 
   // hal::OutputSink (the engine's outputs)
@@ -94,6 +97,7 @@ class Pipeline final : public hal::OutputSink {
   Record* record_;
   protocol::EventAssembler asm_;
   protocol::OutputStage out_;
+  FusedDecimator dec_;
   core::Engine engine_;
   hal::TimeNs processing_t_ = -1;
   std::uint64_t fused_sent_ = 0;

@@ -1,0 +1,35 @@
+#include "qfusion/pipeline/replay_decimation.hpp"
+
+#include <utility>
+
+namespace qfusion::pipeline {
+
+ReplayDecimation::ReplayDecimation(protocol::Replayer& rp, const protocol::FrameIds& ids, std::uint32_t decimation,
+                                   protocol::Replayer::FrameFn fn, hal::OutputSink* user)
+    : enc_(ids), dec_(decimation), fn_(std::move(fn)), user_(user), fused_id_(ids.fused) {
+  rp.set_frame_sink([this](hal::TimeNs t, const protocol::CanFrame& f) {
+    // The Replayer emits a fused frame, then calls on_fused with its output.
+    if (dec_.factor() > 1 && f.id == fused_id_) {
+      t_ = t;
+      return;
+    }
+    if (f.id == fused_id_) ++fused_;
+    if (fn_) fn_(t, f);
+  });
+  rp.set_output_sink(this);
+}
+
+void ReplayDecimation::on_fused(const hal::FusedOutput& o) {
+  if (user_ != nullptr) user_->on_fused(o);
+  if (dec_.factor() == 1) return;  // the Replayer's own frame went through
+  hal::FusedOutput d;
+  if (!dec_.push(o, d)) return;
+  ++fused_;
+  if (fn_) fn_(t_, enc_.fused(d));
+}
+
+void ReplayDecimation::on_shot(const hal::ShotStatus& st) {
+  if (user_ != nullptr) user_->on_shot(st);
+}
+
+}  // namespace qfusion::pipeline

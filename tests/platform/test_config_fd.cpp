@@ -1,0 +1,49 @@
+// qfusiond configuration for fast classical input: can.fd (given, or derived
+// from engine.classical.rate_hz) and [output] decimation, with their errors.
+#include <catch2/catch.hpp>
+
+#include <string>
+
+#include "config_test_helpers.hpp"
+#include "qfusion/config/daemon_config.hpp"
+
+using namespace qfusion;
+using namespace qfusion::config::config_test;
+using config::DaemonConfig;
+
+TEST_CASE("can.fd follows the classical rate unless given") {
+  DaemonConfig c;
+  REQUIRE(parse("", c).ok);
+  CHECK_FALSE(c.can.fd);
+  CHECK(c.output.decimation == 1);
+  REQUIRE(parse("[engine.classical]\nrate_hz = 1000.0\n", c).ok);
+  CHECK_FALSE(c.can.fd);  // 1 kHz still fits classic CAN
+  REQUIRE(parse("[engine.classical]\nrate_hz = 4000.0\n", c).ok);
+  CHECK(c.can.fd);
+  REQUIRE(parse("[engine.classical]\nrate_hz = 4000.0\n[can]\nfd = false\n", c).ok);
+  CHECK_FALSE(c.can.fd);
+  REQUIRE(parse("[can]\nfd = true\n", c).ok);
+  CHECK(c.can.fd);
+}
+
+TEST_CASE("output.decimation is read and checked") {
+  DaemonConfig c;
+  REQUIRE(parse("[output]\ndecimation = 20\n", c).ok);
+  CHECK(c.output.decimation == 20);
+  REQUIRE(parse("[output]\ndecimation = 1000\n", c).ok);
+  CHECK(c.output.decimation == 1000);
+  expect_error("[output]\ndecimation = 0\n", "output.decimation", "1 (a fused frame per classical sample) .. 1000");
+  expect_error("[output]\ndecimation = 1001\n", "output.decimation");
+  expect_error("[output]\ndecimation = 2.5\n", "output.decimation");
+  expect_error("[output]\nrate_hz = 200\n", "unknown key 'output.rate_hz'");
+  expect_error("[can]\nfd = \"yes\"\n", "can.fd");
+}
+
+TEST_CASE("the example config shows the fast-input keys at their defaults") {
+  DaemonConfig c;
+  const config::ConfigResult r = config::load_config_file(QFUSION_EXAMPLE_CONFIG, c);
+  INFO(r.message());
+  REQUIRE(r.ok);
+  CHECK_FALSE(c.can.fd);
+  CHECK(c.output.decimation == 1);
+}
