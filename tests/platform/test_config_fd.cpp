@@ -39,6 +39,19 @@ TEST_CASE("output.decimation is read and checked") {
   expect_error("[can]\nfd = \"yes\"\n", "can.fd");
 }
 
+TEST_CASE("can.ids.classical_batch is read, checked against the other ids, extended with the rest") {
+  DaemonConfig c;
+  REQUIRE(parse("", c).ok);
+  CHECK(c.can.ids.classical_batch == 0x101u);
+  REQUIRE(parse("[can.ids]\nclassical_batch = 0x123\n", c).ok);
+  CHECK(c.can.ids.classical_batch == 0x123u);
+  REQUIRE(parse("[can.ids]\nextended = true\nclassical_batch = 0x1234567\n", c).ok);
+  CHECK(c.can.ids.classical_batch == (0x1234567u | protocol::kCanEffFlag));
+  expect_error("[can.ids]\nclassical_batch = 0x800\n", "can.ids.classical_batch", "0 .. 0x7FF");
+  expect_error("[can.ids]\nclassical_batch = 0x100\n", "can.ids: the ids must all be different", "classical_batch");
+  expect_error("[can.ids]\nclassical_batch = 0x210\n", "can.ids: the ids must all be different");
+}
+
 TEST_CASE("the example config shows the fast-input keys at their defaults") {
   DaemonConfig c;
   const config::ConfigResult r = config::load_config_file(QFUSION_EXAMPLE_CONFIG, c);
@@ -46,4 +59,5 @@ TEST_CASE("the example config shows the fast-input keys at their defaults") {
   REQUIRE(r.ok);
   CHECK_FALSE(c.can.fd);
   CHECK(c.output.decimation == 1);
+  CHECK(c.can.ids.classical_batch == 0x101u);
 }

@@ -52,6 +52,7 @@ void read_can(Reader& r, CanSettings& c, std::vector<std::string>& errors) {
   ids.boolean("extended", c.extended_ids);
   protocol::FrameIds f{};
   read_id(ids, "classical", f.classical, c.extended_ids, errors);
+  read_id(ids, "classical_batch", f.classical_batch, c.extended_ids, errors);
   if (const toml::node* n = ids.get("readout")) {
     const toml::array* arr = n->as_array();
     if (arr == nullptr || arr->size() < 1 || arr->size() > 2) {
@@ -79,15 +80,16 @@ void read_can(Reader& r, CanSettings& c, std::vector<std::string>& errors) {
   read_id(ids, "status", f.status, c.extended_ids, errors);
   ids.finish();
   const bool two = f.readout[1] != f.readout[0];
-  const std::uint32_t all[] = {f.classical, f.readout[0], f.fused, f.status, f.readout[1]};
-  const int n = two ? 5 : 4;
+  const std::uint32_t all[] = {f.classical, f.classical_batch, f.readout[0], f.fused, f.status, f.readout[1]};
+  const int n = two ? 6 : 5;
   bool dup = false;
   for (int i = 0; i < n && !dup; ++i) {
     for (int j = i + 1; j < n && !dup; ++j) dup = all[i] == all[j];
   }
-  if (dup) errors.push_back("can.ids: the ids must all be different (classical, readout, fused, status)");
+  if (dup) errors.push_back("can.ids: the ids must all be different (classical, classical_batch, readout, fused, status)");
   if (c.extended_ids) {
     f.classical |= protocol::kCanEffFlag;
+    f.classical_batch |= protocol::kCanEffFlag;
     f.readout[0] |= protocol::kCanEffFlag;
     f.readout[1] |= protocol::kCanEffFlag;
     f.fused |= protocol::kCanEffFlag;

@@ -60,6 +60,7 @@ bool LiveLoop::setup(std::string& error) {
   cc.rx_ids.clear();
   if (cfg_.kernel_filter) {
     cc.rx_ids.push_back(cfg_.ids.classical);
+    if (cc.fd) cc.rx_ids.push_back(cfg_.ids.classical_batch);  // FD batch frames
     for (int ch = 0; ch < cfg_.readout_channels && ch < 2; ++ch) cc.rx_ids.push_back(cfg_.ids.readout[ch]);
   }
   cc.accept_all = !cfg_.kernel_filter;  // the decoder then sees (and counts) unknown ids
@@ -230,7 +231,10 @@ void LiveLoop::on_can_ready() {
       protocol::CanFrame f{};
       f.id = rx.id;
       f.dlc = rx.dlc;
-      std::memcpy(f.data, rx.data, 8);
+      std::memcpy(f.data, rx.data, sizeof f.data);
+      if (rx.fd)
+        f.flags = static_cast<std::uint8_t>(protocol::kCanFdFdf |
+                                            (rx.fd_flags & (protocol::kCanFdBrs | protocol::kCanFdEsi)));
       last_input_ = rx.mono_read;
       while (!pipe_->push_frame(f, t, src)) {
         assembler_full_++;
@@ -242,7 +246,13 @@ void LiveLoop::on_can_ready() {
   if (clock_.update_requested()) clock_.update();
 }
 
-void LiveLoop::transmit(const protocol::CanFrame& f) { can_.send(f.id, f.dlc, f.data); }
+void LiveLoop::transmit(const protocol::CanFrame& f) {
+  if (protocol::is_fd(f)) {
+    can_.send_fd(f.id, f.dlc, f.data, (f.flags & protocol::kCanFdBrs) != 0);
+  } else {
+    can_.send(f.id, f.dlc, f.data);
+  }
+}
 
 void LiveLoop::fused_sent(const hal::FusedOutput&) {
   const std::int64_t rx_t = pipe_->processing_t();  // the classical frame's rx stamp
