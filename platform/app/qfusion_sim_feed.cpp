@@ -30,6 +30,15 @@
 //                      each one that is received is rejected OutOfRange, a
 //                      reason no other fault produces: the bad-CRC, DLC and
 //                      unknown-id counts stay exactly the injected ones
+//
+// CAN FD (can.fd, set or derived from engine.classical.rate_hz > 1 kHz):
+// the classical samples go out as batch frames on can.ids.classical_batch,
+// --batch samples each (default 8: 48-byte frames, 500 frames/s at 4 kHz),
+// each sent at its last sample's time (absolute deadlines from one start:
+// no drift), its LastSampleAge the measured delay from that instant to the
+// write. The sample faults (bad-crc, wrong-dlc, unknown-id, counter-gap, burst)
+// are classic-frame faults and refused in this mode; the truth file is the
+// same (one "c" line per sample).
 #include <sched.h>
 #include <time.h>
 #include <unistd.h>
@@ -145,6 +154,7 @@ int main(int argc, char** argv) {
   std::int64_t seed = -1;
   std::vector<std::string> fault_specs;
   bool fifo = false;
+  int batch = 8;
   app.add_option("--config", config_path, "qfusiond TOML: [sim] scenario, [engine] sensors, [can] interface and ids");
   app.add_option("--interface", iface, "SocketCAN interface (default: the config's can.interface)");
   app.add_option("--gpio-pull", pull_path, "gpio-sim line's sysfs 'pull' file (e.g. .../sim_gpio3/pull); none: no edges");
@@ -155,6 +165,9 @@ int main(int argc, char** argv) {
   app.add_option("--speed", speed, "Playback speed (1 = real time)")->capture_default_str();
   app.add_option("--fault", fault_specs, "Fault to inject (repeatable), see the source header");
   app.add_flag("--fifo", fifo, "Run at SCHED_FIFO 50 (if permitted)");
+  app.add_option("--batch", batch, "CAN FD: samples per batch frame")
+      ->check(CLI::Range(1, proto::kMaxBatchSamples))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   Faults faults;
@@ -192,12 +205,20 @@ int main(int argc, char** argv) {
   sim::Scenario scenario(sc);
   const proto::FrameIds ids = cfg.can.ids;
   proto::Encoder enc(ids);
+  const bool fd = cfg.can.fd;
+  if (fd && (!faults.bad_crc.empty() || !faults.wrong_dlc.empty() || !faults.unknown_id.empty() ||
+             !faults.counter_gap.empty() || !faults.burst.empty())) {
+    std::cerr << "qfusion-sim-feed: the sample faults (bad-crc, wrong-dlc, unknown-id, counter-gap, burst) are "
+                 "classic-frame faults; this configuration sends CAN FD batch frames (can.fd)\n";
+    return 2;
+  }
 
   lb::CanSocket can;
   lb::CanSocketConfig cc;
   cc.interface = iface;
   cc.error_frames = false;
   cc.timestamping = false;
+  cc.fd = fd;
   if (!can.open(cc, err)) {
     std::cerr << "qfusion-sim-feed: " << err << "\n";
     return 1;
@@ -231,6 +252,7 @@ int main(int argc, char** argv) {
     truth << "meta t0_mono_ns " << t0 << " duration_s " << duration_s << " seed " << scenario_seed << " const_bias "
           << const_bias << "\n";
     truth << "# c seq t_rel_ns a_true bias accel sent\n# s seq t_trigger_rel_ns a_eff branch n edge readout\n";
+    if (fd) truth << "# classical input: CAN FD batch frames of " << batch << " samples\n";
   }
 
   std::uint64_t sent = 0, skipped = 0, burst_sent = 0, burst_dropped = 0;
@@ -282,6 +304,30 @@ int main(int argc, char** argv) {
   auto send = [&](const proto::CanFrame& f) {
     if (can.send(f.id, f.dlc, f.data)) sent++;
   };
+  // CAN FD: the samples of the batch being filled, sent at the last one's time.
+  hal::ClassicalSample pending[proto::kMaxBatchSamples];
+  int n_pending = 0;
+  lb::Ns pending_at = 0;
+  std::uint64_t batch_frames = 0, batch_dropped = 0;
+  double max_age_us = 0.0, sum_age_us = 0.0;
+  auto send_batch = [&]() {
+    if (n_pending == 0) return;
+    sleep_until(pending_at);
+    const lb::Ns now = lb::mono_now();
+    const double age_us = static_cast<double>(std::max<lb::Ns>(0, now - pending_at)) * 1e-3;
+    proto::CanFrame f{};
+    if (enc.classical_batch(pending, n_pending, static_cast<std::uint32_t>(std::llround(age_us)), f)) {
+      if (can.send_fd(f.id, f.dlc, f.data, (f.flags & proto::kCanFdBrs) != 0)) {
+        sent++;
+        batch_frames++;
+      } else {
+        batch_dropped++;
+      }
+    }
+    max_age_us = std::max(max_age_us, age_us);
+    sum_age_us += age_us;
+    n_pending = 0;
+  };
 
   hal::InputEvent ev;
   while (scenario.next(ev)) {
@@ -289,7 +335,18 @@ int main(int argc, char** argv) {
     const lb::Ns at = wall(t);
     service_later(at);
     service_pulldown(at);
-    if (ev.kind == hal::InputEvent::Kind::Classical) {
+    if (ev.kind == hal::InputEvent::Kind::Classical && fd) {
+      const auto& s = ev.classical;
+      const sim::ClassicalTruth& tr = scenario.last_classical();
+      // A batch holds consecutive counters only (a scenario has no gaps).
+      if (n_pending > 0 && s.seq != pending[0].seq + static_cast<std::uint32_t>(n_pending)) send_batch();
+      pending[n_pending++] = s;
+      pending_at = at;
+      if (n_pending == batch) send_batch();
+      if (truth)
+        truth << "c " << s.seq << " " << (s.t - scenario.t_start()) << " " << tr.a << " " << tr.bias << " "
+              << s.accel << " 1\n";
+    } else if (ev.kind == hal::InputEvent::Kind::Classical) {
       const auto& s = ev.classical;
       const sim::ClassicalTruth& tr = scenario.last_classical();
       const bool gap = faults.counter_gap.count(s.seq) != 0;
@@ -376,11 +433,17 @@ int main(int argc, char** argv) {
       }
     }
   }
+  send_batch();
   service_later(INT64_MAX);
   service_pulldown(INT64_MAX);
   if (truth) truth << "end sent " << sent << " skipped " << skipped << " edges " << pull.edges() << " burst "
                    << burst_sent << " late_edges " << late_edges << " max_edge_late_ms "
                    << static_cast<double>(max_edge_late) * 1e-6 << "\n";
+  if (fd)
+    std::cerr << "qfusion-sim-feed: CAN FD: " << batch_frames << " batch frames of up to " << batch << " samples, "
+              << batch_dropped << " not queued, LastSampleAge mean "
+              << (batch_frames + batch_dropped > 0 ? sum_age_us / static_cast<double>(batch_frames + batch_dropped) : 0.0)
+              << " us, max " << max_age_us << " us\n";
   std::cerr << "qfusion-sim-feed: " << sent << " frames, " << pull.edges() << " edges, " << burst_sent
             << " burst frames in " << static_cast<double>(lb::mono_now() - t0) * 1e-9 << " s\n";
   return 0;
