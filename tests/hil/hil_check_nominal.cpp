@@ -1,5 +1,8 @@
 // qfusion-hil-check nominal: a nominal run against the truth (counts, fringe,
-// fused error, bias convergence, latency) and its MEASURE lines.
+// fused error, bias convergence, latency) and its MEASURE lines. Classical
+// input as classic frames or CAN FD batch frames (several samples each);
+// with [output] decimation = N each fused frame answers N samples and is
+// compared with the mean of their truth (the same boxcar the daemon applies).
 #include <cmath>
 #include <cstdint>
 #include <deque>
@@ -24,7 +27,9 @@ int nominal(const std::string& cfg_path, const std::string& truth_path, const st
   const proto::FrameIds ids = cfg.can.ids;
   const auto stats = load_stats(stats_path);
 
-  proto::Decoder dec(ids);
+  const double rate = cfg.engine.classical.rate_hz;
+  proto::Decoder dec(ids, static_cast<std::int64_t>(std::llround(1e9 / rate)));
+  const std::size_t decim = static_cast<std::size_t>(cfg.output.decimation);
   proto::StatusAssembler sa(ids);
   bool have_c = false;
   std::uint32_t last_c = 0;
@@ -36,20 +41,26 @@ int nominal(const std::string& cfg_path, const std::string& truth_path, const st
   std::uint32_t shot = 0;
   std::uint8_t last_counter = 0;
   std::vector<double> fused_err, fused_err_late, raw_err_late, lat_us;
-  std::uint64_t n_classical = 0, n_fused = 0, sets = 0, accepted = 0, wrong = 0;
+  std::uint64_t n_classical = 0, n_input_frames = 0, n_fused = 0, sets = 0, accepted = 0, wrong = 0;
   std::uint64_t paired = 0;    // status sets paired with a truth shot
   std::uint64_t compared = 0;  // accepted shots whose fringe and branch were compared with the truth
   std::vector<double> bias_err;  // per status set, vs the classical truth bias at that time
   std::vector<double> bias_sig, bias_true;
   for (const auto& r : cap) {
     const proto::CanFrame& f = r.frame;
-    if (f.id == ids.classical) {
-      hal::InputEvent ev;
-      if (dec.decode(f, r.t, hal::TimeSource::Kernel, 0, ev) == proto::Reject::None) {
-        have_c = true;
-        last_c = ev.classical.seq;
-        unanswered.emplace_back(ev.classical.seq, r.t);
-        n_classical++;
+    if (f.id == ids.classical || f.id == ids.classical_batch) {
+      hal::InputEvent evs[proto::kMaxFrameEvents];
+      int count = 0;
+      if (dec.decode(f, r.t, hal::TimeSource::Kernel, 0, evs, count) == proto::Reject::None) {
+        // Every sample of a batch frame arrives with the frame: latency is
+        // measured from the frame's rx stamp (what the daemon can answer).
+        for (int i = 0; i < count; ++i) {
+          have_c = true;
+          last_c = evs[i].classical.seq;
+          unanswered.emplace_back(evs[i].classical.seq, r.t);
+          n_classical++;
+        }
+        n_input_frames++;
       }
     } else if (f.id == ids.readout[0]) {
       const std::uint8_t c = f.data[5];
@@ -64,18 +75,33 @@ int nominal(const std::string& cfg_path, const std::string& truth_path, const st
       hal::FusedOutput o;
       if (!proto::decode_fused(f, ids, o) || !have_c) continue;
       n_fused++;
-      if (unanswered.empty()) continue;  // more fused than classical frames: the count check fails
-      const auto [c_seq, c_t] = unanswered.front();
-      unanswered.pop_front();
+      if (unanswered.size() < decim) continue;  // more fused frames than blocks: the count check fails
+      // The block this frame answers: the next `decim` samples; truth and
+      // raw sensor averaged over it like the fused output.
+      double a_true = 0, raw = 0;
+      std::size_t found = 0;
+      std::uint32_t c_seq = 0;
+      hal::TimeNs c_t = 0;
+      for (std::size_t k = 0; k < decim; ++k) {
+        c_seq = unanswered.front().first;
+        c_t = unanswered.front().second;
+        unanswered.pop_front();
+        auto it = ct.find(c_seq);
+        if (it == ct.end()) continue;
+        found++;
+        a_true += it->second.a;
+        raw += it->second.accel;
+      }
       lat_us.push_back(static_cast<double>(r.t - c_t) * 1e-3);
-      auto it = ct.find(c_seq);
-      if (it == ct.end()) continue;
-      const double e = o.accel - it->second.a;
+      if (found != decim) continue;
+      a_true /= static_cast<double>(decim);
+      raw /= static_cast<double>(decim);
+      const double e = o.accel - a_true;
       fused_err.push_back(e);
-      const double t_rel = static_cast<double>(c_seq) / cfg.engine.classical.rate_hz;
+      const double t_rel = static_cast<double>(c_seq) / rate;
       if (t_rel > cfg.sim.duration_s / 2) {
         fused_err_late.push_back(e);
-        raw_err_late.push_back(it->second.accel - it->second.a);
+        raw_err_late.push_back(raw - a_true);
       }
     } else if (f.id == ids.status) {
       proto::StatusReadback sr;
@@ -102,7 +128,8 @@ int nominal(const std::string& cfg_path, const std::string& truth_path, const st
   for (const auto& [k, v] : ct) sent_c += v.sent ? 1 : 0;
   const double accept_ratio = st.empty() ? 0 : static_cast<double>(accepted) / static_cast<double>(st.size());
   const double rms_all = rms(fused_err), rms_late = rms(fused_err_late), raw_late = rms(raw_err_late);
-  measure("classical_frames_seen", static_cast<double>(n_classical), "frames");
+  measure("classical_samples_seen", static_cast<double>(n_classical), "samples");
+  measure("classical_frames_seen", static_cast<double>(n_input_frames), "frames");
   measure("fused_frames", static_cast<double>(n_fused), "frames");
   measure("status_sets", static_cast<double>(sets), "sets");
   measure("shots_accepted_ratio", accept_ratio, "");
@@ -119,14 +146,16 @@ int nominal(const std::string& cfg_path, const std::string& truth_path, const st
   measure("rx_to_fused_tx_latency_median", median(lat_us), "us");
   measure("rx_to_fused_tx_latency_p99", pct(lat_us, 0.99), "us");
   if (stats.count("cpu_s") && stats.count("wall_s") && stats.at("wall_s") > 0) {
-    measure("qfusiond_cpu_percent_at_200Hz", 100.0 * stats.at("cpu_s") / stats.at("wall_s"), "%");
+    measure("qfusiond_cpu_percent_at_" + std::to_string(static_cast<int>(std::lround(rate))) + "Hz",
+            100.0 * stats.at("cpu_s") / stats.at("wall_s"), "%");
   }
   if (stats.count("maxrss_kb")) measure("qfusiond_maxrss", stats.at("maxrss_kb"), "KiB");
   if (stats.count("latency_median_us")) measure("qfusiond_internal_latency_median", stats.at("latency_median_us"), "us");
 
-  check(n_classical == sent_c, "every classical frame sent was captured (" + std::to_string(n_classical) + " of " +
+  check(n_classical == sent_c, "every classical sample sent was captured (" + std::to_string(n_classical) + " of " +
                                    std::to_string(sent_c) + ")");
-  check(n_fused == n_classical, "one fused frame per classical frame (" + std::to_string(n_fused) + ")");
+  check(n_fused == n_classical / decim, "one fused frame per " + std::to_string(decim) + " classical sample(s) (" +
+                                            std::to_string(n_fused) + " for " + std::to_string(n_classical) + ")");
   check(sets == st.size(), "one status set per shot (" + std::to_string(sets) + " of " + std::to_string(st.size()) + ")");
   check(accept_ratio >= min_accept, "shots accepted " + fmt(accept_ratio) + " >= " + fmt(min_accept));
   check(wrong == 0, "no accepted shot with a wrong fringe (" + std::to_string(wrong) + " of " +
