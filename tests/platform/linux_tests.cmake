@@ -15,3 +15,15 @@ if(TARGET qfusion_linux)
     LIBS qfusion::linux
     LABELS "platform;linux")
 endif()
+
+# The decimated output through qfusiond (sim backend) and qfusion-replay, and
+# qfusion-sim-feed's FD fault rule (tests/platform/decimation_tool_test.cmake).
+if(TARGET qfusiond AND TARGET qfusion-replay AND TARGET qfusion-sim-feed)
+  string(REPLACE ";" "|" _qf_emu_dec "${CMAKE_CROSSCOMPILING_EMULATOR}")
+  add_test(NAME platform_decimation_tool
+           COMMAND ${CMAKE_COMMAND} -DQFUSIOND=$<TARGET_FILE:qfusiond> -DREPLAY=$<TARGET_FILE:qfusion-replay>
+                   -DFEED=$<TARGET_FILE:qfusion-sim-feed> "-DEMULATOR=${_qf_emu_dec}"
+                   -DWORK=${CMAKE_CURRENT_BINARY_DIR}/decimation_tool
+                   -P ${CMAKE_CURRENT_LIST_DIR}/decimation_tool_test.cmake)
+  set_tests_properties(platform_decimation_tool PROPERTIES LABELS "platform;integration")
+endif()
