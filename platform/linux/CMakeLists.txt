@@ -7,6 +7,7 @@ pkg_check_modules(LIBCAP REQUIRED IMPORTED_TARGET libcap)
 find_package(Threads REQUIRED)
 
 add_library(qfusion_linux STATIC
+  src/batch_stamps.cpp
   src/bus_state.cpp
   src/can_socket.cpp
   src/checkpoint_file.cpp

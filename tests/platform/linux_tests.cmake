@@ -12,6 +12,7 @@ if(TARGET qfusion_linux)
       ${CMAKE_CURRENT_LIST_DIR}/linux_bus_state_test.cpp
       ${CMAKE_CURRENT_LIST_DIR}/linux_devices_test.cpp
       ${CMAKE_CURRENT_LIST_DIR}/linux_can_fd_test.cpp
+      ${CMAKE_CURRENT_LIST_DIR}/linux_batch_stamps_test.cpp
     LIBS qfusion::linux
     LABELS "platform;linux")
 endif()

@@ -41,7 +41,10 @@ void block_shutdown_signals() {
 }
 
 LiveLoop::LiveLoop(const LiveConfig& cfg, const core::EngineConfig& engine_cfg)
-    : cfg_(cfg), engine_cfg_(engine_cfg), clock_(cfg.clock) {}
+    : cfg_(cfg),
+      engine_cfg_(engine_cfg),
+      clock_(cfg.clock),
+      batch_stamps_(cfg.ids.classical_batch, protocol::classical_period_ns(engine_cfg.classical.rate_hz)) {}
 
 LiveLoop::~LiveLoop() {
   rec_.stop();
@@ -236,6 +239,7 @@ void LiveLoop::on_can_ready() {
         f.flags = static_cast<std::uint8_t>(protocol::kCanFdFdf |
                                             (rx.fd_flags & (protocol::kCanFdBrs | protocol::kCanFdEsi)));
       last_input_ = rx.mono_read;
+      if (rx.fd) t = batch_stamps_.stamp(f, t);  // batch frames: the least-delayed timeline
       while (!pipe_->push_frame(f, t, src)) {
         assembler_full_++;
         pipe_->release(INT64_MAX);
@@ -364,6 +368,9 @@ std::string LiveLoop::stats_text() const {
   for (int d = 0; d < static_cast<int>(hal::ShotDecision::kCount); ++d)
     o << "shots_" << core::to_string(static_cast<hal::ShotDecision>(d)) << " " << ec.shots[d] << "\n";
   o << "output_decimation " << pipe_->decimation() << "\n";
+  o << "batch_stamp_frames " << batch_stamps_.frames() << "\nbatch_stamp_adjusted " << batch_stamps_.adjusted()
+    << "\nbatch_stamp_anchors " << batch_stamps_.anchors() << "\nbatch_stamp_max_shift_us "
+    << static_cast<double>(batch_stamps_.max_shift_ns()) * 1e-3 << "\n";
   o << "fused_sent " << pipe_->fused_sent() << "\nstatus_sets_sent " << pipe_->status_sets_sent() << "\n";
   o << "bias " << pipe_->engine().filter().bias() << "\n";
   o << "log_dropped " << rec_.dropped() << "\nlog_written " << rec_.written() << "\n";

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "qfusion/core/engine.hpp"
+#include "qfusion/linux/batch_stamps.hpp"
 #include "qfusion/linux/bus_state.hpp"
 #include "qfusion/linux/can_socket.hpp"
 #include "qfusion/linux/checkpointer.hpp"
@@ -106,6 +107,7 @@ class LiveLoop final : public pipeline::Port {
   Recorder rec_;
   RtReport rt_{};
   MonotonicClock mono_;
+  BatchStampFilter batch_stamps_;  // CAN FD batch frames' stamps (can.fd)
   std::unique_ptr<pipeline::Pipeline> pipe_;
 
   Checkpointer* ckpt_ = nullptr;
