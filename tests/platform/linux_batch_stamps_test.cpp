@@ -107,6 +107,26 @@ TEST_CASE("batch stamps: from a delayed first frame the timeline converges with 
   CHECK(err == 0);
 }
 
+TEST_CASE("batch stamps: a backlog read at once with falling ages keeps its order and increasing instants") {
+  // A sender catching up: frames k = 0..49 written back to back, each with
+  // the age its lateness gives (30 ms falling by 2.5 ms per frame), all
+  // received within 1 ms. Raw t - age would run backwards in time order of
+  // the stamps; the assembler orders by the stamp: it must increase.
+  BatchStampFilter flt(kIds.classical_batch, kPeriod);
+  std::int64_t prev_out = INT64_MIN, prev_last = INT64_MIN;
+  for (std::uint32_t k = 0; k < 50; ++k) {
+    const std::int64_t lag = 30'000 - 2'500 * static_cast<std::int64_t>(k);
+    const auto age_us = static_cast<std::uint32_t>(lag > 0 ? lag : 0);
+    const std::int64_t t = 2'000'000'000 + 20'000 * static_cast<std::int64_t>(k);
+    const std::int64_t out = flt.stamp(batch(8 * k, age_us), t);
+    const std::int64_t last = out - static_cast<std::int64_t>(age_us) * 1000;
+    REQUIRE(out > prev_out);
+    REQUIRE(last - 7 * kPeriod > prev_last);
+    prev_out = out;
+    prev_last = last;
+  }
+}
+
 TEST_CASE("batch stamps: a slower sensor clock is followed by the leak") {
   BatchStampFilter flt(kIds.classical_batch, kPeriod);
   // The sensor's samples are 100 ppm further apart than the configured

@@ -25,14 +25,7 @@ std::int64_t BatchStampFilter::stamp(const protocol::CanFrame& f, std::int64_t t
     if (o - leaked > kReanchorNs || leaked - o > kReanchorNs) {
       anchor = true;
     } else {
-      // Down by at most half a period per frame (plus the slots of missed
-      // samples): the frame's first sample stays after the previous frame's
-      // last one, also while o_min converges from a delayed first frame.
-      const std::int64_t missed = static_cast<std::int64_t>(d) > n ? static_cast<std::int64_t>(d) - n : 0;
-      const std::int64_t floor = o_min_ - missed * period_ - period_ / 2;
-      std::int64_t next = o < leaked ? o : leaked;
-      if (next < floor) next = floor;
-      o_min_ = next;
+      o_min_ = o < leaked ? o : leaked;
     }
   }
   if (anchor) {
@@ -42,9 +35,25 @@ std::int64_t BatchStampFilter::stamp(const protocol::CanFrame& f, std::int64_t t
   } else {
     seq_ = seq;
   }
-  have_ = true;
   last_counter_ = last;
-  const std::int64_t out = o_min_ + seq_ * period_ + age;
+  std::int64_t inst = o_min_ + seq_ * period_;  // the last sample's instant
+  std::int64_t out = inst + age;
+  if (have_ && !anchor) {
+    // Two guards on what the decoder and the assembler get: the frame's
+    // first sample at least half a period after the previous frame's last
+    // (the instants stay increasing while o_min falls to a new minimum),
+    // and the frame's own stamp after the previous one's (the assembler
+    // orders by it: a frame whose age fell would otherwise overtake its
+    // predecessor).
+    const std::int64_t missed = static_cast<std::int64_t>(d) > n ? static_cast<std::int64_t>(d) - n : 0;
+    const std::int64_t min_inst = last_inst_ + (n - 1 + missed) * period_ + period_ / 2;
+    if (inst < min_inst) inst = min_inst;
+    out = inst + age;
+    if (out < last_out_ + 1000) out = last_out_ + 1000;
+  }
+  have_ = true;
+  last_inst_ = out - age;
+  last_out_ = out;
   if (out < t) {
     adjusted_++;
     if (t - out > max_shift_) max_shift_ = t - out;

@@ -12,10 +12,13 @@
 // o = (t - age) - s * period the frame's offset, the filter keeps
 //   o_min = min(o_min + leak, o)      (leak: 200 ppm of the frame interval,
 //                                      so a slower sensor clock is followed)
-// and hands the decoder t' = o_min + s * period + age <= t. o_min falls by
-// at most half a period per frame, so the instants stay increasing also
-// while it converges from a delayed first frame (t' can then exceed t for a
-// while: 0.5 s for a first frame 30 ms late at 4 kHz). Frames whose
+// and hands the decoder t' = o_min + s * period + age (<= t), guarded so
+// that each frame's first sample is at least half a period after the
+// previous frame's last one (while o_min falls to a new minimum, e.g. from a
+// delayed first frame: 0.5 s for 30 ms at 4 kHz) and that t' increases from
+// frame to frame (the assembler orders by it; a frame whose age fell by more
+// than the frame interval would otherwise overtake its predecessor). Under
+// a guard t' can exceed t. Frames whose
 // counter jumps by more than 2^15, whose offset is over 1 s from o_min
 // (a sensor restart), or that are not a well-formed batch frame (id, FD,
 // length, n, CRC) re-anchor or pass unchanged. Deterministic,
@@ -48,6 +51,8 @@ class BatchStampFilter {
   std::uint16_t last_counter_ = 0;  // the last sample's 16-bit counter
   std::int64_t seq_ = 0;            // ... unwrapped
   std::int64_t o_min_ = 0;
+  std::int64_t last_inst_ = 0;      // the last frame's last instant, as handed out
+  std::int64_t last_out_ = 0;       // the last frame's stamp, as handed out
   std::uint64_t frames_ = 0, adjusted_ = 0, anchors_ = 0;
   std::int64_t max_shift_ = 0;
 };
