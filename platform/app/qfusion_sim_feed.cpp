@@ -52,6 +52,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -243,6 +244,45 @@ int main(int argc, char** argv) {
     if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) std::cerr << "qfusion-sim-feed: SCHED_FIFO not permitted\n";
   }
 
+  // CAN FD (fast input): the whole scenario is simulated before the start,
+  // its classical truth lines formatted then, so the real-time loop only
+  // encodes and sends (at 4 kHz, simulating and printing 17-digit truth
+  // in the loop made the feeder fall seconds behind under emulation).
+  struct PreEvent {
+    hal::InputEvent ev;
+    bool has_shot = false;
+    sim::ShotTruth shot{};
+  };
+  std::vector<PreEvent> pre;
+  std::ostringstream c_lines;
+  c_lines.precision(17);
+  if (fd) {
+    hal::InputEvent e;
+    while (scenario.next(e)) {
+      PreEvent p{e};
+      if (e.kind == hal::InputEvent::Kind::Classical) {
+        const sim::ClassicalTruth& tr = scenario.last_classical();
+        c_lines << "c " << e.classical.seq << " " << (e.classical.t - scenario.t_start()) << " " << tr.a << " "
+                << tr.bias << " " << e.classical.accel << " 1\n";
+      } else if (e.kind == hal::InputEvent::Kind::Readout) {
+        if (const sim::ShotTruth* st = scenario.shot_truth(e.readout.seq)) {
+          p.has_shot = true;
+          p.shot = *st;
+        }
+      }
+      pre.push_back(p);
+    }
+  }
+  std::size_t pre_next = 0;
+  const PreEvent* cur = nullptr;
+  auto next_event = [&](hal::InputEvent& out) {
+    if (!fd) return scenario.next(out);
+    if (pre_next >= pre.size()) return false;
+    cur = &pre[pre_next++];
+    out = cur->ev;
+    return true;
+  };
+
   const lb::Ns t0 = lb::mono_now() + static_cast<lb::Ns>(lead_s * 1e9);
   auto wall = [&](hal::TimeNs t) {
     return t0 + static_cast<lb::Ns>(static_cast<double>(t - scenario.t_start()) / speed);
@@ -252,7 +292,7 @@ int main(int argc, char** argv) {
     truth << "meta t0_mono_ns " << t0 << " duration_s " << duration_s << " seed " << scenario_seed << " const_bias "
           << const_bias << "\n";
     truth << "# c seq t_rel_ns a_true bias accel sent\n# s seq t_trigger_rel_ns a_eff branch n edge readout\n";
-    if (fd) truth << "# classical input: CAN FD batch frames of " << batch << " samples\n";
+    if (fd) truth << "# classical input: CAN FD batch frames of " << batch << " samples\n" << c_lines.str();
   }
 
   std::uint64_t sent = 0, skipped = 0, burst_sent = 0, burst_dropped = 0;
@@ -330,22 +370,18 @@ int main(int argc, char** argv) {
   };
 
   hal::InputEvent ev;
-  while (scenario.next(ev)) {
+  while (next_event(ev)) {
     const hal::TimeNs t = hal::event_time(ev);
     const lb::Ns at = wall(t);
     service_later(at);
     service_pulldown(at);
     if (ev.kind == hal::InputEvent::Kind::Classical && fd) {
       const auto& s = ev.classical;
-      const sim::ClassicalTruth& tr = scenario.last_classical();
       // A batch holds consecutive counters only (a scenario has no gaps).
       if (n_pending > 0 && s.seq != pending[0].seq + static_cast<std::uint32_t>(n_pending)) send_batch();
       pending[n_pending++] = s;
       pending_at = at;
       if (n_pending == batch) send_batch();
-      if (truth)
-        truth << "c " << s.seq << " " << (s.t - scenario.t_start()) << " " << tr.a << " " << tr.bias << " "
-              << s.accel << " 1\n";
     } else if (ev.kind == hal::InputEvent::Kind::Classical) {
       const auto& s = ev.classical;
       const sim::ClassicalTruth& tr = scenario.last_classical();
@@ -425,7 +461,7 @@ int main(int argc, char** argv) {
         send(f);
       }
       if (truth && r.channel == 0) {
-        const sim::ShotTruth* st = scenario.shot_truth(r.seq);
+        const sim::ShotTruth* st = !fd ? scenario.shot_truth(r.seq) : (cur->has_shot ? &cur->shot : nullptr);
         if (st)
           truth << "s " << r.seq << " " << (st->t_trigger - scenario.t_start()) << " " << st->a_eff << " "
                 << static_cast<int>(st->ch[0].branch) << " " << st->ch[0].n << " " << (shot_edge[r.seq] ? 1 : 0) << " "
