@@ -30,6 +30,15 @@
 //                      each one that is received is rejected OutOfRange, a
 //                      reason no other fault produces: the bad-CRC, DLC and
 //                      unknown-id counts stay exactly the injected ones
+//
+// CAN FD (can.fd, set or derived from engine.classical.rate_hz > 1 kHz):
+// the classical samples go out as batch frames on can.ids.classical_batch,
+// --batch samples each (default 8: 48-byte frames, 500 frames/s at 4 kHz),
+// each sent at its last sample's time (absolute deadlines from one start:
+// no drift), its LastSampleAge the measured delay from that instant to the
+// write. The sample faults (bad-crc, wrong-dlc, unknown-id, counter-gap, burst)
+// are classic-frame faults and refused in this mode; the truth file is the
+// same (one "c" line per sample).
 #include <sched.h>
 #include <time.h>
 #include <unistd.h>
@@ -43,6 +52,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -145,6 +155,7 @@ int main(int argc, char** argv) {
   std::int64_t seed = -1;
   std::vector<std::string> fault_specs;
   bool fifo = false;
+  int batch = 8;
   app.add_option("--config", config_path, "qfusiond TOML: [sim] scenario, [engine] sensors, [can] interface and ids");
   app.add_option("--interface", iface, "SocketCAN interface (default: the config's can.interface)");
   app.add_option("--gpio-pull", pull_path, "gpio-sim line's sysfs 'pull' file (e.g. .../sim_gpio3/pull); none: no edges");
@@ -155,6 +166,9 @@ int main(int argc, char** argv) {
   app.add_option("--speed", speed, "Playback speed (1 = real time)")->capture_default_str();
   app.add_option("--fault", fault_specs, "Fault to inject (repeatable), see the source header");
   app.add_flag("--fifo", fifo, "Run at SCHED_FIFO 50 (if permitted)");
+  app.add_option("--batch", batch, "CAN FD: samples per batch frame")
+      ->check(CLI::Range(1, proto::kMaxBatchSamples))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   Faults faults;
@@ -192,12 +206,20 @@ int main(int argc, char** argv) {
   sim::Scenario scenario(sc);
   const proto::FrameIds ids = cfg.can.ids;
   proto::Encoder enc(ids);
+  const bool fd = cfg.can.fd;
+  if (fd && (!faults.bad_crc.empty() || !faults.wrong_dlc.empty() || !faults.unknown_id.empty() ||
+             !faults.counter_gap.empty() || !faults.burst.empty())) {
+    std::cerr << "qfusion-sim-feed: the sample faults (bad-crc, wrong-dlc, unknown-id, counter-gap, burst) are "
+                 "classic-frame faults; this configuration sends CAN FD batch frames (can.fd)\n";
+    return 2;
+  }
 
   lb::CanSocket can;
   lb::CanSocketConfig cc;
   cc.interface = iface;
   cc.error_frames = false;
   cc.timestamping = false;
+  cc.fd = fd;
   if (!can.open(cc, err)) {
     std::cerr << "qfusion-sim-feed: " << err << "\n";
     return 1;
@@ -222,6 +244,45 @@ int main(int argc, char** argv) {
     if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) std::cerr << "qfusion-sim-feed: SCHED_FIFO not permitted\n";
   }
 
+  // CAN FD (fast input): the whole scenario is simulated before the start,
+  // its classical truth lines formatted then, so the real-time loop only
+  // encodes and sends (at 4 kHz, simulating and printing 17-digit truth
+  // in the loop made the feeder fall seconds behind under emulation).
+  struct PreEvent {
+    hal::InputEvent ev;
+    bool has_shot = false;
+    sim::ShotTruth shot{};
+  };
+  std::vector<PreEvent> pre;
+  std::ostringstream c_lines;
+  c_lines.precision(17);
+  if (fd) {
+    hal::InputEvent e;
+    while (scenario.next(e)) {
+      PreEvent p{e};
+      if (e.kind == hal::InputEvent::Kind::Classical) {
+        const sim::ClassicalTruth& tr = scenario.last_classical();
+        c_lines << "c " << e.classical.seq << " " << (e.classical.t - scenario.t_start()) << " " << tr.a << " "
+                << tr.bias << " " << e.classical.accel << " 1\n";
+      } else if (e.kind == hal::InputEvent::Kind::Readout) {
+        if (const sim::ShotTruth* st = scenario.shot_truth(e.readout.seq)) {
+          p.has_shot = true;
+          p.shot = *st;
+        }
+      }
+      pre.push_back(p);
+    }
+  }
+  std::size_t pre_next = 0;
+  const PreEvent* cur = nullptr;
+  auto next_event = [&](hal::InputEvent& out) {
+    if (!fd) return scenario.next(out);
+    if (pre_next >= pre.size()) return false;
+    cur = &pre[pre_next++];
+    out = cur->ev;
+    return true;
+  };
+
   const lb::Ns t0 = lb::mono_now() + static_cast<lb::Ns>(lead_s * 1e9);
   auto wall = [&](hal::TimeNs t) {
     return t0 + static_cast<lb::Ns>(static_cast<double>(t - scenario.t_start()) / speed);
@@ -231,6 +292,7 @@ int main(int argc, char** argv) {
     truth << "meta t0_mono_ns " << t0 << " duration_s " << duration_s << " seed " << scenario_seed << " const_bias "
           << const_bias << "\n";
     truth << "# c seq t_rel_ns a_true bias accel sent\n# s seq t_trigger_rel_ns a_eff branch n edge readout\n";
+    if (fd) truth << "# classical input: CAN FD batch frames of " << batch << " samples\n" << c_lines.str();
   }
 
   std::uint64_t sent = 0, skipped = 0, burst_sent = 0, burst_dropped = 0;
@@ -282,14 +344,45 @@ int main(int argc, char** argv) {
   auto send = [&](const proto::CanFrame& f) {
     if (can.send(f.id, f.dlc, f.data)) sent++;
   };
+  // CAN FD: the samples of the batch being filled, sent at the last one's time.
+  hal::ClassicalSample pending[proto::kMaxBatchSamples];
+  int n_pending = 0;
+  lb::Ns pending_at = 0;
+  std::uint64_t batch_frames = 0, batch_dropped = 0;
+  double max_age_us = 0.0, sum_age_us = 0.0;
+  auto send_batch = [&]() {
+    if (n_pending == 0) return;
+    sleep_until(pending_at);
+    const lb::Ns now = lb::mono_now();
+    const double age_us = static_cast<double>(std::max<lb::Ns>(0, now - pending_at)) * 1e-3;
+    proto::CanFrame f{};
+    if (enc.classical_batch(pending, n_pending, static_cast<std::uint32_t>(std::llround(age_us)), f)) {
+      if (can.send_fd(f.id, f.dlc, f.data, (f.flags & proto::kCanFdBrs) != 0)) {
+        sent++;
+        batch_frames++;
+      } else {
+        batch_dropped++;
+      }
+    }
+    max_age_us = std::max(max_age_us, age_us);
+    sum_age_us += age_us;
+    n_pending = 0;
+  };
 
   hal::InputEvent ev;
-  while (scenario.next(ev)) {
+  while (next_event(ev)) {
     const hal::TimeNs t = hal::event_time(ev);
     const lb::Ns at = wall(t);
     service_later(at);
     service_pulldown(at);
-    if (ev.kind == hal::InputEvent::Kind::Classical) {
+    if (ev.kind == hal::InputEvent::Kind::Classical && fd) {
+      const auto& s = ev.classical;
+      // A batch holds consecutive counters only (a scenario has no gaps).
+      if (n_pending > 0 && s.seq != pending[0].seq + static_cast<std::uint32_t>(n_pending)) send_batch();
+      pending[n_pending++] = s;
+      pending_at = at;
+      if (n_pending == batch) send_batch();
+    } else if (ev.kind == hal::InputEvent::Kind::Classical) {
       const auto& s = ev.classical;
       const sim::ClassicalTruth& tr = scenario.last_classical();
       const bool gap = faults.counter_gap.count(s.seq) != 0;
@@ -368,7 +461,7 @@ int main(int argc, char** argv) {
         send(f);
       }
       if (truth && r.channel == 0) {
-        const sim::ShotTruth* st = scenario.shot_truth(r.seq);
+        const sim::ShotTruth* st = !fd ? scenario.shot_truth(r.seq) : (cur->has_shot ? &cur->shot : nullptr);
         if (st)
           truth << "s " << r.seq << " " << (st->t_trigger - scenario.t_start()) << " " << st->a_eff << " "
                 << static_cast<int>(st->ch[0].branch) << " " << st->ch[0].n << " " << (shot_edge[r.seq] ? 1 : 0) << " "
@@ -376,11 +469,17 @@ int main(int argc, char** argv) {
       }
     }
   }
+  send_batch();
   service_later(INT64_MAX);
   service_pulldown(INT64_MAX);
   if (truth) truth << "end sent " << sent << " skipped " << skipped << " edges " << pull.edges() << " burst "
                    << burst_sent << " late_edges " << late_edges << " max_edge_late_ms "
                    << static_cast<double>(max_edge_late) * 1e-6 << "\n";
+  if (fd)
+    std::cerr << "qfusion-sim-feed: CAN FD: " << batch_frames << " batch frames of up to " << batch << " samples, "
+              << batch_dropped << " not queued, LastSampleAge mean "
+              << (batch_frames + batch_dropped > 0 ? sum_age_us / static_cast<double>(batch_frames + batch_dropped) : 0.0)
+              << " us, max " << max_age_us << " us\n";
   std::cerr << "qfusion-sim-feed: " << sent << " frames, " << pull.edges() << " edges, " << burst_sent
             << " burst frames in " << static_cast<double>(lb::mono_now() - t0) * 1e-9 << " s\n";
   return 0;

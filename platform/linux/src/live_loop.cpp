@@ -41,7 +41,10 @@ void block_shutdown_signals() {
 }
 
 LiveLoop::LiveLoop(const LiveConfig& cfg, const core::EngineConfig& engine_cfg)
-    : cfg_(cfg), engine_cfg_(engine_cfg), clock_(cfg.clock) {}
+    : cfg_(cfg),
+      engine_cfg_(engine_cfg),
+      clock_(cfg.clock),
+      batch_stamps_(cfg.ids.classical_batch, protocol::classical_period_ns(engine_cfg.classical.rate_hz)) {}
 
 LiveLoop::~LiveLoop() {
   rec_.stop();
@@ -50,8 +53,9 @@ LiveLoop::~LiveLoop() {
 }
 
 bool LiveLoop::setup(std::string& error) {
-  pipe_ = std::make_unique<pipeline::Pipeline>(pipeline::PipelineConfig{cfg_.ids, cfg_.trigger, engine_cfg_}, mono_,
-                                               *this, &rec_);
+  pipeline::PipelineConfig pc{cfg_.ids, cfg_.trigger, engine_cfg_};
+  pc.decimation = cfg_.decimation;
+  pipe_ = std::make_unique<pipeline::Pipeline>(pc, mono_, *this, &rec_);
   rx_ = std::make_unique<CanRx[]>(kCanBatch);
   lat_ = std::make_unique<std::int32_t[]>(kLatencySamples);
 
@@ -59,6 +63,7 @@ bool LiveLoop::setup(std::string& error) {
   cc.rx_ids.clear();
   if (cfg_.kernel_filter) {
     cc.rx_ids.push_back(cfg_.ids.classical);
+    if (cc.fd) cc.rx_ids.push_back(cfg_.ids.classical_batch);  // FD batch frames
     for (int ch = 0; ch < cfg_.readout_channels && ch < 2; ++ch) cc.rx_ids.push_back(cfg_.ids.readout[ch]);
   }
   cc.accept_all = !cfg_.kernel_filter;  // the decoder then sees (and counts) unknown ids
@@ -119,6 +124,8 @@ bool LiveLoop::setup(std::string& error) {
                                     .c_str()
                               : "no gpio",
             rt_.memory_locked ? 1 : 0, rt_.fifo ? 1 : 0, rt_.pinned ? cfg_.rt.cpu : -1);
+  rec_.text("can: %s input; fused output every %u classical sample(s)",
+            can_.fd_enabled() ? "CAN FD (CAN_RAW_FD_FRAMES) and classic" : "classic", pipe_->decimation());
   if (!pipe_->engine().configured()) rec_.text("warning: engine configuration invalid: every input is refused");
   return true;
 }
@@ -227,8 +234,12 @@ void LiveLoop::on_can_ready() {
       protocol::CanFrame f{};
       f.id = rx.id;
       f.dlc = rx.dlc;
-      std::memcpy(f.data, rx.data, 8);
+      std::memcpy(f.data, rx.data, sizeof f.data);
+      if (rx.fd)
+        f.flags = static_cast<std::uint8_t>(protocol::kCanFdFdf |
+                                            (rx.fd_flags & (protocol::kCanFdBrs | protocol::kCanFdEsi)));
       last_input_ = rx.mono_read;
+      if (rx.fd) t = batch_stamps_.stamp(f, t);  // batch frames: the least-delayed timeline
       while (!pipe_->push_frame(f, t, src)) {
         assembler_full_++;
         pipe_->release(INT64_MAX);
@@ -239,7 +250,13 @@ void LiveLoop::on_can_ready() {
   if (clock_.update_requested()) clock_.update();
 }
 
-void LiveLoop::transmit(const protocol::CanFrame& f) { can_.send(f.id, f.dlc, f.data); }
+void LiveLoop::transmit(const protocol::CanFrame& f) {
+  if (protocol::is_fd(f)) {
+    can_.send_fd(f.id, f.dlc, f.data, (f.flags & protocol::kCanFdBrs) != 0);
+  } else {
+    can_.send(f.id, f.dlc, f.data);
+  }
+}
 
 void LiveLoop::fused_sent(const hal::FusedOutput&) {
   const std::int64_t rx_t = pipe_->processing_t();  // the classical frame's rx stamp
@@ -320,7 +337,8 @@ std::string LiveLoop::stats_text() const {
   getrusage(RUSAGE_SELF, &ru);
   o << "maxrss_kb " << ru.ru_maxrss << "\n";
   o << "wakeups " << wakeups_ << "\nticks " << ticks_ << "\n";
-  o << "can_rx_frames " << cc.rx_frames << "\ncan_rx_error_frames " << cc.rx_error_frames << "\n";
+  o << "can_rx_frames " << cc.rx_frames << "\ncan_rx_fd_frames " << cc.rx_fd_frames << "\ncan_rx_error_frames "
+    << cc.rx_error_frames << "\ncan_rx_short " << cc.rx_short << "\ncan_fd " << (can_.fd_enabled() ? 1 : 0) << "\n";
   o << "can_rx_errors " << cc.rx_errors << "\ncan_rx_ctrunc " << cc.rx_ctrunc << "\n";
   o << "can_tx_frames " << cc.tx_frames << "\ncan_tx_dropped " << cc.tx_dropped << "\ncan_tx_errors " << cc.tx_errors
     << "\n";
@@ -349,6 +367,10 @@ std::string LiveLoop::stats_text() const {
     << ec.readouts_no_trigger << "\nengine_readouts_duplicate " << ec.readouts_duplicate << "\n";
   for (int d = 0; d < static_cast<int>(hal::ShotDecision::kCount); ++d)
     o << "shots_" << core::to_string(static_cast<hal::ShotDecision>(d)) << " " << ec.shots[d] << "\n";
+  o << "output_decimation " << pipe_->decimation() << "\n";
+  o << "batch_stamp_frames " << batch_stamps_.frames() << "\nbatch_stamp_adjusted " << batch_stamps_.adjusted()
+    << "\nbatch_stamp_anchors " << batch_stamps_.anchors() << "\nbatch_stamp_max_shift_us "
+    << static_cast<double>(batch_stamps_.max_shift_ns()) * 1e-3 << "\n";
   o << "fused_sent " << pipe_->fused_sent() << "\nstatus_sets_sent " << pipe_->status_sets_sent() << "\n";
   o << "bias " << pipe_->engine().filter().bias() << "\n";
   o << "log_dropped " << rec_.dropped() << "\nlog_written " << rec_.written() << "\n";
