@@ -1,6 +1,7 @@
-// The field-dynamics goals on a reduced set of the stress studies (vibration,
-// sled, scale factor with and without its state, jitter, fringe drift; the
-// qfusion cases of montecarlo --study ..., docs/RESULTS.md):
+// The field-dynamics goals on a reduced set of the stress studies (vibration
+// at 200 Hz and 1 kHz, sled, scale factor with and without its state,
+// jitter, fringe drift; the qfusion cases of montecarlo --study ...,
+// docs/RESULTS.md):
 //   1. no undetected wrong fringe;
 //   2. every run's fused velocity error within 5 sigma of its own velocity
 //      sigma (the consistency propagator's, fused_velocity_sigma) at every
@@ -16,10 +17,12 @@
 //      a 200-run study (5e-6) shows here with probability 0.1, which is what
 //      the full studies are for.
 //   2. For a consistent filter |e/sigma| > 5 has probability 5.7e-7 per
-//      check: 20 runs x 4 checkpoints x 9 cases = 720 checks fail by chance
-//      with probability 4e-4. The drift cases before the fringe estimate
+//      check: 20 runs x 4 checkpoints x 10 cases = 800 checks fail by chance
+//      with probability 4.6e-4. The drift cases before the fringe estimate
 //      failed this in 6 of 50 (contrast) and 35 of 50 (offset) runs.
-//   3. The closest case is vibration (fused/classical 0.85 over 200 runs).
+//   3. The closest case is vibration at 200 Hz (fused/classical 0.85 over
+//      200 runs; at 1 kHz, qfusion-1khz, it is 0.09: the 1 kHz goal of no
+//      false lock and fused no worse than classical is this test's).
 //      The ratio over R runs is that of two correlated sums of R squared
 //      errors; of 10,000 random subsets of 20 of the 200 runs of seed 1,
 //      2.4 % have a ratio above 1; the fixed seed's first 20 runs give 0.91.
@@ -56,7 +59,7 @@ struct StressCase {
   const char* name;
 };
 constexpr StressCase kCases[] = {
-    {"vibration", "qfusion"},        {"sled", "qfusion"},
+    {"vibration", "qfusion"},        {"vibration", "qfusion-1khz"},   {"sled", "qfusion"},
     {"scale-factor", "qfusion"},     {"scale-factor", "qfusion-nosf"},
     {"jitter", "qfusion-gm"},        {"jitter", "qfusion-sled"},
     {"fringe-drift", "qfusion-contrast"}, {"fringe-drift", "qfusion-offset"},
