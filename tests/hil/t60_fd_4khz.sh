@@ -70,16 +70,16 @@ echo "MEASURE fd_frames_sent $SENT frames (batch $BATCHES)" | tee -a /tmp/measur
 [ "$(stat_of "$T/stats.txt" socket_drops)" = 0 ] || { echo "hil-test: socket drops at 4 kHz"; rc=1; }
 
 # The output against the truth, as in t20 (the CPU and latency MEASURE lines come from here).
-# Shots accepted: 0.4 here, not t20's 0.8. At 4 kHz the engine's window
-# prediction is still the 200 Hz one (the issue's engine part, worked on
-# apart); this run measured 0.52-0.56 (9-11 of 25 shots "ambiguous", none
-# with a wrong fringe) where the simulated backend at 4 kHz accepts 21 of 25.
-# With fewer shots the bias learns less: its error bound is 3 sigma of the
-# bias sigma at the last shot (measured 0.88e-3 m/s^2 with 14 accepted
-# shots: 2.6e-3; t20's 1.5e-3 is for ~20). The fringe and fused-error checks
-# are t20's.
+# Shots accepted: 0.6 here, t20 has 0.8. With the 4 kHz window (cubic,
+# the group delay) this run accepts 21 of 25 (0.84, as the simulated backend
+# at 4 kHz); a host stall under TCG widens a window's prior (t50), and 25
+# shots leave little room: 0.6 allows 10 refusals, while the 200 Hz-style
+# prediction at 4 kHz gave 0.52-0.56. The bias bound is 3 sigma of the bias
+# sigma at the last shot (0.86e-3 m/s^2 measured with 21 shots, 0.88e-3 with
+# 14: 2.7e-3; t20's 1.5e-3 is for its ~20 shots at 200 Hz, whose prior is
+# less noisy). The fringe and fused-error checks are t20's.
 qfusion-hil-check nominal --config "$CFG" --truth "$T/truth.txt" --capture "$T/capture.log" \
-  --stats "$T/stats.txt" --min-accepted 0.4 --max-bias-error 2.7e-3 > "$T/nominal.txt" || rc=1
+  --stats "$T/stats.txt" --min-accepted 0.6 --max-bias-error 2.7e-3 > "$T/nominal.txt" || rc=1
 cat "$T/nominal.txt"
 grep '^MEASURE' "$T/nominal.txt" | sed 's/^MEASURE /MEASURE fd4k_/' >> /tmp/measure.txt
 
