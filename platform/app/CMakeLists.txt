@@ -14,7 +14,7 @@ if(TARGET qfusion_linux)
                         qfusion::warnings)
   target_compile_definitions(qfusiond PRIVATE QFUSION_VERSION="${PROJECT_VERSION}")
 
-  add_executable(qfusion-sim-feed qfusion_sim_feed.cpp)
+  add_executable(qfusion-sim-feed qfusion_sim_feed.cpp sim_feed_faults.cpp)
   target_link_libraries(qfusion-sim-feed PRIVATE qfusion::linux qfusion::daemon_sim qfusion_app_config CLI11::CLI11
                         qfusion::warnings)
 endif()

@@ -10,26 +10,7 @@
 // [engine], [can.ids]), so `qfusiond --backend sim` with that file runs the
 // very same scenario.
 //
-// Faults (--fault, repeatable), K = classical sample seq, N = shot seq:
-//   bad-crc@K          sample K with its CRC byte inverted
-//   wrong-dlc@K        sample K sent with DLC 6
-//   unknown-id@K       an extra, well-formed frame on id 0x555 after sample K
-//   counter-gap@K      sample K not sent (the counter jumps)
-//   missing-trigger@N  shot N not run at all (no edge, no readout): a lost cycle
-//   orphan-readout@N   shot N's edge lost, its readout still sent (readout
-//                      without a trigger)
-//   double-trigger@N   a second edge 3 ms after shot N's edge (a glitch)
-//   late-edge@N:MS     shot N ran MS ms late: its edge and its readout(s)
-//                      are sent MS ms after their time
-//   early-edge@N:MS    shot N's edge MS ms early (its readout on time)
-//   extra-edge@N:MS    an extra edge MS ms after shot N's edge (beyond the
-//                      glitch filter when MS > gpio.min_cycle_s)
-//   burst@K:COUNT      after sample K, COUNT frames back to back at SCHED_FIFO
-//                      to overflow the receiver's socket queue: id readout[0],
-//                      valid CRC, reserved channel bits set (byte 6 = 0xFC), so
-//                      each one that is received is rejected OutOfRange, a
-//                      reason no other fault produces: the bad-CRC, DLC and
-//                      unknown-id counts stay exactly the injected ones
+// Faults (--fault KIND@INDEX[:VALUE], repeatable): sim_feed_faults.hpp.
 //
 // CAN FD (can.fd, set or derived from engine.classical.rate_hz > 1 kHz):
 // the classical samples go out as batch frames on can.ids.classical_batch,
@@ -63,51 +44,18 @@
 #include "qfusion/config/daemon_config.hpp"
 #include "qfusion/config/sim_scenario.hpp"
 #include "qfusion/sim/scenario.hpp"
+#include "sim_feed_faults.hpp"
+#include "sim_feed_pull.hpp"
 
 namespace lb = qfusion::linux_backend;
 namespace proto = qfusion::protocol;
 namespace hal = qfusion::hal;
 namespace sim = qfusion::sim;
+using qfusion::sim_feed::Faults;
+using qfusion::sim_feed::parse_fault;
+using qfusion::sim_feed::Pull;
 
 namespace {
-
-struct Faults {
-  std::map<std::uint32_t, int> bad_crc, wrong_dlc, unknown_id, counter_gap;
-  std::map<std::uint32_t, int> missing_trigger, orphan_readout, double_trigger;
-  std::map<std::uint32_t, int> late_edge, early_edge, extra_edge;  // N -> ms
-  std::map<std::uint32_t, int> burst;  // K -> count
-};
-
-bool parse_fault(const std::string& spec, Faults& f, std::string& err) {
-  const auto at = spec.find('@');
-  if (at == std::string::npos) {
-    err = "--fault " + spec + ": expected KIND@INDEX";
-    return false;
-  }
-  const std::string kind = spec.substr(0, at);
-  std::string rest = spec.substr(at + 1);
-  int count = 1;
-  const auto colon = rest.find(':');
-  if (colon != std::string::npos) {
-    count = std::stoi(rest.substr(colon + 1));
-    rest = rest.substr(0, colon);
-  }
-  const auto idx = static_cast<std::uint32_t>(std::stoul(rest));
-  std::map<std::string, std::map<std::uint32_t, int>*> kinds = {
-      {"bad-crc", &f.bad_crc},           {"wrong-dlc", &f.wrong_dlc},
-      {"unknown-id", &f.unknown_id},     {"counter-gap", &f.counter_gap},
-      {"missing-trigger", &f.missing_trigger}, {"orphan-readout", &f.orphan_readout},
-      {"double-trigger", &f.double_trigger},   {"burst", &f.burst},
-      {"late-edge", &f.late_edge},             {"early-edge", &f.early_edge},
-      {"extra-edge", &f.extra_edge}};
-  auto it = kinds.find(kind);
-  if (it == kinds.end()) {
-    err = "--fault " + spec + ": unknown kind '" + kind + "'";
-    return false;
-  }
-  (*it->second)[idx] = count;
-  return true;
-}
 
 void sleep_until(lb::Ns t) {
   timespec ts{};
@@ -116,35 +64,6 @@ void sleep_until(lb::Ns t) {
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
   }
 }
-
-class Pull {
- public:
-  bool open(const std::string& path, std::string& err) {
-    if (path.empty()) return true;
-    f_ = std::fopen(path.c_str(), "w");
-    if (!f_) {
-      err = "--gpio-pull " + path + ": " + std::strerror(errno);
-      return false;
-    }
-    set(false);
-    return true;
-  }
-  void set(bool up) {
-    if (!f_) return;
-    std::fputs(up ? "pull-up" : "pull-down", f_);
-    std::fflush(f_);
-    std::rewind(f_);
-    edges_ += up ? 1 : 0;
-  }
-  int edges() const { return edges_; }
-  ~Pull() {
-    if (f_) std::fclose(f_);
-  }
-
- private:
-  std::FILE* f_ = nullptr;
-  int edges_ = 0;
-};
 
 }  // namespace
 

@@ -59,6 +59,12 @@ elseif(CASE STREQUAL "duration")
   expect_refused(r 2 "--duration -1: must be")
   run(f ${SIM_FEED} --config ${CONFIG} --duration -1)
   expect_refused(f 2 "--duration -1: must be")
+  # A fault spec that is not a number is refused by name (it once threw
+  # std::invalid_argument out of main).
+  run(f ${SIM_FEED} --config ${CONFIG} --fault late-edge@x:650)
+  expect_refused(f 2 "late-edge@x:650: the index after '@' must be a whole number")
+  run(f ${SIM_FEED} --config ${CONFIG} --fault late-edge@4:soon)
+  expect_refused(f 2 "late-edge@4:soon: the value after ':' must be a whole number")
   run(d ${QFUSIOND} --config ${CONFIG} --duration 0.5 ${DAEMON_ARGS})
   if(NOT d_rc EQUAL 0 OR NOT d_err MATCHES "sim backend, 0.5 s scenario" OR NOT d_out MATCHES "101 fused outputs")
     message(FATAL_ERROR "--duration 0.5 not run or not announced as 0.5 s")
