@@ -11,7 +11,8 @@
 #
 # Studies: draws (Figs 3/4, with a 100 ppm scale-factor variant and the
 # paper's sigma_q), run (Fig 5, both modes), montecarlo figs6-8, fig9,
-# vibration, sled, scale-factor, jitter, fringe-drift (docs/montecarlo-schema.md), allan
+# vibration (and figs6-8's qfusion case at 4 kHz), sled, scale-factor, jitter, fringe-drift
+# (docs/montecarlo-schema.md), allan
 # (6 h static, both sigma_q choices). Large intermediate
 # files (full-rate CSVs, Monte Carlo CSVs) stay in BUILD/results/.
 set -euo pipefail
@@ -36,7 +37,7 @@ now_ms() { echo $(( $(date +%s%N) / 1000000 )); }
 secs() { printf '%d.%d' $(( $1 / 1000 )) $(( ($1 % 1000) / 100 )); }  # ms -> s.d
 T0=$(now_ms)
 step_no=0
-steps_total=14
+steps_total=15
 step_t0=$T0
 step() {
   local now
@@ -101,6 +102,12 @@ step "Fig 9: qfusion-sim montecarlo --study fig9 (quadrature pair, 3 noise model
 mc fig9 --bin 10
 step "stress: platform vibration"
 mc vibration --bin 10 --keep-runs
+step "the classical rate without vibration: figs6-8's qfusion case at 4 kHz (200 runs)"
+rate_runs=200
+[[ $quick -eq 1 ]] && rate_runs=20
+"$SIM" montecarlo --study figs6-8 --cases qfusion --classical-rate 4000 --runs "$rate_runs" \
+  --out "$WORK/montecarlo_figs6-8_4khz" --progress
+$PY scripts/thin_mc_json.py "$WORK/montecarlo_figs6-8_4khz.json" "$RES/montecarlo_figs6-8_4khz.json"
 step "stress: rocket sled"
 mc sled --bin 10 --keep-runs
 step "stress: classical scale factor 100 ppm"

@@ -60,6 +60,22 @@ def section_rate(res, load, table, e, fig):
         rows.append(['%s (%.0f Hz)' % (c['name'], rate), aa, e(cl), e(fu), '%.2f' % (fu / cl),
                      '%.2f' % r['worst_z'] if r else '—', wrong, c['fringes']['rejected'], goal,
                      '—' if ok is None else ('yes' if ok else '**no**')])
+    static = load(res, 'montecarlo_figs6-8_4khz.json')
+    static_lines = []
+    if static is not None and nominal is not None:
+        fu4 = nominal_fused(static)
+        vib4 = [c for r, c in cases if r >= 4000]
+        if fu4 is not None and vib4:
+            v4 = vib4[0]['checkpoints'][-1]['fused']['velocity']
+            static_lines = [
+                'What sets the 4 kHz figure is the sensor\'s noise, not the vibration: figs6-8\'s qfusion case '
+                '(no vibration) at 4 kHz, the same sensor, gives %s m/s (%d runs; %.2f× the 200 Hz %s), against %s '
+                'under vibration. At a constant noise density the white noise the 2 ms window sees is '
+                'σ²·Σw² with Σw² = 2/(3T f_s) for the triangular weights: σ = 1.4e-3·√20 = 6.3e-3 m/s² per sample '
+                'and Σw² = 0.167 give 2.6e-3 m/s² per shot, where the 200 Hz sampler\'s interpolation between two '
+                'samples gives about 1.1e-3 (Σw² ≈ 0.65). The bias is learned from those shots, so the fused '
+                'velocity error grows by about that ratio.' %
+                (e(fu4), static['cases'][0]['runs'], fu4 / nominal, e(nominal), e(v4)), '']
     return ['## The classical rate against vibration', '',
             'The vibration study\'s qfusion cases with the classical sensor at 200 Hz, 1 kHz and 4 kHz: the same '
             'truth (5–50 Hz tones, up to 5 m/s² in total) and seeds; the faster sensors have their anti-aliasing '
@@ -67,11 +83,13 @@ def section_rate(res, load, table, e, fig):
             'noise at the same density (σ per sample ∝ √rate: the same physical sensor). At 200 Hz the 5 ms '
             'period is longer than the 2 ms window and the shots vibration moves are refused; with 8 or more '
             'samples in the window the prediction follows the vibration (cubic interpolation integrated against '
-            'the sensitivity function, [method.md](method.md)). %d runs × 1000 s per case; the goal column is '
-            'issue-13\'s.' % cases[0][1]['runs'], '',
+            'the sensitivity function, [method.md](method.md)). %d runs × 1000 s per case. Goals: at 4 kHz the fused '
+            'velocity RMS within 2× the nominal figs6-8 qfusion figure, with no undetected wrong fringe; at 1 kHz no '
+            'run beyond 5σ of its own velocity σ at any checkpoint, and fused no larger than classical-only.' %
+            cases[0][1]['runs'], '',
             table(['case', 'classical sensor', 'v classical', 'v fused', 'fused / classical', 'worst run |e|/σ',
                    'undetected wrong', 'refused', 'goal', 'met'], rows, ['---', '---'] + ['--:'] * 6 + ['---', '---']),
-            '', fig('rate_vibration.png', 'fused velocity error against the classical rate'), '']
+            ''] + static_lines + [fig('rate_vibration.png', 'fused velocity error against the classical rate'), '']
 
 
 def fig_rate(res, out, load_json, save, plt):
@@ -93,6 +111,10 @@ def fig_rate(res, out, load_json, save, plt):
     if nominal is not None:
         ax.axhline(nominal, color='C2', lw=1, ls=':', label='nominal figs6-8 qfusion (no vibration)')
         ax.axhline(GOAL_FACTOR_4KHZ * nominal, color='C3', lw=1, ls='--', label='4 kHz goal: 2× nominal')
+    static = load_json(os.path.join(res, 'montecarlo_figs6-8_4khz.json'))
+    if static is not None and nominal_fused(static) is not None:
+        ax.loglog([4000.0], [nominal_fused(static)], '*', ms=11, color='C1',
+                  label='qfusion at 4 kHz without vibration (figs6-8)')
     ax.set_xticks(rates)
     ax.set_xticklabels(['%g' % r for r in rates])
     ax.set_xlabel('classical sample rate [Hz]')
