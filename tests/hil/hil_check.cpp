@@ -46,7 +46,7 @@ int main(int argc, char** argv) {
   h->add_option("--config", cfg)->required();
   h->add_option("--capture", capture)->required();
   h->add_option("--flag", bit)->required();
-  h->add_option("--recovered", min_last, "the last N shots must be accepted");
+  h->add_option("--recovered", min_last, "of the last N shots, N-1 must be accepted and none refused but as ambiguous or prior-too-wide");
   auto* l = app.add_subcommand("latency", "request -> reply latency in a capture");
   l->add_option("--capture", capture)->required();
   l->add_option("--request", req)->required();
