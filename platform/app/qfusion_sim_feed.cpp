@@ -26,10 +26,7 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
-#include <cstdio>
-#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -44,6 +41,7 @@
 #include "qfusion/config/daemon_config.hpp"
 #include "qfusion/config/sim_scenario.hpp"
 #include "qfusion/sim/scenario.hpp"
+#include "sim_feed_clock.hpp"
 #include "sim_feed_faults.hpp"
 #include "sim_feed_pull.hpp"
 
@@ -54,18 +52,7 @@ namespace sim = qfusion::sim;
 using qfusion::sim_feed::Faults;
 using qfusion::sim_feed::parse_fault;
 using qfusion::sim_feed::Pull;
-
-namespace {
-
-void sleep_until(lb::Ns t) {
-  timespec ts{};
-  ts.tv_sec = static_cast<decltype(ts.tv_sec)>(t / 1'000'000'000);  // 32-bit time_t on armhf
-  ts.tv_nsec = static_cast<decltype(ts.tv_nsec)>(t % 1'000'000'000);
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-  }
-}
-
-}  // namespace
+using qfusion::sim_feed::sleep_until;
 
 int main(int argc, char** argv) {
   CLI::App app{"qfusion-sim-feed: play a simulated scenario as CAN frames and gpio-sim edges, in real time"};
