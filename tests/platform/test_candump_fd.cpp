@@ -7,31 +7,14 @@
 #include <string>
 
 #include "qfusion/protocol/can_codec.hpp"
+#include "candump_test_helpers.hpp"
 #include "qfusion/protocol/candump.hpp"
 
 using namespace qfusion::protocol;
+using qfusion::protocol::test::parse_err;
+using qfusion::protocol::test::parse_ok;
 
 namespace {
-
-CandumpRecord parse_ok(const std::string& line) {
-  CandumpRecord r;
-  const CandumpParseResult p = parse_candump_line(line, r);
-  INFO(line << " -> " << p.error);
-  REQUIRE(p.ok);
-  return r;
-}
-
-std::string parse_err(const std::string& line) {
-  CandumpRecord r;
-  r.frame.id = 0x5A5;
-  const CandumpParseResult p = parse_candump_line(line, r);
-  INFO(line);
-  REQUIRE_FALSE(p.ok);
-  REQUIRE_FALSE(p.skip);
-  REQUIRE_FALSE(p.error.empty());
-  CHECK(r.frame.id == 0x5A5);  // untouched
-  return p.error;
-}
 
 std::string hex_bytes(int n, int first = 0) {
   static const char* kHex = "0123456789ABCDEF";

@@ -6,32 +6,13 @@
 #include <sstream>
 #include <string>
 
+#include "candump_test_helpers.hpp"
 #include "qfusion/protocol/candump.hpp"
 #include "qfusion/protocol/gpio_log.hpp"
 
 using namespace qfusion::protocol;
-
-namespace {
-
-CandumpRecord parse_ok(const std::string& line) {
-  CandumpRecord r;
-  const CandumpParseResult p = parse_candump_line(line, r);
-  INFO(line << " -> " << p.error);
-  REQUIRE(p.ok);
-  return r;
-}
-
-std::string parse_err(const std::string& line) {
-  CandumpRecord r;
-  const CandumpParseResult p = parse_candump_line(line, r);
-  INFO(line);
-  REQUIRE_FALSE(p.ok);
-  REQUIRE_FALSE(p.skip);
-  REQUIRE_FALSE(p.error.empty());
-  return p.error;
-}
-
-}  // namespace
+using qfusion::protocol::test::parse_err;
+using qfusion::protocol::test::parse_ok;
 
 TEST_CASE("candump -l lines") {
   CandumpRecord r = parse_ok("(1700000000.123456) vcan0 123#DEADBEEF");
