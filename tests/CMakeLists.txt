@@ -70,6 +70,26 @@ if(Python3_Interpreter_FOUND)
   set_tests_properties(scripts_bench_table PROPERTIES LABELS "harness")
 endif()
 
+# The window prediction's limit (scripts/window_limit.py, docs/method.md):
+# numpy (python3-numpy) is a required package, so the first python that
+# imports it runs the test; without one the test fails (ImportError).
+set(_qf_numpy_python "${Python3_EXECUTABLE}")
+foreach(_py IN ITEMS /usr/bin/python3 "${Python3_EXECUTABLE}")
+  if(_py AND EXISTS "${_py}")
+    execute_process(COMMAND "${_py}" -c "import numpy" RESULT_VARIABLE _rc OUTPUT_QUIET ERROR_QUIET)
+    if(_rc EQUAL 0)
+      set(_qf_numpy_python "${_py}")
+      break()
+    endif()
+  endif()
+endforeach()
+if(NOT _qf_numpy_python)
+  set(_qf_numpy_python python3)
+endif()
+add_test(NAME scripts_window_limit
+         COMMAND ${_qf_numpy_python} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_window_limit.py)
+set_tests_properties(scripts_window_limit PROPERTIES LABELS "scripts;method")
+
 if(QFUSION_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
