@@ -73,8 +73,9 @@ for phi in (0.46, 0.1):
 # --- 3. Linear interpolation: analytic MSE against a Monte Carlo -------------
 # The truth by the exact discretisation of the state [a, da/dt] (its own
 # Phi(h) and Qd(h) = int_0^h Phi(s) B B' Phi(s)' q ds, not R(tau)), Y by
-# Simpson on 64 sub-steps of the window (g is linear on each panel; the
-# path's own quadrature error is ~ (2T/64)^3 sqrt(q 2T/64) ~ 1e-16 m/s^2),
+# Simpson on 64 sub-steps d of the window (g is linear on each panel; a is
+# C^1 with a Brownian-like slope, so a panel errs by ~ d^2 sqrt(q d) / T ~
+# 5e-9 m/s^2 and the window by ~ 3e-8: 1e-9 of the MSE),
 # the estimate by interpolating the noisy samples linearly at the same nodes
 # (exact: the interpolant times g is quadratic per panel and the sample
 # instants are panel boundaries). The error e = Y_hat - Y is zero-mean
