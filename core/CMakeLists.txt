@@ -7,6 +7,8 @@ set(QFUSION_CORE_SOURCES
   src/fringe_resolver.cpp
   src/classical_window.cpp
   src/classical_window_cubic.cpp
+  src/dynamics_estimate.cpp
+  src/window_smoother.cpp
   src/prior_error.cpp
   src/fringe_tracker.cpp
   src/bias_filter.cpp
@@ -21,6 +23,7 @@ set(QFUSION_CORE_SOURCES
   src/engine_update.cpp
   src/engine_output.cpp
   src/engine_checkpoint.cpp
+  src/engine_prior.cpp
   src/checkpoint.cpp
   src/checkpoint_values.cpp
 )

@@ -3,6 +3,7 @@
 #include "checkpoint_values.hpp"
 
 #include "qfusion/core/dmath.hpp"
+#include "qfusion/core/dynamics_estimate.hpp"
 #include "qfusion/core/filter_state.hpp"
 #include "qfusion/core/fringe_tracker.hpp"
 #include "qfusion/core/limits.hpp"
@@ -127,6 +128,19 @@ bool jitter_ok(const JitterSnapshot& j) {
          j.mean_s <= max_interval_s && j.var_s2 >= 0.0 && j.var_s2 <= max_interval_s * max_interval_s;
 }
 
+// The window smoother: finite numbers, a q the configuration accepts, a
+// forward filter that has run on that q only if there is one, counts an
+// engine reaches (a block is at most 512 samples: 0.1 s at 4 kHz is 400).
+bool smoother_ok(const SmootherSnapshot& w) {
+  const double v[] = {w.q, w.fwd_a, w.fwd_j, w.fwd_nis, w.dyn_q, w.dyn_sum, w.dyn_m0, w.dyn_m1};
+  for (double x : v) {
+    if (!dm::is_finite(x)) return false;
+  }
+  return w.q >= 0.0 && w.q <= 1e30 && w.fwd_nis >= 0.0 && flag_ok(w.fwd_have) && flag_ok(w.dyn_have_t) &&
+         (w.q > 0.0 || w.fwd_n == 0) && w.dyn_blocks >= 0 && w.dyn_blocks <= DynamicsEstimate::kWarmup &&
+         w.dyn_count < 100000u && w.dyn_means <= 2;
+}
+
 // A checkpoint whose CRC matches can still hold values no engine produces
 // (a bug, or a crafted file): those are refused, never restored.
 }  // namespace
@@ -172,7 +186,7 @@ bool checkpoint_values_ok(const EngineSnapshot& s) {
     const bool tracked = s.identity.estimate_fringe != 0 && ch < s.identity.channels;
     if (tracked ? !fringe_ok(s.fringe[ch]) : !all_zero(s.fringe[ch])) return false;
   }
-  return jitter_ok(s.classical_jitter) && jitter_ok(s.trigger_jitter);
+  return jitter_ok(s.classical_jitter) && jitter_ok(s.trigger_jitter) && smoother_ok(s.smoother);
 }
 
 }  // namespace qfusion::core

@@ -71,6 +71,10 @@ ConfigError validate(const EngineConfig& c) {
   k.in_closed(cl.prediction_sigma, 0.0, 1.0, "classical.prediction_sigma", "0 .. 1 m/s^2");
   k.in_closed(cl.timestamp_sigma_s, 0.0, 1.0, "classical.timestamp_sigma_s", "0 .. 1 s");
   k.in_closed(cl.group_delay_s, 0.0, 0.1, "classical.group_delay_s", "0 .. 0.1 s");
+  k.in_closed(cl.smoother_span_s, 0.005, 0.5, "classical.smoother_span_s", "0.005 .. 0.5 s");
+  k.require(cl.smoother_span_s * cl.rate_hz >= 2.0 && cl.smoother_span_s * cl.rate_hz <= 512.0, cl.smoother_span_s,
+            "classical.smoother_span_s", "2 .. 512 sample periods (1 / classical.rate_hz)");
+  k.in_closed(cl.dynamics_q, 0.0, 1e12, "classical.dynamics_q", "0 (learnt) .. 1e12 (m/s^3)^2/s");
   k.in_closed(cl.max_jump, 0.0, 1e6, "classical.max_jump", "0 (off) .. 1e6 m/s^2");
   k.require(cl.stuck_samples >= 0 && cl.stuck_samples <= 1000000, cl.stuck_samples, "classical.stuck_samples",
             "0 (off) .. 1e6");

@@ -13,6 +13,8 @@ using hal::ShotDecision;
 using hal::TimeNs;
 
 TimeNs to_ns(double seconds) { return static_cast<TimeNs>(dm::round_half_away(seconds * 1e9)); }
+// The block of the dynamics estimate's differences (dynamics_estimate.hpp).
+constexpr double kDynamicsLag_s = 0.1;
 
 }  // namespace
 
@@ -49,10 +51,24 @@ Engine::Engine(const EngineConfig& cfg, hal::OutputSink& sink) : cfg_(cfg), sink
   if (cfg_.mode == Mode::QFusion) {
     lookahead_ns = to_ns((window_order_ == WindowOrder::Cubic ? 3.5 : 2.5) / cfg_.classical.rate_hz);
   }
+  classical_var_ = cfg_.classical.white_sigma * cfg_.classical.white_sigma;
+  smooth_window_ = cfg_.mode == Mode::QFusion && cfg_.classical.window_smoother && classical_var_ > 0.0;
+  if (smooth_window_) {
+    const ClassicalConfig& c = cfg_.classical;
+    smoother_.configure(c.rate_hz, classical_var_, c.smoother_span_s, a.half_interrogation_s, c.max_gap_s);
+    dynamics_.configure(c.rate_hz, classical_var_, kDynamicsLag_s, c.max_gap_s);
+    // The smoother never averages over much more than its span: at this q
+    // its time scale (sigma_c^2 / (f_s q))^(1/4) is the span.
+    const double span = static_cast<double>(smoother_.span_samples()) / c.rate_hz;
+    smoother_floor_q_ = classical_var_ / (c.rate_hz * span * span * span * span);
+    if (c.dynamics_q > 0.0) smoother_.set_q(c.dynamics_q);
+    // Shots wait for the span past the window's centre, and one sample more.
+    const hal::TimeNs span_ns = to_ns((static_cast<double>(smoother_.span_samples()) + 1.5) / c.rate_hz);
+    if (span_ns > lookahead_ns) lookahead_ns = span_ns;
+  }
   shots_.set_lookahead(delay_ns_ + lookahead_ns);
   min_trigger_period_ns_ = to_ns(cfg_.timing.min_trigger_period_s);
   aiding_timeout_ns_ = to_ns(cfg_.timing.aiding_timeout_s);
-  classical_var_ = cfg_.classical.white_sigma * cfg_.classical.white_sigma;
   unknown_stamp_sigma_s_ = 1.0 / (cfg_.classical.rate_hz * dm::sqrt(12.0));
   refresh_output_sigma();
 }
@@ -95,7 +111,15 @@ void Engine::on_classical(const hal::ClassicalSample& s) {
   last_classical_t_ = s.t;
   last_classical_seq_ = s.seq;
   last_classical_accel_ = accel;
-  ring_.push({s.t, accel, valid});
+  BufferedSample b{};
+  b.t = s.t;
+  b.accel = accel;
+  b.valid = valid;
+  if (smooth_window_) {
+    smoother_.forward(b);
+    if (cfg_.classical.dynamics_q <= 0.0) dynamics_.add(b);
+  }
+  ring_.push(b);
   // A shot whose window this sample closes is resolved first, so this output
   // already carries the new bias.
   if (shots_.pending_count() > 0) service_pending(s.t);
@@ -236,59 +260,6 @@ void Engine::service_pending(TimeNs now) {
       break;
     }
   }
-}
-
-Engine::Prior Engine::make_prior(TimeNs t0) {
-  Prior pr;
-  const TimeNs t_mid = t0 + two_T_ns_ / 2;
-  if (filter_started_) {
-    if (t_mid > filter_t_) {
-      filter_.predict(static_cast<double>(t_mid - filter_t_) * 1e-9);
-      filter_t_ = t_mid;
-    }
-  } else {
-    filter_started_ = true;
-    filter_t_ = t_mid;
-  }
-
-  WindowPrediction wp;
-  if (cfg_.mode == Mode::Paper) {
-    wp = ring_.nearest(t_mid + delay_ns_, max_gap_ns_);  // the raw a_c of eq 3.3
-    pr.var_c = classical_var_;
-  } else {
-    wp = ring_.predict_window(t0 + delay_ns_, two_T_ns_, max_gap_ns_, window_order_);
-    if (wp.evicted) ++counters_.shots_window_evicted;
-    if (!wp.ok) return pr;
-    const double ps = cfg_.classical.prediction_sigma;
-    PriorErrorInputs in;
-    in.white_var = classical_var_;
-    // Until the stamps' spread is known, a stamp anywhere in its sample
-    // period (sigma = period / sqrt(12)); the trigger's floor is configured.
-    in.stamp_var = classical_jitter_.variance(cfg_.classical.timestamp_sigma_s, unknown_stamp_sigma_s_);
-    in.trigger_var = trigger_jitter_.variance(cfg_.timing.trigger_sigma_s, 0.0);
-    if (!cfg_.filter.estimate_scale_factor) {
-      in.scale_var = cfg_.filter.scale_factor_sigma0 * cfg_.filter.scale_factor_sigma0;
-    }
-    in.accel = wp.accel;
-    pr.errors = window_error(ring_, wp, in);
-    pr.var_c = classical_var_ * wp.weight_sq_sum + ps * ps + pr.errors.total();
-  }
-  if (!wp.ok) {
-    if (wp.evicted && cfg_.mode == Mode::Paper) ++counters_.shots_window_evicted;
-    return pr;
-  }
-  pr.ok = true;
-  pr.a_c_raw = wp.accel;
-  if (cfg_.mode == Mode::Paper) {
-    pr.a_prior = wp.accel;
-    pr.var_prior = pr.var_c;
-  } else {
-    // Bias- and scale-corrected prior: a = (a_c - b) / (1 + s).
-    const double g = 1.0 + filter_.scale_factor();
-    pr.a_prior = (wp.accel - filter_.bias()) / g;
-    pr.var_prior = (filter_.measurement_prediction_variance(pr.a_prior) + pr.var_c) / (g * g);
-  }
-  return pr;
 }
 
 void Engine::process_shot(PendingShot& p) {

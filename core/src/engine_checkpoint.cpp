@@ -70,6 +70,7 @@ void Engine::snapshot(EngineSnapshot& s) const {
   }
   save(classical_jitter_, s.classical_jitter);
   save(trigger_jitter_, s.trigger_jitter);
+  if (smooth_window_) save_smoother(s.smoother);
   s.have_classical = have_classical_ ? 1 : 0;
   s.last_classical_t_ns = last_classical_t_;
   s.last_classical_seq = last_classical_seq_;
@@ -128,6 +129,16 @@ bool Engine::resume(const EngineSnapshot& s, double outage_s) {
   // (0.08 s of classical samples, 16 shots) the configured floors apply.
   classical_jitter_.clear();
   trigger_jitter_.clear();
+  // The smoother keeps what it learnt of the platform (its q and the
+  // estimate); its forward filter and blocks start on the new stream.
+  if (smooth_window_) {
+    DynamicsState d = dynamics_.state();
+    d.blocks = s.smoother.dyn_blocks;
+    d.q_hat = s.smoother.dyn_q;
+    dynamics_.set_state(d);
+    dynamics_.restart_blocks();
+    smoother_.set_q(s.smoother.q);
+  }
   refresh_output_sigma();
   return true;
 }
@@ -160,7 +171,36 @@ bool Engine::restore(const EngineSnapshot& s) {
                               s.classical_jitter.skip_next != 0);
   trigger_jitter_.set_state(s.trigger_jitter.n, s.trigger_jitter.mean_s, s.trigger_jitter.var_s2,
                             s.trigger_jitter.skip_next != 0);
+  if (smooth_window_) restore_smoother(s.smoother);
   return true;
+}
+
+void Engine::save_smoother(SmootherSnapshot& w) const {
+  w.q = smoother_.q();
+  const SmootherForward& f = smoother_.forward_state();
+  w.fwd_have = f.have;
+  w.fwd_t_ns = f.t_ns;
+  w.fwd_n = f.n;
+  w.fwd_a = f.a;
+  w.fwd_j = f.j;
+  w.fwd_nis = f.nis;
+  const DynamicsState& d = dynamics_.state();
+  w.dyn_blocks = d.blocks;
+  w.dyn_q = d.q_hat;
+  w.dyn_count = d.count;
+  w.dyn_sum = d.sum;
+  w.dyn_means = d.means;
+  w.dyn_m0 = d.m0;
+  w.dyn_m1 = d.m1;
+  w.dyn_have_t = d.have_t;
+  w.dyn_last_t_ns = d.last_t_ns;
+}
+
+void Engine::restore_smoother(const SmootherSnapshot& w) {
+  // After resume(): the gains are set, the forward filter is put back.
+  smoother_.set_forward_state({w.fwd_have, w.fwd_t_ns, w.fwd_n, w.fwd_a, w.fwd_j, w.fwd_nis});
+  dynamics_.set_state({w.dyn_blocks, w.dyn_q, w.dyn_count, w.dyn_sum, w.dyn_means, w.dyn_m0, w.dyn_m1,
+                       w.dyn_have_t, w.dyn_last_t_ns});
 }
 
 }  // namespace qfusion::core

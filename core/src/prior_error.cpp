@@ -121,6 +121,7 @@ PriorErrorTerms window_error(const ClassicalRing& ring, const WindowPrediction& 
   }
   if (segments == 0) return out;
   slope_sq /= segments;
+  out.slope_sq = slope_sq;
   out.timing = slope_sq * (in.stamp_var * wp.weight_sq_sum + in.trigger_var);
   if (wp.order == WindowOrder::Cubic) {
     out.unresolved = unresolved_cubic(ring, wp, in, slope_sq, span_s / segments);

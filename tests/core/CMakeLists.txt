@@ -13,6 +13,7 @@ qfusion_add_test(qfusion_core_tests
     test_fringe_resolver.cpp
     test_classical_window.cpp
     test_window_rate.cpp
+    test_window_smoother.cpp
     test_engine_rate.cpp
     test_bias_filter.cpp
     test_nav1d.cpp

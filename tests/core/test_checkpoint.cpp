@@ -152,19 +152,23 @@ TEST_CASE("another format version or size is refused even with a matching CRC", 
   v3[8] = static_cast<std::uint8_t>(kCheckpointVersion + 1);
   reseal(v3);
   CHECK(decode_checkpoint(v3.data(), v3.size(), d) == CheckpointStatus::BadVersion);
-  // A file of the previous format (version 1: 261 bytes, payload 241, no
-  // fringe estimate or stamp jitter), as an older qfusiond wrote it, CRC
-  // intact: named as another version, not as truncated or damaged.
-  REQUIRE(kCheckpointVersion == 2);
-  Buf v1(good.begin(), good.begin() + 8);
-  for (std::uint32_t w : {1u, 241u}) {
-    for (int i = 0; i < 4; ++i) v1.push_back(static_cast<std::uint8_t>(w >> (8 * i)));
+  // Files of the previous formats, as an older qfusiond wrote them, CRC
+  // intact (version 1: 261 bytes, payload 241, no fringe estimate or stamp
+  // jitter; version 2: no window smoother): named as another version, not
+  // as truncated or damaged.
+  REQUIRE(kCheckpointVersion == 3);
+  const std::uint32_t v2_payload = static_cast<std::uint32_t>(kCheckpointPayload - kSmootherSnapshotBytes);
+  for (const auto& [version, payload] : {std::pair{1u, 241u}, std::pair{2u, v2_payload}}) {
+    Buf old(good.begin(), good.begin() + 8);
+    for (std::uint32_t w : {version, payload}) {
+      for (int i = 0; i < 4; ++i) old.push_back(static_cast<std::uint8_t>(w >> (8 * i)));
+    }
+    old.insert(old.end(), good.begin() + 16, good.begin() + 16 + payload);
+    const std::uint32_t c = crc32(old.data(), old.size());
+    for (int i = 0; i < 4; ++i) old.push_back(static_cast<std::uint8_t>(c >> (8 * i)));
+    REQUIRE(old.size() == 16u + payload + 4u);
+    CHECK(decode_checkpoint(old.data(), old.size(), d) == CheckpointStatus::BadVersion);
   }
-  v1.insert(v1.end(), good.begin() + 16, good.begin() + 16 + 241);
-  const std::uint32_t c = crc32(v1.data(), v1.size());
-  for (int i = 0; i < 4; ++i) v1.push_back(static_cast<std::uint8_t>(c >> (8 * i)));
-  REQUIRE(v1.size() == 261u);
-  CHECK(decode_checkpoint(v1.data(), v1.size(), d) == CheckpointStatus::BadVersion);
   Buf sz = good;
   sz[12] = static_cast<std::uint8_t>(sz[12] + 8);
   reseal(sz);

@@ -57,7 +57,10 @@ std::vector<double> expected_bias_sigma(const EngineConfig& cfg, double sigma_q,
 TEST_CASE("engine bias converges to the injected bias within the derived sigma", "[engine][statistical]") {
   const GenConfig g = clean_gen(300.0, 111);
   const Generated gen = generate(g);
-  const EngineConfig cfg = known_model_config();
+  // R is derived for the interpolating prediction (sum w^2 = 0.5); the
+  // smoother's variance has its own tests (test_window_smoother.cpp).
+  EngineConfig cfg = known_model_config();
+  cfg.classical.window_smoother = false;
   Run run{cfg};
   run.feed(gen.events);
   run.eng.flush();

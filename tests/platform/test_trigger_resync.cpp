@@ -124,10 +124,24 @@ std::vector<bool> accepted_cycles(const Run& r, hal::TimeNs t_start) {
 struct Score {
   std::uint64_t cycles = 0;      // cycles the daemon was up for that the clean run accepted
   std::uint64_t lost = 0;        // of those, without an accepted shot here
-  std::uint64_t lost_late = 0;   // lost more than 3 cycles after the fault
+  std::uint64_t lost_late = 0;   // lost more than 3 cycles after the fault, not by the resolver's own rules
   std::uint64_t no_aiding = 0;   // fused outputs flagged NoQuantumAiding after the first aided one
   bool last_aided = false;       // the last fused output is aided
 };
+
+// A late cycle refused by the resolver's own rules (ambiguous, near a
+// fringe peak, too wide a prior) is the shot's, not the resync's: a
+// restarted engine's prior differs from the clean run's (a fresh filter,
+// and the window smoother still learning the dynamics), so the same shot
+// can fall either side of the ambiguity bound.
+bool resolver_refusal(const Run& r, std::size_t cycle, hal::TimeNs t_start) {
+  for (const hal::ShotStatus& st : r.sink.shots) {
+    if (static_cast<std::size_t>((st.t_trigger - t_start) / 1'000'000'000) != cycle) continue;
+    return st.decision == hal::ShotDecision::RejectedAmbiguous || st.decision == hal::ShotDecision::RejectedLowSlope ||
+           st.decision == hal::ShotDecision::RejectedPriorTooWide;
+  }
+  return false;
+}
 
 Score score(const Run& r, const std::vector<bool>& clean, hal::TimeNs t_start, EdgeFault fault) {
   Score s;
@@ -138,7 +152,7 @@ Score score(const Run& r, const std::vector<bool>& clean, hal::TimeNs t_start, E
     ++s.cycles;
     if (ok[c]) continue;
     ++s.lost;
-    if (c > kFaultShot + 3) ++s.lost_late;
+    if (c > kFaultShot + 3 && !resolver_refusal(r, c, t_start)) ++s.lost_late;
   }
   bool aided_once = false;
   for (const hal::FusedOutput& o : r.sink.fused) {

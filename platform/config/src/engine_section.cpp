@@ -63,6 +63,9 @@ void read_engine(Reader& r, core::EngineConfig& e) {
     c.number("prediction_sigma", e.classical.prediction_sigma, -kInf, kInf, "a finite number [m/s^2]");
     c.number("timestamp_sigma_s", e.classical.timestamp_sigma_s, -kInf, kInf, "a finite number [s]");
     c.number("group_delay_s", e.classical.group_delay_s, -kInf, kInf, "a finite number [s]");
+    c.boolean("window_smoother", e.classical.window_smoother);
+    c.number("smoother_span_s", e.classical.smoother_span_s, -kInf, kInf, "a finite number [s]");
+    c.number("dynamics_q", e.classical.dynamics_q, -kInf, kInf, "a finite number [(m/s^3)^2/s]");
     c.number("max_jump", e.classical.max_jump, -kInf, kInf, "a finite number [m/s^2]");
     c.integer("stuck_samples", e.classical.stuck_samples, -1000000000, 1000000000, "an integer");
     c.finish();

@@ -25,7 +25,9 @@ namespace qfusion::core {
 
 // 2: the online fringe estimate (fringe_tracker.hpp), the stamp-jitter
 // estimators (prior_error.hpp), engine.fringe.estimate in the identity.
-inline constexpr std::uint32_t kCheckpointVersion = 2;
+// 3: the window smoother's q, forward filter and dynamics estimate
+// (window_smoother.hpp, dynamics_estimate.hpp).
+inline constexpr std::uint32_t kCheckpointVersion = 3;
 
 // What identifies a compatible configuration: the fields that change the
 // meaning of the filter state (the bias is in the classical sensor's units
@@ -64,6 +66,25 @@ struct JitterSnapshot {
   std::uint8_t skip_next = 0;  // the next interval starts at an odd event
 };
 
+// The window smoother (window_smoother.hpp): the q it runs with, its
+// forward filter after the newest sample and the dynamics estimate
+// (dynamics_estimate.hpp). All zero when the smoother is off.
+struct SmootherSnapshot {
+  double q = 0.0;
+  std::uint8_t fwd_have = 0;
+  std::int64_t fwd_t_ns = 0;
+  std::uint32_t fwd_n = 0;
+  double fwd_a = 0.0, fwd_j = 0.0, fwd_nis = 0.0;
+  std::int32_t dyn_blocks = 0;
+  double dyn_q = 0.0;
+  std::uint32_t dyn_count = 0;
+  double dyn_sum = 0.0;
+  std::uint8_t dyn_means = 0;
+  double dyn_m0 = 0.0, dyn_m1 = 0.0;
+  std::uint8_t dyn_have_t = 0;
+  std::int64_t dyn_last_t_ns = 0;
+};
+
 struct EngineSnapshot {
   // Filled by the platform: CLOCK_REALTIME ns when the snapshot was taken
   // (the only clock that means something across a restart or reboot).
@@ -96,6 +117,9 @@ struct EngineSnapshot {
   // time base only).
   JitterSnapshot classical_jitter{};
   JitterSnapshot trigger_jitter{};
+  // The window smoother: its q and estimate always, its stream state on
+  // the same time base only.
+  SmootherSnapshot smoother{};
 
   // Stream continuity (used only when resuming on the same time base).
   std::uint8_t have_classical = 0;
@@ -117,6 +141,7 @@ struct EngineSnapshot {
 inline constexpr std::size_t kCheckpointHeader = 16;
 inline constexpr std::size_t kFringeSnapshotBytes = 20 * 8 + 1 + 1 + 8 + 5 * 8;  // x, P, time, in use
 inline constexpr std::size_t kJitterSnapshotBytes = 4 + 8 + 8 + 1;
+inline constexpr std::size_t kSmootherSnapshotBytes = 8 + 1 + 8 + 4 + 3 * 8 + 4 + 8 + 4 + 8 + 1 + 2 * 8 + 1 + 8;
 inline constexpr std::size_t kCheckpointPayload =
     8 + 8 + 8 +                                                     // wall, engine t, sequence
     4 + 8 + 8 + 8 +                                                 // identity + hash
@@ -124,6 +149,7 @@ inline constexpr std::size_t kCheckpointPayload =
     1 + 8 + 4 + 8 +                                                 // fringe tracking
     static_cast<std::size_t>(kMaxChannels) * kFringeSnapshotBytes +  // fringe estimate
     2 * kJitterSnapshotBytes +                                      // stamp jitter
+    kSmootherSnapshotBytes +                                        // window smoother
     1 + 8 + 4 + 8 + 1 + 8 + 1 +                                     // streams
     1 + 8 + 8 + 8 + 8;                                              // nav
 inline constexpr std::size_t kCheckpointSize = kCheckpointHeader + kCheckpointPayload + 4;

@@ -23,6 +23,15 @@ struct BufferedSample {
   hal::TimeNs t = 0;
   double accel = 0.0;
   bool valid = true;  // false: saturated or substituted by a hold
+  // The smoother's forward filter after this sample (window_smoother.hpp):
+  // the gains it ran with (their epoch), samples since it restarted,
+  // acceleration, jerk, and the running sum of its normalised squared
+  // innovations.
+  std::uint16_t fwd_epoch = 0;
+  std::uint32_t fwd_n = 0;
+  double fwd_a = 0.0;
+  double fwd_j = 0.0;
+  double fwd_nis = 0.0;
 };
 
 // How the samples are interpolated across the window.
@@ -64,7 +73,7 @@ class ClassicalRing {
   // rounded up to a power of two: 4096 = 1.02 s at 4 kHz (50x the simulated
   // latency), 4.1 s at 1 kHz, 20.5 s at 200 Hz. A readout later than that
   // finds its window gone: the shot is RejectedNoClassical and counted in
-  // shots_window_evicted. 24 bytes a sample: 96 KiB.
+  // shots_window_evicted. 48 bytes a sample: 192 KiB.
   static constexpr std::size_t kCapacity = 4096;
 
   void clear() { head_ = 0; size_ = 0; }

@@ -67,6 +67,16 @@ struct ClassicalConfig {
   // The sensor's group delay [s] (its anti-aliasing filter and digitiser,
   // from the datasheet): sample k stamped t_k measured a(t_k - group_delay_s).
   double group_delay_s = 0.0;
+  // Qfusion mode: the window acceleration from the smoother over every
+  // sample that carries information about it (window_smoother.hpp) where
+  // its model holds; false: the interpolating prediction alone.
+  bool window_smoother = true;
+  // How far past the window's centre the smoother looks [s]; shots wait for
+  // it. Four of its time scales for the paper's scenario (10 ms).
+  double smoother_span_s = 0.05;
+  // The platform's jerk-walk density q [(m/s^3)^2/s] (dynamics_estimate.hpp);
+  // 0 = learnt online from the classical stream.
+  double dynamics_q = 0.0;
   // Spike test: a reading more than this from the previous good one is held
   // (a spike) unless the new level persists for 5 samples (a step: the
   // bias moves by it). 0 = off; set it above the platform's largest

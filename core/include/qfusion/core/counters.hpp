@@ -53,6 +53,9 @@ struct EngineCounters {
   // Shots whose classical window had already left the ring (a readout later
   // than ClassicalRing::kCapacity holds): counted as RejectedNoClassical too.
   std::uint64_t shots_window_evicted = 0;
+  // Shots whose prior came from the window smoother (window_smoother.hpp)
+  // rather than the interpolating prediction.
+  std::uint64_t shots_window_smoothed = 0;
 
   std::uint64_t shots_total() const {
     std::uint64_t s = 0;

@@ -22,12 +22,14 @@
 #include "qfusion/core/classical_window.hpp"
 #include "qfusion/core/config.hpp"
 #include "qfusion/core/counters.hpp"
+#include "qfusion/core/dynamics_estimate.hpp"
 #include "qfusion/core/fringe_reacquisition.hpp"
 #include "qfusion/core/fringe_resolver.hpp"
 #include "qfusion/core/fringe_tracker.hpp"
 #include "qfusion/core/nav1d.hpp"
 #include "qfusion/core/prior_error.hpp"
 #include "qfusion/core/shot_matcher.hpp"
+#include "qfusion/core/window_smoother.hpp"
 #include "qfusion/hal/events.hpp"
 #include "qfusion/hal/interfaces.hpp"
 
@@ -110,6 +112,9 @@ class Engine {
   void process_shot(PendingShot& p);
   void close_missing(PendingShot& p);
   Prior make_prior(hal::TimeNs t0);
+  // The smoother's prediction replaces the interpolating one (in pr) where
+  // its model holds and its variance is the smaller (window_smoother.hpp).
+  void smooth_prior(hal::TimeNs t0, const PriorErrorInputs& in, double& a_c, Prior& pr);
   bool refuse_suspect_fit(Resolution& res, std::uint8_t& used_mask);
   double update_filter(const PendingShot& p, const Prior& prior, Resolution& res, std::uint8_t& used_mask);
   void track_refusals(const PendingShot& p, const Prior& prior, const Resolution& res);
@@ -122,6 +127,8 @@ class Engine {
   void publish_shot(const PendingShot& p, const Prior& prior, const Resolution& res,
                     std::uint8_t used_mask, double innovation);
   void refresh_output_sigma();
+  void save_smoother(SmootherSnapshot& w) const;
+  void restore_smoother(const SmootherSnapshot& w);
 
   EngineConfig cfg_;
   hal::OutputSink& sink_;
@@ -134,6 +141,10 @@ class Engine {
   BiasFilter filter_{};
   Nav1D nav_{};
   ClassicalRing ring_{};
+  WindowSmoother smoother_{};
+  DynamicsEstimate dynamics_{};
+  bool smooth_window_ = false;  // qfusion mode with classical.window_smoother
+  double smoother_floor_q_ = 0.0;
   StampJitter classical_jitter_{};
   StampJitter trigger_jitter_{};
   ClassicalChecks checks_{};

@@ -65,6 +65,7 @@ struct PriorErrorTerms {
   double unresolved = 0.0;  // interpolation error of the window [(m/s^2)^2]
   double timing = 0.0;
   double scale = 0.0;
+  double slope_sq = 0.0;  // mean square slope around the window [(m/s^3)^2], for timing terms
   double total() const { return unresolved + timing + scale; }
 };
 
