@@ -199,25 +199,33 @@ TEST_CASE("the dynamics estimate learns q of an integrated random walk", "[smoot
   // a chi-square with one degree, sqrt 2; neighbouring differences share
   // two of their three blocks (correlation of D 13/60 / 11/20 = 0.39, of
   // D^2 0.155; two apart 0.015), so the mean of n = 256 has a relative sd
-  // of sqrt(2 (1 + 2 * 0.155) / 256) = 0.10. Bounds: 4 sd.
+  // of sqrt(2 (1 + 2 * 0.155) / 256) = 0.10; the mean of 8 independent
+  // estimators 0.036. Bounds: 4 sd, so a factor off by 15 % fails.
   const double q = 1.0;
-  DynamicsEstimate est;
-  est.configure(kRate, kSigma * kSigma, 0.1, 0.1);
-  Rng rng(3);
-  Irw truth;
-  BufferedSample b{};
-  int samples = 0;
-  while (est.state().blocks < DynamicsEstimate::kWarmup) {
-    truth.step(5e-3, q, rng);
-    b.t += kH;
-    b.accel = truth.a + kSigma * rng.normal();
-    est.add(b);
-    REQUIRE(++samples < 100000);
+  const int estimators = 8;
+  double sum = 0.0;
+  for (int e = 0; e < estimators; ++e) {
+    DynamicsEstimate est;
+    est.configure(kRate, kSigma * kSigma, 0.1, 0.1);
+    Rng rng(3 + static_cast<std::uint64_t>(e));
+    Irw truth;
+    BufferedSample b{};
+    int samples = 0;
+    while (est.state().blocks < DynamicsEstimate::kWarmup) {
+      truth.step(5e-3, q, rng);
+      b.t += kH;
+      b.accel = truth.a + kSigma * rng.normal();
+      est.add(b);
+      REQUIRE(++samples < 100000);
+    }
+    REQUIRE(est.ready());
+    sum += est.q();
   }
-  REQUIRE(est.ready());
-  INFO("q^ = " << est.q());
-  CHECK(est.q() > q * (1.0 - 4.0 * 0.10));
-  CHECK(est.q() < q * (1.0 + 4.0 * 0.10));
+  const double mean = sum / estimators;
+  INFO("mean q^ = " << mean);
+  const double sd = 0.10 / std::sqrt(static_cast<double>(estimators));
+  CHECK(mean > q * (1.0 - 4.0 * sd));
+  CHECK(mean < q * (1.0 + 4.0 * sd));
 }
 
 TEST_CASE("the dynamics estimate starts its blocks again after an invalid sample or a gap", "[smoother]") {
