@@ -82,6 +82,7 @@ ConfigError validate(const EngineConfig& c) {
   k.in_open_closed(f.scale_factor_sigma0, 0.0, 1.0, "filter.scale_factor_sigma0", "> 0 and <= 1");
   k.in_closed(f.innovation_gate_sigma, 0.0, 100.0, "filter.innovation_gate_sigma", "0 (off) .. 100");
   k.in_open_closed(f.converged_sigma, 0.0, 100.0, "filter.converged_sigma", "> 0 and <= 100 m/s^2");
+  k.in_closed(f.output_bias_tau_s, 0.0, 1e6, "filter.output_bias_tau_s", "0 (off) .. 1e6 s");
 
   const auto& r = c.resolver;
   k.in_open(r.max_p_wrong, 0.0, 0.5, "resolver.max_p_wrong", "0 < p < 0.5");

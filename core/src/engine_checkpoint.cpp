@@ -128,6 +128,9 @@ bool Engine::resume(const EngineSnapshot& s, double outage_s) {
   // (0.08 s of classical samples, 16 shots) the configured floors apply.
   classical_jitter_.clear();
   trigger_jitter_.clear();
+  // The output blend is not checkpointed: it starts again at the filter's
+  // bias (engine_output.cpp), a step of at most the blend's lag.
+  blend_started_ = false;
   refresh_output_sigma();
   return true;
 }

@@ -10,16 +10,30 @@ void Engine::publish_fused(const hal::ClassicalSample& s, double accel, std::uin
   out.t = s.t;
   out.seq = s.seq;
   // Eq 3.5, a = a_c - b, divided by the scale factor's gain 1 + s.
-  out.accel = (accel - out_bias_) * out_inv_gain_;
+  const double a_filter = (accel - out_bias_) * out_inv_gain_;
   // var(b) grows from the last update at the Gauss-Markov rate.
   double bias_var = out_bias_var_;
   if (filter_started_ && s.t > filter_t_) {
     bias_var += out_bias_var_rate_ * static_cast<double>(s.t - filter_t_) * 1e-9;
   }
+  if (cfg_.filter.output_bias_tau_s > 0.0) {
+    const double b = output_bias(s.t);
+    out.accel = (accel - b) * out_inv_gain_;
+    // The blend's lag d = b_filter - b_out is known; the filter's error is
+    // orthogonal to everything it has seen, d included, so the output
+    // bias's mean square error is var(b) + d^2.
+    const double d = out_bias_ - b;
+    bias_var += d * d;
+    out.bias = b;
+  } else {
+    out.accel = a_filter;
+    out.bias = out_bias_;
+  }
   out.accel_sigma = dm::sqrt((bias_var + classical_var_) * out_inv_gain_ * out_inv_gain_);
-  out.bias = out_bias_;
   out.scale_factor = out_scale_;
-  nav_.step(s.t, out.accel);
+  // The navigation integrates the filter's bias: a step in b is a kink in
+  // velocity, not noise there, and a lagged bias would integrate into it.
+  nav_.step(s.t, a_filter);
   out.velocity = nav_.velocity();
   out.position = nav_.position();
   out.fringe = last_fringe_;
@@ -55,6 +69,28 @@ void Engine::publish_shot(const PendingShot& p, const Prior& prior, const Resolu
   st.bias_sigma = dm::sqrt(filter_.bias_variance());
   st.scale_factor = filter_.scale_factor();
   sink_.on_shot(st);
+}
+
+// First-order blend of the output bias towards the filter's: b_out moves by
+// (1 - e^{-dt/tau}) of the gap at every sample. It starts at (and jumps to)
+// the filter's bias until a shot is accepted and after every fringe
+// re-acquisition: those corrections are information, not shot noise.
+double Engine::output_bias(hal::TimeNs t) {
+  if (!blend_started_ || !have_accepted_shot_ || counters_.fringe_reacquisitions != blend_reacq_seen_) {
+    blend_started_ = have_accepted_shot_;
+    blend_reacq_seen_ = counters_.fringe_reacquisitions;
+    blend_bias_ = out_bias_;
+    blend_t_ = t;
+    return blend_bias_;
+  }
+  const hal::TimeNs dt = t - blend_t_;
+  if (dt != blend_dt_ns_) {
+    blend_dt_ns_ = dt;
+    blend_alpha_ = 1.0 - dm::exp(-static_cast<double>(dt) * 1e-9 / cfg_.filter.output_bias_tau_s);
+  }
+  blend_bias_ += (out_bias_ - blend_bias_) * blend_alpha_;
+  blend_t_ = t;
+  return blend_bias_;
 }
 
 // The filter summary the per-sample output uses until the next shot.

@@ -30,6 +30,9 @@ struct AllanArgs {
   std::string json;
   bool quiet = false;
   bool progress = false;
+  // qfusion mode only; negative: the engine's default.
+  double output_bias_tau_s = -1.0;
+  bool fringe_estimate = core::FringeTrackConfig{}.estimate;
 };
 
 constexpr double kG = 9.80665;
@@ -132,8 +135,12 @@ int run_allan(const AllanArgs& a) {
   };
   std::vector<ModeResult> results;
   for (const std::string& mode : a.modes) {
-    const core::EngineConfig base =
+    core::EngineConfig base =
         enum_of<core::Mode>(mode) == core::Mode::Paper ? core::paper_config() : core::EngineConfig{};
+    if (base.mode == core::Mode::QFusion) {
+      if (a.output_bias_tau_s >= 0.0) base.filter.output_bias_tau_s = a.output_bias_tau_s;
+      base.fringe.estimate = a.fringe_estimate;
+    }
     ProgressLine pl(show, "qfusion-sim allan (" + mode + ", " + std::to_string(static_cast<int>(a.hours)) + " h):");
     const auto t0 = std::chrono::steady_clock::now();
     AllanStudyResult r = run_allan_study(sc, base, [&pl](double f) { pl(f); });
@@ -250,6 +257,11 @@ Subcommand add_allan_command(CLI::App& app) {
       ->check(is_name_of<core::SigmaChoice>())
       ->capture_default_str();
   c->add_option("--json", a->json, "Write the curves and read-offs to FILE");
+  c->add_option("--output-bias-tau", a->output_bias_tau_s,
+                 "qfusion mode: filter.output_bias_tau_s [s], 0 = off [default: the engine's]")
+      ->check(CLI::Range(0.0, 1e6));
+  c->add_flag("--fringe-estimate,!--no-fringe-estimate", a->fringe_estimate,
+              "qfusion mode: the online fringe offset and contrast, on or off [default: the engine's]");
   c->add_flag("--quiet", a->quiet, "Print nothing on success");
   c->add_flag("--progress", a->progress, "Show progress on stderr even when it is not a terminal");
   return Subcommand{c, [a] { return run_allan(*a); }};

@@ -76,6 +76,7 @@ void read_engine(Reader& r, core::EngineConfig& e) {
     f.number("scale_factor_sigma0", e.filter.scale_factor_sigma0, -kInf, kInf, "a finite number");
     f.number("innovation_gate_sigma", e.filter.innovation_gate_sigma, -kInf, kInf, "a finite number");
     f.number("converged_sigma", e.filter.converged_sigma, -kInf, kInf, "a finite number [m/s^2]");
+    f.number("output_bias_tau_s", e.filter.output_bias_tau_s, -kInf, kInf, "a finite number [s]");
     f.finish();
   }
   {

@@ -90,6 +90,14 @@ struct FilterConfig {
   double scale_factor_sigma0 = 1e-3;
   double innovation_gate_sigma = 5.0; // reject |innovation| > gate * sqrt(S); 0 disables
   double converged_sigma = 1e-4;    // bias sigma below which kBiasConverged is set
+  // Time constant [s] over which the acceleration output follows the
+  // filter's bias (a first-order blend, engine_output.cpp): each shot's
+  // correction reaches the output gradually instead of as a step, so the
+  // steps' noise leaves the output's Allan deviation at tau well below it.
+  // Velocity and position integrate the filter's own bias, unchanged. The
+  // output sigma carries the blend's known lag (docs/method.md, "The
+  // output's short-term stability"). 0 = off: the output steps with b.
+  double output_bias_tau_s = 0.0;
 };
 
 struct ResolverConfig {

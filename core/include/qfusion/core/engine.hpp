@@ -122,6 +122,9 @@ class Engine {
   void publish_shot(const PendingShot& p, const Prior& prior, const Resolution& res,
                     std::uint8_t used_mask, double innovation);
   void refresh_output_sigma();
+  // The bias the acceleration output applies: the filter's, or with
+  // filter.output_bias_tau_s > 0 its first-order blend (engine_output.cpp).
+  double output_bias(hal::TimeNs t);
 
   EngineConfig cfg_;
   hal::OutputSink& sink_;
@@ -170,6 +173,15 @@ class Engine {
   double out_bias_var_ = 0.0;
   double out_bias_var_rate_ = 0.0;
   double out_inv_gain_ = 1.0;  // 1 / (1 + s)
+  // Output blend (filter.output_bias_tau_s > 0): the bias the acceleration
+  // output applies, the time it was last moved, and the blend factor for
+  // the last sample interval (recomputed only when the interval changes).
+  bool blend_started_ = false;
+  double blend_bias_ = 0.0;
+  hal::TimeNs blend_t_ = 0;
+  hal::TimeNs blend_dt_ns_ = 0;
+  double blend_alpha_ = 0.0;
+  std::uint64_t blend_reacq_seen_ = 0;  // counters_.fringe_reacquisitions last seen
   double classical_var_ = 0.0;
   double unknown_stamp_sigma_s_ = 0.0;  // stamp jitter assumed until it is measured
 };
