@@ -33,6 +33,7 @@ struct McArgs {
   unsigned threads = 0;
   double bin = 1.0;
   double classical_rate = 0.0;  // 0: each case's own
+  double output_bias_tau_s = -1.0;  // < 0: each case's own
   std::vector<std::string> cases;
   std::string out;
   bool keep_runs = false;
@@ -160,6 +161,11 @@ int run_montecarlo(const McArgs& a) {
       return 2;
     }
   }
+  if (a.output_bias_tau_s >= 0.0) {
+    for (CaseConfig& c : st.cases) {
+      if (c.engine.mode == core::Mode::QFusion) c.engine.filter.output_bias_tau_s = a.output_bias_tau_s;
+    }
+  }
   if (!(a.bin >= 1e-3 && a.bin <= st.duration_s)) {
     std::fprintf(stderr, "qfusion-sim montecarlo: --bin must be in [0.001, duration] s (got %g)\n", a.bin);
     return 2;
@@ -247,6 +253,9 @@ MontecarloCommand add_montecarlo_command(CLI::App& app) {
                 "[default: each case's own, 200 Hz unless the case says otherwise]")
       ->check(CLI::Range(kMinClassicalRateHz, kMaxClassicalRateHz));
   c->add_option("--cases", a->cases, "Run only these cases of the study (comma-separated names)")->delimiter(',');
+  c->add_option("--output-bias-tau", a->output_bias_tau_s,
+                 "qfusion cases: filter.output_bias_tau_s [s], 0 = off [default: each case's]")
+      ->check(CLI::Range(0.0, 1e6));
   c->add_option("--out", a->out, "Write PREFIX.json and PREFIX.csv");
   c->add_flag("--keep-runs", a->keep_runs, "Also write every run's errors at the bin ends to PREFIX.runs.csv");
   c->add_flag("--no-predict", a->no_predict, "Skip the consistency propagator (velocity/position sigma)");

@@ -45,6 +45,7 @@ struct Snapshot {
   hal::TimeNs t_rx = 0;   // from the run start
   hal::TimeNs t_mid = 0;
   Propagator::Mat P{};
+  double lag_var = 0.0;   // the output blend's (covariance_propagator.hpp)
 };
 
 // The channel whose (s, n) a rejected shot's status carries (see run.hpp
@@ -82,6 +83,7 @@ class ShotObserver final : public RunObserver {
       s.t_rx = (rec.truth != nullptr ? rec.truth->t_readout : st.t_trigger) - sc_.t_start();
       s.t_mid = t_mid;
       for (int i = 0; i < 4; ++i) for (int j = 0; j < 4; ++j) s.P[i][j] = prop_->P()[i][j];
+      s.lag_var = prop_->lag_var();
       snaps_->push_back(s);
     }
   }
@@ -139,7 +141,7 @@ void simulate_run(const CaseConfig& c, const CampaignOptions& opt, std::uint64_t
         ++k;
         moved = true;
       }
-      if (moved) prop.set_state(snaps[k - 1].t_mid, snaps[k - 1].P);
+      if (moved) prop.set_state(snaps[k - 1].t_mid, snaps[k - 1].P, snaps[k - 1].lag_var);
       double out[kPredFields];
       prop.sigmas_sq_at(tb, out);
       for (int q = 0; q < kPredFields; ++q) rec.pred[b * kPredFields + q] = out[q];

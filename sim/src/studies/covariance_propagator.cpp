@@ -51,17 +51,30 @@ CovariancePropagator::CovariancePropagator(const core::EngineConfig& ec) {
   p0c_ = ec.filter.const_bias_sigma0 * ec.filter.const_bias_sigma0;
   p0g_ = ec.filter.gm_sigma * ec.filter.gm_sigma;
   paper_ = ec.mode == core::Mode::Paper;
+  out_tau_s_ = ec.filter.output_bias_tau_s;
 }
+
+namespace {
+
+// e^{-2h/T}: how much of the output blend's lag variance is left after h.
+double lag_decay(double tau_s, hal::TimeNs h_ns) {
+  return h_ns > 0 ? dm::exp(-2.0 * static_cast<double>(h_ns) * 1e-9 / tau_s) : 1.0;
+}
+
+}  // namespace
 
 void CovariancePropagator::reset() {
   for (auto& r : P_) for (double& x : r) x = 0.0;
   P_[2][2] = p0c_;
   P_[3][3] = p0g_;
   t_ns_ = 0;
+  updated_ = false;
+  lag_var_ = 0.0;
 }
 
 void CovariancePropagator::update_at(hal::TimeNs t_ns, const hal::ShotStatus& st) {
   propagate(P_, t_ns - t_ns_);
+  if (out_tau_s_ > 0.0) lag_var_ *= lag_decay(out_tau_s_, t_ns - t_ns_);
   t_ns_ = t_ns;
   const double hph = P_[2][2] + 2.0 * P_[2][3] + P_[3][3];
   double var_c = st.a_prior_sigma * st.a_prior_sigma;
@@ -73,6 +86,10 @@ void CovariancePropagator::update_at(hal::TimeNs t_ns, const hal::ShotStatus& st
   const double r = st.a_quantum_sigma * st.a_quantum_sigma + var_c;
   const double s = hph + r;
   if (!(s > 0.0)) return;
+  if (out_tau_s_ > 0.0) {
+    lag_var_ = updated_ ? lag_var_ + hph * hph / s : 0.0;
+    updated_ = true;
+  }
   double k[4] = {0.0, 0.0, (P_[2][2] + P_[2][3]) / s, (P_[3][2] + P_[3][3]) / s};
   // A = I - K H, H = [0, 0, 1, 1]; P = A P A^T + K r K^T.
   Mat A{};
@@ -100,11 +117,13 @@ void CovariancePropagator::sigmas_sq_at(hal::TimeNs t_ns, double out[kPredFields
   out[kPredVelocity] = P[1][1];
   out[kPredPosition] = P[0][0];
   out[kPredBias] = P[2][2] + 2.0 * P[2][3] + P[3][3];
+  if (out_tau_s_ > 0.0) out[kPredBias] += lag_var_ * lag_decay(out_tau_s_, t_ns - t_ns_);
 }
 
-void CovariancePropagator::set_state(hal::TimeNs t_ns, const Mat& P) {
+void CovariancePropagator::set_state(hal::TimeNs t_ns, const Mat& P, double lag_var) {
   for (int i = 0; i < 4; ++i) for (int j = 0; j < 4; ++j) P_[i][j] = P[i][j];
   t_ns_ = t_ns;
+  lag_var_ = lag_var;
 }
 
 void CovariancePropagator::propagate(Mat& P, hal::TimeNs h_ns) {

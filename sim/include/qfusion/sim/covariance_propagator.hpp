@@ -32,6 +32,15 @@
 // navigation), so their covariance is what the filter's gains imply. It
 // starts from P_b = the filter's initial covariance, e_v = e_p = 0. The
 // scale-factor state is not modelled (its runs are approximate).
+//
+// With filter.output_bias_tau_s = T > 0 the output's bias b_out follows the
+// filter's through a first-order blend (core engine_output.cpp) and the
+// navigation keeps the filter's bias, so only the bias prediction changes:
+// b_out - b = (b_hat - b) - d with the lag d = b_hat - b_out orthogonal to
+// the filter's error, var = H P H^T + V_d. V_d decays as e^{-2h/T} between
+// shots and grows at every accepted shot by the variance of its correction,
+// (H P H^T)^2 / S; it is 0 at the first accepted shot (the output starts
+// at the filter's bias).
 #pragma once
 
 #include <array>
@@ -59,8 +68,10 @@ class CovariancePropagator {
   // Variances of [e_v, e_p, bias] at t_ns (>= the last update), from a copy.
   void sigmas_sq_at(hal::TimeNs t_ns, double out[kPredFields]);
 
-  void set_state(hal::TimeNs t_ns, const Mat& P);
+  // lag_var: V_d at t_ns (0 without the output blend).
+  void set_state(hal::TimeNs t_ns, const Mat& P, double lag_var = 0.0);
   const Mat& P() const { return P_; }
+  double lag_var() const { return lag_var_; }
   hal::TimeNs time_ns() const { return t_ns_; }
 
  private:
@@ -75,6 +86,9 @@ class CovariancePropagator {
 
   double beta_ = 0.0, qw_ = 0.0, qeta_ = 0.0, p0c_ = 0.0, p0g_ = 0.0;
   bool paper_ = false;
+  double out_tau_s_ = 0.0;  // filter.output_bias_tau_s
+  bool updated_ = false;    // an accepted shot has been applied since reset()
+  double lag_var_ = 0.0;    // V_d at t_ns_
   Mat P_{};
   hal::TimeNs t_ns_ = 0;
   std::array<Step, 6> cache_{};  // transition and noise per step length
