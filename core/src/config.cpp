@@ -29,6 +29,7 @@ EngineConfig paper_config() {
   c.quantum.model = QuantumNoise::Acceleration;
   c.filter.estimate_scale_factor = false;  // the paper's filter has no scale-factor state
   c.fringe.estimate = false;               // nor a fringe estimate: C and O are given
+  c.filter.output_bias_tau_s = 0.0;        // eq 3.5 applies b as it is (the engine ignores it in paper mode)
   return c;
 }
 

@@ -16,7 +16,8 @@ void Engine::publish_fused(const hal::ClassicalSample& s, double accel, std::uin
   if (filter_started_ && s.t > filter_t_) {
     bias_var += out_bias_var_rate_ * static_cast<double>(s.t - filter_t_) * 1e-9;
   }
-  if (cfg_.filter.output_bias_tau_s > 0.0) {
+  // Qfusion mode only: the paper's eq 3.5 applies b as it is.
+  if (cfg_.mode == Mode::QFusion && cfg_.filter.output_bias_tau_s > 0.0) {
     const double b = output_bias(s.t);
     out.accel = (accel - b) * out_inv_gain_;
     // The blend's lag d = b_filter - b_out is known; the filter's error is

@@ -26,6 +26,7 @@ qfusion_add_test(qfusion_core_tests
     test_engine_classical.cpp
     test_engine_consistency.cpp
     test_engine_estimation.cpp
+    test_engine_output_blend.cpp
     test_engine_dual.cpp
     test_determinism.cpp
     test_checkpoint.cpp

@@ -311,6 +311,9 @@ TEST_CASE("restoring a snapshot continues the engine bit for bit", "[checkpoint]
         // Jittered stamps: the stamp-jitter estimators carry state.
         const std::vector<hal::InputEvent> events = jittered(generate(g).events, 20.0, 20.0);
         EngineConfig cfg = mode == Mode::Paper ? paper_config() : sf_config();
+        // The output blend's bias is not in the checkpoint: a restored
+        // engine restarts it at the filter's (the next test case).
+        cfg.filter.output_bias_tau_s = 0.0;
         REQUIRE(identity_of(cfg).estimate_fringe == (mode == Mode::QFusion ? 1 : 0));
         RecordingSink whole;
         Engine a(cfg, whole);
@@ -357,6 +360,52 @@ TEST_CASE("restoring a snapshot continues the engine bit for bit", "[checkpoint]
       }
     }
   }
+}
+
+TEST_CASE("with the output blend on a restore continues all but the blend, which rejoins as exp(-t/T)",
+          "[checkpoint][output_blend]") {
+  GenConfig g = clean_gen(200.0, 31);
+  g.scale_factor = 2e-4;
+  g.amp = 0.3;
+  const std::vector<hal::InputEvent> events = generate(g).events;
+  EngineConfig cfg = sf_config();
+  const double tau = cfg.filter.output_bias_tau_s;
+  REQUIRE(tau > 0.0);  // the default blends
+  RecordingSink whole, before, after;
+  Engine a(cfg, whole);
+  for (const hal::InputEvent& ev : events) a.on_event(ev);
+  const hal::TimeNs t_cut = g.t_start_ns + static_cast<hal::TimeNs>(57.8 * 1e9);
+  std::size_t k = 0;
+  while (k < events.size() && event_time(events[k]) < t_cut) ++k;
+  Engine b(cfg, before);
+  for (std::size_t i = 0; i < k; ++i) b.on_event(events[i]);
+  EngineSnapshot snap;
+  b.snapshot(snap);
+  REQUIRE(snap.pending_shots == 0);
+  Engine c(cfg, after);
+  REQUIRE(c.restore(snap));
+  for (std::size_t i = k; i < events.size(); ++i) c.on_event(events[i]);
+  REQUIRE(after.fused.size() > 1000);
+  CHECK(mismatches(whole.shots, before.shots.size(), after.shots) == 0u);
+  REQUIRE(whole.fused.size() - before.fused.size() == after.fused.size());
+  // The restored output starts at the filter's bias, away from the
+  // uninterrupted blend; both then move towards the same filter bias with
+  // the same factor, so their gap shrinks by e^{-dt/T} at every sample.
+  const std::size_t off = before.fused.size();
+  CHECK(after.fused[0].bias != whole.fused[off].bias);
+  std::size_t worse = 0;
+  for (std::size_t i = 0; i < after.fused.size(); ++i) {
+    const hal::FusedOutput& w = whole.fused[off + i];
+    const hal::FusedOutput& r = after.fused[i];
+    CHECK(r.velocity == w.velocity);
+    CHECK(r.position == w.position);
+    if (i == 0) continue;
+    const double dt = static_cast<double>(r.t - after.fused[i - 1].t) * 1e-9;
+    const double gap = whole.fused[off + i - 1].bias - after.fused[i - 1].bias;
+    const double want = gap * std::exp(-dt / tau);
+    if (std::fabs((w.bias - r.bias) - want) > 1e-17 + 1e-9 * std::fabs(gap)) ++worse;
+  }
+  CHECK(worse == 0u);
 }
 
 TEST_CASE("the bit-exact comparison can fail: a fresh engine differs", "[checkpoint]") {

@@ -70,6 +70,8 @@ TEST_CASE("valid edge values are accepted", "[config]") {
   CHECK(ok([](EngineConfig& c) { c.atom.contrast = 1.0; }));
   CHECK(ok([](EngineConfig& c) { c.atom.contrast = 0.3; }));
   CHECK(ok([](EngineConfig& c) { c.filter.innovation_gate_sigma = 0.0; }));  // 0 disables
+  CHECK(ok([](EngineConfig& c) { c.filter.output_bias_tau_s = 0.0; }));      // 0: the output steps with b
+  CHECK(ok([](EngineConfig& c) { c.filter.output_bias_tau_s = 1e6; }));
   CHECK(ok([](EngineConfig& c) { c.filter.estimate_scale_factor = true; }));
   CHECK(ok([](EngineConfig& c) { c.resolver.max_p_wrong = 0.1; }));
   CHECK(ok([](EngineConfig& c) { c.quantum.sigma_choice = SigmaChoice::Paper; }));
@@ -102,6 +104,8 @@ TEST_CASE("each invalid field is refused with its dotted name", "[config]") {
       {"filter.const_bias_sigma0", [](EngineConfig& c) { c.filter.const_bias_sigma0 = -1.0; }, -1.0},
       {"filter.scale_factor_sigma0", [](EngineConfig& c) { c.filter.scale_factor_sigma0 = -1.0; }, -1.0},
       {"filter.innovation_gate_sigma", [](EngineConfig& c) { c.filter.innovation_gate_sigma = -1.0; }, -1.0},
+      {"filter.output_bias_tau_s", [](EngineConfig& c) { c.filter.output_bias_tau_s = -1.0; }, -1.0},
+      {"filter.output_bias_tau_s", [](EngineConfig& c) { c.filter.output_bias_tau_s = 2e6; }, 2e6},
       {"resolver.max_p_wrong", [](EngineConfig& c) { c.resolver.max_p_wrong = 0.0; }, 0.0},
       {"resolver.max_p_wrong", [](EngineConfig& c) { c.resolver.max_p_wrong = 0.5; }, 0.5},
       {"resolver.max_p_wrong", [](EngineConfig& c) { c.resolver.max_p_wrong = 0.7; }, 0.7},
@@ -141,6 +145,7 @@ TEST_CASE("NaN in any floating-point field is refused with its name", "[config]"
       {"filter.scale_factor_sigma0", [](EngineConfig& c) { c.filter.scale_factor_sigma0 = kNaN; }, kNaN},
       {"filter.innovation_gate_sigma", [](EngineConfig& c) { c.filter.innovation_gate_sigma = kNaN; }, kNaN},
       {"filter.converged_sigma", [](EngineConfig& c) { c.filter.converged_sigma = kNaN; }, kNaN},
+      {"filter.output_bias_tau_s", [](EngineConfig& c) { c.filter.output_bias_tau_s = kNaN; }, kNaN},
       {"resolver.max_p_wrong", [](EngineConfig& c) { c.resolver.max_p_wrong = kNaN; }, kNaN},
       {"resolver.residual_sigma", [](EngineConfig& c) { c.resolver.residual_sigma = kNaN; }, kNaN},
       {"resolver.min_slope", [](EngineConfig& c) { c.resolver.min_slope = kNaN; }, kNaN},

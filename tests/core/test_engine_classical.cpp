@@ -50,8 +50,11 @@ TEST_CASE("engine holds non-finite and out-of-range classical samples and drops 
     INFO("held sample at " << t);
     CHECK((o.flags & hal::fused_flags::kHeld) != 0);
     CHECK(all_finite(o));
-    // previous value held: no shot in between, so the same a_out as the previous output
-    CHECK(o.accel == run.sink.fused[i - 1].accel);
+    // previous value held: the same classical reading a_c = a_out (1 + s) + b
+    // as the previous output (the output blend moves b a little every sample)
+    const hal::FusedOutput& p = run.sink.fused[i - 1];
+    CHECK(o.accel * (1.0 + o.scale_factor) + o.bias ==
+          Approx(p.accel * (1.0 + p.scale_factor) + p.bias).epsilon(1e-13).margin(1e-13));
   }
   REQUIRE(at.count(t_sat) == 1);
   CHECK((run.sink.fused[at[t_sat]].flags & hal::fused_flags::kClassicalSaturated) != 0);

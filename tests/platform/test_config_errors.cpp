@@ -41,6 +41,7 @@ TEST_CASE("every engine key is validated under its dotted name") {
   expect_error("[engine.filter]\nscale_factor_sigma0 = 2\n", "engine.filter.scale_factor_sigma0");
   expect_error("[engine.filter]\ninnovation_gate_sigma = 1000\n", "engine.filter.innovation_gate_sigma");
   expect_error("[engine.filter]\nconverged_sigma = 0\n", "engine.filter.converged_sigma");
+  expect_error("[engine.filter]\noutput_bias_tau_s = -1\n", "engine.filter.output_bias_tau_s");
   expect_error("[engine.resolver]\nmax_p_wrong = 0.7\n", "engine.resolver.max_p_wrong");
   expect_error("[engine.resolver]\nresidual_sigma = 0\n", "engine.resolver.residual_sigma");
   expect_error("[engine.resolver]\nmin_slope = 1\n", "engine.resolver.min_slope");

@@ -51,7 +51,7 @@ CovariancePropagator::CovariancePropagator(const core::EngineConfig& ec) {
   p0c_ = ec.filter.const_bias_sigma0 * ec.filter.const_bias_sigma0;
   p0g_ = ec.filter.gm_sigma * ec.filter.gm_sigma;
   paper_ = ec.mode == core::Mode::Paper;
-  out_tau_s_ = ec.filter.output_bias_tau_s;
+  out_tau_s_ = paper_ ? 0.0 : ec.filter.output_bias_tau_s;  // the engine blends in qfusion mode only
 }
 
 namespace {

@@ -97,7 +97,8 @@ struct FilterConfig {
   // Velocity and position integrate the filter's own bias, unchanged. The
   // output sigma carries the blend's known lag (docs/method.md, "The
   // output's short-term stability"). 0 = off: the output steps with b.
-  double output_bias_tau_s = 0.0;
+  // Qfusion mode only; paper_config() sets 0.
+  double output_bias_tau_s = 100.0;
 };
 
 struct ResolverConfig {
