@@ -13,7 +13,8 @@
 # paper's sigma_q), run (Fig 5, both modes), montecarlo figs6-8, fig9,
 # vibration (and figs6-8's qfusion case at 4 kHz), sled, scale-factor, jitter, fringe-drift
 # (docs/montecarlo-schema.md), allan
-# (6 h static, both sigma_q choices). Large intermediate
+# (6 h static, both sigma_q choices), the output blend's trade-off
+# (scripts/allan_tradeoff.py). Large intermediate
 # files (full-rate CSVs, Monte Carlo CSVs) stay in BUILD/results/.
 set -euo pipefail
 
@@ -37,7 +38,7 @@ now_ms() { echo $(( $(date +%s%N) / 1000000 )); }
 secs() { printf '%d.%d' $(( $1 / 1000 )) $(( ($1 % 1000) / 100 )); }  # ms -> s.d
 T0=$(now_ms)
 step_no=0
-steps_total=15
+steps_total=16
 step_t0=$T0
 step() {
   local now
@@ -124,6 +125,12 @@ $PY scripts/stress_runs.py --out "$RES/stress_runs.json" \
 step "Allan deviation: qfusion-sim allan (6 h static run, both modes; sigma_q formula and paper)"
 "$SIM" allan --quiet --progress --json "$RES/allan.json"
 "$SIM" allan --quiet --progress --sigma paper --json "$RES/allan_sigma_paper.json"
+
+step "output blend trade-off: scripts/allan_tradeoff.py (filter.output_bias_tau_s: static Allan ratio, figs6-8 qfusion)"
+tradeoff_runs=200
+[[ $quick -eq 1 ]] && tradeoff_runs=20
+$PY scripts/allan_tradeoff.py --sim "$SIM" --runs "$tradeoff_runs" --json "$RES/allan_tradeoff.json" \
+  --fig "$FIGS/allan_tradeoff.png"
 
 step "figures: scripts/plot_results.py"
 $PY scripts/plot_results.py --results "$RES" --out "$FIGS"

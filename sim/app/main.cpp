@@ -50,6 +50,7 @@ struct RunArgs {
   // Set only by --estimate-scale-factor / --no-estimate-scale-factor;
   // otherwise the mode's own default (qfusion: on; paper: off, paper_config()).
   std::optional<bool> estimate_scale_factor;
+  double output_bias_tau_s = -1.0;  // < 0: the engine's default
   double sigma_a = sim::GaussMarkovTruthConfig{}.sigma_a;
   double corner_hz = sim::GaussMarkovTruthConfig{}.corner_hz;
   double detection_sigma = sim::AtomSensorConfig{}.noise.detection_sigma;
@@ -146,6 +147,7 @@ int cmd_run(const RunArgs& a) {
       sim::app::enum_of<core::Mode>(a.mode) == core::Mode::Paper ? core::paper_config() : core::EngineConfig{};
   if (!a.dual.empty()) base.dual = sim::app::enum_of<core::DualCombine>(a.dual);
   if (a.estimate_scale_factor) base.filter.estimate_scale_factor = *a.estimate_scale_factor;
+  if (a.output_bias_tau_s >= 0.0) base.filter.output_bias_tau_s = a.output_bias_tau_s;
   const core::EngineConfig ec = sim::engine_config(sc, base);
   const core::ConfigError ce = core::validate(ec);
   if (!ce.ok) {
@@ -215,6 +217,9 @@ int main(int argc, char** argv) {
   CLI::Option* estimate_sf_opt =
       run->add_flag("--estimate-scale-factor,!--no-estimate-scale-factor", estimate_sf,
                     "The scale-factor state in the filter, on or off [default: the mode's: qfusion on, paper off]");
+  run->add_option("--output-bias-tau", a.output_bias_tau_s,
+                  "filter.output_bias_tau_s [s], 0 = off (qfusion mode) [default: the engine's]")
+      ->check(CLI::Range(0.0, 1e6));
   run->add_option("--sigma-a", a.sigma_a, "Truth: stationary sigma of the specific force [m/s^2]")
       ->check(CLI::Range(0.0, 1e4))
       ->capture_default_str();
