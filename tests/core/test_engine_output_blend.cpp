@@ -63,8 +63,7 @@ TEST_CASE("output blend off applies the filter's bias bit for bit", "[engine][ou
 TEST_CASE("output blend moves the output bias by 1 - exp(-dt/tau) of its gap, navigation unchanged",
           "[engine][output_blend]") {
   const double tau = 5.0;
-  GenConfig gc = clean_gen(40.0, 12);
-  Generated g = generate(gc);
+  const Generated g = generate(clean_gen(40.0, 12));
   // No shots after 20 s: the filter's bias then stays put and the output's
   // gap to it must decay as exp(-t/tau) from the last correction.
   const hal::TimeNs t_stop = 20 * kNsPerS;
@@ -98,7 +97,6 @@ TEST_CASE("output blend moves the output bias by 1 - exp(-dt/tau) of its gap, na
           Approx(d * d / g2).margin(1e-18));
     if (i == 0) continue;
     const hal::FusedOutput& p = on.sink.fused[i - 1];
-    const hal::FusedOutput& pf = off.sink.fused[i - 1];
     // Before the first accepted shot and at it, the output has the filter's bias.
     if (!snapped && b.bias != 0.0) {
       CHECK(a.bias == b.bias);
@@ -118,7 +116,6 @@ TEST_CASE("output blend moves the output bias by 1 - exp(-dt/tau) of its gap, na
     // The output never steps by more than the blend's share of a correction.
     const double jump = std::fabs(a.bias - p.bias) / (std::fabs(b.bias - p.bias) + 1e-300);
     if (jump > max_jump) max_jump = jump;
-    (void)pf;
   }
   CHECK(snapped);
   CHECK(worst_rel < 1e-9);
