@@ -86,8 +86,12 @@ double Engine::output_bias(hal::TimeNs t) {
   }
   const hal::TimeNs dt = t - blend_t_;
   if (dt != blend_dt_ns_) {
+    // Jittered stamps change dt at every sample: below x = 1e-4 (5 ms
+    // against T > 50 s) the series to x^4 is exact to rounding (the next
+    // term is x^5 / 120 < 1e-18 x) and costs no exp.
     blend_dt_ns_ = dt;
-    blend_alpha_ = 1.0 - dm::exp(-static_cast<double>(dt) * 1e-9 / cfg_.filter.output_bias_tau_s);
+    const double x = static_cast<double>(dt) * 1e-9 / cfg_.filter.output_bias_tau_s;
+    blend_alpha_ = x < 1e-4 ? x * (1.0 - 0.5 * x * (1.0 - x / 3.0 * (1.0 - 0.25 * x))) : 1.0 - dm::exp(-x);
   }
   blend_bias_ += (out_bias_ - blend_bias_) * blend_alpha_;
   blend_t_ = t;
