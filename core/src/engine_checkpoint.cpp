@@ -139,6 +139,9 @@ bool Engine::resume(const EngineSnapshot& s, double outage_s) {
     dynamics_.restart_blocks();
     smoother_.set_q(s.smoother.q);
   }
+  // The output blend is not checkpointed: it starts again at the filter's
+  // bias (engine_output.cpp), a step of at most the blend's lag.
+  blend_started_ = false;
   refresh_output_sigma();
   return true;
 }
