@@ -136,7 +136,7 @@ double Engine::condition_classical(const hal::ClassicalSample& s, std::uint16_t&
       flags |= hal::fused_flags::kClassicalSuspect;
       // A level change faster than the platform can move is the sensor's:
       // it moves the bias by the step, known to about the initial sigma.
-      if (cfg_.mode == Mode::QFusion) reacquire(accel - last_classical_accel_);
+      if (cfg_.mode == Mode::QFusion) reacquire(accel - last_classical_accel_, s.t);
       break;
     case ClassicalVerdict::Spike:
       ++counters_.classical_held_spike;
@@ -159,8 +159,8 @@ double Engine::condition_classical(const hal::ClassicalSample& s, std::uint16_t&
   return accel;
 }
 
-void Engine::reacquire(double shift) {
-  filter_.reinflate(shift);
+void Engine::reacquire(double shift, TimeNs t) {
+  filter_.reinflate(shift, t);
   ++counters_.fringe_reacquisitions;
   reacq_.begin();
   refresh_output_sigma();
@@ -243,7 +243,7 @@ Engine::Prior Engine::make_prior(TimeNs t0) {
   const TimeNs t_mid = t0 + two_T_ns_ / 2;
   if (filter_started_) {
     if (t_mid > filter_t_) {
-      filter_.predict(static_cast<double>(t_mid - filter_t_) * 1e-9);
+      filter_.predict(static_cast<double>(t_mid - filter_t_) * 1e-9, t_mid);
       filter_t_ = t_mid;
     }
   } else {

@@ -21,7 +21,7 @@ double Engine::update_filter(const PendingShot& p, const Prior& prior, Resolutio
   const double z = prior.a_c_raw - res.a_q;
   const double r = res.var_q + prior.var_c;
   const double gate = cfg_.mode == Mode::QFusion ? cfg_.filter.innovation_gate_sigma : 0.0;
-  const BiasFilter::Update u = filter_.update(z, res.a_q, r, gate);
+  const BiasFilter::Update u = filter_.update(z, res.a_q, r, gate, filter_t_);
   if (u.applied) {
     have_accepted_shot_ = true;
     last_accepted_t_ = p.trigger.t;
@@ -48,7 +48,7 @@ void Engine::track_refusals(const PendingShot& p, const Prior& prior, const Reso
   if (ch < 0) return;
   const RefusedShot r{prior.a_c_raw, prior.var_c, p.readouts[ch].signal, p.readouts[ch].atoms, ch};
   double bias = 0.0;
-  if (reacq_.add(r, filter_.bias(), filter_.scale_factor(), resolvers_, bias)) reacquire(bias - filter_.bias());
+  if (reacq_.add(r, filter_.bias(), filter_.scale_factor(), resolvers_, bias)) reacquire(bias - filter_.bias(), filter_t_);
 }
 
 void Engine::track_fringe(const PendingShot& p, const Prior& prior, const Resolution& res, bool after_refusal) {

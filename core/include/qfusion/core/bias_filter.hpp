@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 
 #include "qfusion/core/config.hpp"
+#include "qfusion/core/filter_observer.hpp"
 #include "qfusion/core/filter_state.hpp"
 
 namespace qfusion::core {
@@ -35,13 +36,14 @@ class BiasFilter {
   explicit BiasFilter(const FilterConfig& cfg);
 
   void reset();
-  void predict(double dt_s);
+  // t_ns: the engine time the step belongs to, only passed to the observer.
+  void predict(double dt_s, std::int64_t t_ns = 0);
   // Fringe re-acquisition: adds the initial constant-bias variance (and the
   // initial scale-factor variance when it is estimated) to P; P stays PSD.
   // shift: added to the constant bias first (a detected offset).
-  void reinflate(double shift = 0.0);
+  void reinflate(double shift = 0.0, std::int64_t t_ns = 0);
   // gate_sigma <= 0 disables the innovation gate.
-  Update update(double z, double a_ref, double r, double gate_sigma);
+  Update update(double z, double a_ref, double r, double gate_sigma, std::int64_t t_ns = 0);
 
   double bias() const { return x_(state::kConstBias) + x_(state::kGmBias); }
   double scale_factor() const { return x_(state::kScale); }
@@ -53,10 +55,14 @@ class BiasFilter {
   const Vec& state() const { return x_; }
   const Mat& covariance() const { return P_; }
   void set_state(const Vec& x, const Mat& P) { x_ = x; P_ = P; }
+  // Every later predict, update and re-inflation is reported to it (nullptr: none).
+  void set_observer(FilterObserver* observer) { observer_ = observer; }
 
  private:
   void condition();
+  void notify(FilterStep& step) const;
 
+  FilterObserver* observer_ = nullptr;
   FilterConfig cfg_{};
   Vec x_ = Vec::Zero();
   Mat P_ = Mat::Zero();

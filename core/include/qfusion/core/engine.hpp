@@ -63,6 +63,10 @@ class Engine {
   const AtomModel& atom_model(int channel) const { return models_[channel]; }
   const FringeResolver& resolver(int channel) const { return resolvers_[channel]; }
 
+  // Reports every bias-filter step to observer (filter_observer.hpp), with
+  // the engine time of the step; nullptr: none. For offline tools.
+  void set_filter_observer(FilterObserver* observer) { filter_.set_observer(observer); }
+
   // Restores a checkpointed filter state (bias, scale factor, covariance).
   void restore_filter(const BiasFilter::Vec& x, const BiasFilter::Mat& P);
 
@@ -117,8 +121,8 @@ class Engine {
   // phase (fringe_tracker.hpp), into the models and resolvers.
   void track_fringe(const PendingShot& p, const Prior& prior, const Resolution& res, bool after_refusal);
   void set_fringe(int ch);
-  // The bias moved by shift, its variance re-inflated: re-acquire the fringe.
-  void reacquire(double shift);
+  // The bias moved by shift at time t, its variance re-inflated: re-acquire the fringe.
+  void reacquire(double shift, hal::TimeNs t);
   void publish_shot(const PendingShot& p, const Prior& prior, const Resolution& res,
                     std::uint8_t used_mask, double innovation);
   void refresh_output_sigma();
