@@ -25,6 +25,21 @@ target_link_libraries(qfusion_sim_model PUBLIC qfusion::core PRIVATE qfusion::wa
 target_compile_options(qfusion_sim_model PRIVATE -fno-exceptions)
 # -ffp-contract=off comes from the top level: same bits on every architecture.
 
+# qfusion_smoother: the offline fixed-interval smoother of a recorded session
+# (include/qfusion/smoother/rts_smoother.hpp), for qfusion-sim and
+# qfusion-replay. It allocates and writes temporary files: never on a
+# backend's link line.
+add_library(qfusion_smoother STATIC
+  src/smoother/augmented_model.cpp
+  src/smoother/session_recorder.cpp
+  src/smoother/timeline.cpp
+  src/smoother/rts_smoother.cpp
+  src/smoother/smoothed_csv.cpp
+)
+add_library(qfusion::smoother ALIAS qfusion_smoother)
+target_include_directories(qfusion_smoother PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(qfusion_smoother PUBLIC qfusion::core PRIVATE qfusion::warnings)
+
 # qfusion_sim_studies: what drives the engine over the model and scores it
 # (the run scorer, the Figs 3/4 draws, Allan, the Monte Carlo campaigns with
 # their covariance propagator and study table, the fault campaign). Threads
@@ -41,9 +56,9 @@ add_library(qfusion_sim_studies STATIC
   src/studies/faults_campaign.cpp
 )
 add_library(qfusion::sim_studies ALIAS qfusion_sim_studies)
-target_link_libraries(qfusion_sim_studies PUBLIC qfusion::sim_model PRIVATE qfusion::warnings)
+target_link_libraries(qfusion_sim_studies PUBLIC qfusion::sim_model qfusion::smoother PRIVATE qfusion::warnings)
 
 find_package(CLI11 CONFIG REQUIRED)
 add_executable(qfusion-sim app/main.cpp app/report.cpp app/csv_writer.cpp
   app/cmd_draws.cpp app/cmd_allan.cpp app/cmd_montecarlo.cpp app/cmd_faults.cpp)
-target_link_libraries(qfusion-sim PRIVATE qfusion::sim_studies CLI11::CLI11 qfusion::warnings)
+target_link_libraries(qfusion-sim PRIVATE qfusion::sim_studies qfusion::smoother CLI11::CLI11 qfusion::warnings)

@@ -13,6 +13,7 @@
 
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <cinttypes>
 #include <cstdio>
 #include <exception>
 #include <memory>
@@ -28,6 +29,7 @@
 #include "qfusion/sim/montecarlo.hpp"
 #include "qfusion/sim/run.hpp"
 #include "qfusion/sim/scenario.hpp"
+#include "qfusion/smoother/smoothed_csv.hpp"
 #include "report.hpp"
 
 namespace {
@@ -56,6 +58,7 @@ struct RunArgs {
   double classical_rate = sim::ClassicalSensorConfig{}.rate_hz;
   std::string csv;
   std::uint64_t csv_every = 1;
+  std::string smooth;  // the smoothed time series (rts_smoother.hpp)
   bool quiet = false;
   bool progress = false;
 };
@@ -96,9 +99,16 @@ class Progress {
 
 class AppObserver final : public sim::RunObserver {
  public:
-  AppObserver(sim::app::CsvObserver* csv, Progress& progress) : csv_(csv), progress_(progress) {}
+  AppObserver(sim::app::CsvObserver* csv, smoother::SessionRecorder* smooth, Progress& progress)
+      : csv_(csv), smooth_(smooth), progress_(progress) {}
   void on_sample(const sim::SampleRecord& r) override {
     if (csv_ != nullptr) csv_->on_sample(r);
+    if (smooth_ != nullptr && r.fused != nullptr && r.truth != nullptr) {
+      // The truth rides along to the smoothed CSV (a_true, v_true, p_true).
+      const double truth[3] = {r.truth->a, r.truth->v, r.truth->p};
+      const hal::FusedOutput& o = *r.fused;
+      smooth_->on_sample(o.t, o.accel * (1.0 + o.scale_factor) + o.bias, truth, 3);
+    }
   }
   void on_shot(const sim::ShotRecord& r) override {
     if (csv_ != nullptr) csv_->on_shot(r);
@@ -107,6 +117,7 @@ class AppObserver final : public sim::RunObserver {
 
  private:
   sim::app::CsvObserver* csv_;
+  smoother::SessionRecorder* smooth_;
   Progress& progress_;
 };
 
@@ -162,18 +173,51 @@ int cmd_run(const RunArgs& a) {
     }
   }
 
+  std::unique_ptr<smoother::SessionRecorder> recorder;
+  smoother::SmoothedCsv smoothed;
+  if (!a.smooth.empty()) {
+    std::string err;
+    recorder = std::make_unique<smoother::SessionRecorder>();
+    smoother::SmoothedCsvFormat fmt;
+    fmt.seconds = true;
+    fmt.t_origin_ns = sc.t_start_ns;
+    fmt.every = a.csv_every;
+    fmt.extra_names = {"a_true", "v_true", "p_true"};
+    if (!recorder->open(err, 3) || !smoothed.open(a.smooth, fmt, err)) return usage_error("--smooth: " + err);
+  }
+
   if (!a.quiet) sim::app::print_header(stdout, sc, ec);
   std::fflush(stdout);
   Progress progress(a.progress || (!a.quiet && isatty(STDERR_FILENO) != 0));
-  AppObserver obs(csv.get(), progress);
+  AppObserver obs(csv.get(), recorder.get(), progress);
   sim::RunOptions opt{};
   opt.observer = &obs;
+  opt.filter_observer = recorder.get();
   const sim::RunResult r = sim::run_scenario(sc, ec, opt);
   progress.finish();
   if (csv) csv->flush();
   if (!r.engine_configured) {
     std::fprintf(stderr, "qfusion-sim run: the engine refused its configuration\n");
     return kExitUsage;
+  }
+  if (recorder) {
+    Progress smooth_progress(a.progress || (!a.quiet && isatty(STDERR_FILENO) != 0));
+    const smoother::SmoothResult sr = smoother::smooth_session(
+        *recorder, smoother::smoother_config(ec), smoothed, [&](double f) { smooth_progress.update(f); });
+    smooth_progress.finish();
+    std::string err;
+    if (!sr.ok) {
+      std::fprintf(stderr, "qfusion-sim run: --smooth: %s\n", sr.error.c_str());
+      return kExitRuntime;
+    }
+    if (!smoothed.close(err)) {
+      std::fprintf(stderr, "qfusion-sim run: --smooth: %s\n", err.c_str());
+      return kExitRuntime;
+    }
+    if (!a.quiet) {
+      std::printf("smoothed: %" PRIu64 " samples over %" PRIu64 " accepted shots -> %s\n", sr.samples, sr.nodes,
+                  a.smooth.c_str());
+    }
   }
   if (!a.quiet) {
     sim::app::print_errors(stdout, r, sc.classical.rate_hz);
@@ -229,10 +273,11 @@ int main(int argc, char** argv) {
                   "(sigma per sample x sqrt(rate / 200))")
       ->check(CLI::Range(sim::kMinClassicalRateHz, sim::kMaxClassicalRateHz))
       ->capture_default_str();
-  CLI::Option* csv = run->add_option("--csv", a.csv, "Write the time series to FILE and the shots to FILE.shots.csv");
-  run->add_option("--csv-every", a.csv_every, "Write every N-th classical sample to the time series")
+  run->add_option("--csv", a.csv, "Write the time series to FILE and the shots to FILE.shots.csv");
+  run->add_option("--smooth", a.smooth,
+                  "Smooth the whole run afterwards (fixed-interval RTS) and write the smoothed time series to FILE");
+  run->add_option("--csv-every", a.csv_every, "Write every N-th classical sample to the time series (--csv, --smooth)")
       ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1} << 40))
-      ->needs(csv)
       ->capture_default_str();
   run->add_flag("--quiet", a.quiet, "Print nothing on success (errors still go to stderr; --progress still shows)");
   run->add_flag("--progress", a.progress, "Show progress on stderr even when it is not a terminal");

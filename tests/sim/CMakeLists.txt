@@ -68,3 +68,9 @@ if(TARGET qfusion-sim AND NOT CMAKE_CROSSCOMPILING)
                    ${CMAKE_CURRENT_BINARY_DIR}/cli_classical_rate)
   set_tests_properties(sim_cli_classical_rate PROPERTIES LABELS "sim;unit" TIMEOUT 60)
 endif()
+
+# The offline smoother: its model, the batch comparison, and over the engine.
+qfusion_add_test(sim_smoother_tests
+  SOURCES test_smoother.cpp
+  LIBS qfusion::smoother
+  LABELS sim unit)

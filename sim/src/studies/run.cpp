@@ -59,6 +59,7 @@ class Runner final : public hal::OutputSink {
         observer_(opt.observer),
         sample_observer_(opt.sample_callbacks ? opt.observer : nullptr),
         bins_(opt.bins) {
+    engine_.set_filter_observer(opt.filter_observer);
     const double duration_s = static_cast<double>(sc.t_end() - sc.t_start()) * 1e-9;
     std::vector<double> cps;
     for (double t : opt.checkpoints_s) {

@@ -21,6 +21,7 @@
 
 #include "qfusion/core/config.hpp"
 #include "qfusion/core/counters.hpp"
+#include "qfusion/core/filter_observer.hpp"
 #include "qfusion/hal/events.hpp"
 #include "qfusion/sim/faults.hpp"
 #include "qfusion/sim/scenario.hpp"
@@ -131,6 +132,8 @@ struct RunOptions {
   // false: the observer gets on_shot and on_progress but no on_sample.
   bool sample_callbacks = true;
   RunBins* bins = nullptr;  // filled when set (reset by the caller)
+  // Set: the engine reports every bias-filter step to it (an offline smoother).
+  core::FilterObserver* filter_observer = nullptr;
   // Non-empty: the engine reads the scenario through a FaultInjector with
   // these faults; both solutions see the delivered classical readings, and
   // everything is scored against the scenario's truth (faults change
