@@ -51,6 +51,7 @@ add_library(qfusion_sim_studies STATIC
   src/studies/allan_study.cpp
   src/studies/covariance_propagator.cpp
   src/studies/campaign.cpp
+  src/studies/campaign_smooth.cpp
   src/studies/study_table.cpp
   src/studies/montecarlo_io.cpp
   src/studies/faults_campaign.cpp

@@ -3,7 +3,8 @@
 find_package(CLI11 CONFIG REQUIRED)
 
 add_executable(qfusion-replay ${CMAKE_CURRENT_LIST_DIR}/qfusion_replay.cpp)
-target_link_libraries(qfusion-replay PRIVATE qfusion::pipeline qfusion::protocol qfusion_app_config CLI11::CLI11 qfusion::warnings)
+target_link_libraries(qfusion-replay PRIVATE qfusion::pipeline qfusion::protocol qfusion::smoother qfusion_app_config CLI11::CLI11
+                      qfusion::warnings)
 
 add_executable(qfusion-sim-record ${CMAKE_CURRENT_LIST_DIR}/qfusion_sim_record.cpp)
 target_link_libraries(qfusion-sim-record PRIVATE qfusion::protocol qfusion::daemon_sim qfusion_app_config CLI11::CLI11

@@ -5,12 +5,18 @@
 //
 //   qfusion-replay --config qfusiond.toml --candump can.log --gpio gpio.log
 //                  [--out-candump out.log] [--csv fused.csv] [--expect live-out.log]
+//                  [--smooth smoothed.csv]
+//
+// --smooth: after the replay, the whole session smoothed (fixed-interval
+// Rauch-Tung-Striebel over the bias filter's steps, sim/include/qfusion/
+// smoother), written as one row per fused output (docs/replay.md).
 //
 // Exit status: 0 ok, 1 --expect mismatch (or --strict and a bad log line),
 // 2 bad arguments, configuration or unreadable file, 3 no frame of the
 // recording was accepted (empty log, other frame ids than the configuration's,
 // not a candump of this bus): nothing was replayed, which a script must not
-// take for a pass (as grep exits 1 when nothing matched).
+// take for a pass (as grep exits 1 when nothing matched), 4 --smooth could
+// not smooth the session (no accepted shot, a non-finite value) or write it.
 #include <CLI/CLI.hpp>
 
 #include <cinttypes>
@@ -25,12 +31,15 @@
 #include "qfusion/protocol/candump.hpp"
 #include "qfusion/protocol/recording.hpp"
 #include "qfusion/protocol/replay.hpp"
+#include "qfusion/smoother/rts_smoother.hpp"
+#include "qfusion/smoother/smoothed_csv.hpp"
 
 namespace {
 
 using namespace qfusion;
 
 constexpr int kExitNothingReplayed = 3;
+constexpr int kExitNotSmoothed = 4;
 
 class CsvSink final : public hal::OutputSink {
  public:
@@ -68,6 +77,23 @@ class CsvSink final : public hal::OutputSink {
   std::FILE* shots_ = nullptr;
 };
 
+// Every fused output to --csv (when set) and to the smoother's recorder (when set).
+class TeeSink final : public hal::OutputSink {
+ public:
+  TeeSink(hal::OutputSink* csv, smoother::SessionRecorder* rec) : csv_(csv), rec_(rec) {}
+  void on_fused(const hal::FusedOutput& o) override {
+    if (csv_ != nullptr) csv_->on_fused(o);
+    if (rec_ != nullptr) rec_->on_fused(o);
+  }
+  void on_shot(const hal::ShotStatus& s) override {
+    if (csv_ != nullptr) csv_->on_shot(s);
+  }
+
+ private:
+  hal::OutputSink* csv_;
+  smoother::SessionRecorder* rec_;
+};
+
 std::string frame_text(const protocol::CanFrame& f) {
   char buf[protocol::kCandumpLineMax];
   protocol::format_candump_line(buf, sizeof buf, 0, "-", f);
@@ -82,7 +108,7 @@ std::string frame_text(const protocol::CanFrame& f) {
 
 int main(int argc, char** argv) {
   CLI::App app{"qfusion-replay: replay a recorded qfusiond session through the fusion engine"};
-  std::string config_path, candump_path, gpio_path, out_path, csv_path, expect_path, iface;
+  std::string config_path, candump_path, gpio_path, out_path, csv_path, expect_path, iface, smooth_path;
   bool strict = false, quiet = false;
   app.add_option("--config", config_path, "qfusiond configuration (TOML): engine, frame ids, trigger rule")
       ->required()
@@ -93,6 +119,8 @@ int main(int argc, char** argv) {
   app.add_option("--gpio", gpio_path, "Recorded GPIO edge log (with health records)")->check(CLI::ExistingFile);
   app.add_option("--out-candump", out_path, "Write the output frames here (candump -l format)");
   app.add_option("--csv", csv_path, "Write the fused outputs to FILE and the shot statuses to FILE.shots.csv");
+  app.add_option("--smooth", smooth_path,
+                 "After the replay, smooth the whole session (fixed-interval RTS) and write the smoothed series to FILE");
   app.add_option("--expect", expect_path,
                  "Compare the output frames, in order, with this candump log (e.g. the live run's out.log); "
                  "stamps are ignored")
@@ -131,8 +159,17 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  smoother::SessionRecorder recorder;
+  smoother::SmoothedCsv smoothed;
+  if (!smooth_path.empty() && (!recorder.open(err) || !smoothed.open(smooth_path, {}, err))) {
+    std::fprintf(stderr, "qfusion-replay: --smooth: %s\n", err.c_str());
+    return 2;
+  }
+  TeeSink tee(csv_path.empty() ? nullptr : &csv, smooth_path.empty() ? nullptr : &recorder);
+
   std::vector<protocol::CanFrame> produced;
   protocol::Replayer rp(cfg.engine, cfg.can.ids, cfg.trigger());
+  if (!smooth_path.empty()) rp.engine().set_filter_observer(&recorder);
   // The daemon's [output] decimation, as qfusiond applies it (every engine
   // output still goes to --csv).
   pipeline::ReplayDecimation decimation(
@@ -141,7 +178,7 @@ int main(int argc, char** argv) {
         out.output(t, f);
         if (!expect_path.empty()) produced.push_back(f);
       },
-      csv_path.empty() ? nullptr : &csv);
+      csv_path.empty() && smooth_path.empty() ? nullptr : &tee);
   if (!rp.engine().configured()) {
     std::fprintf(stderr, "qfusion-replay: the engine refuses the configuration\n");
     return 2;
@@ -154,6 +191,17 @@ int main(int argc, char** argv) {
 
   int status = 0;
   const std::uint64_t accepted = rp.assembler().decode_counters().accepted;
+  if (!smooth_path.empty() && accepted > 0) {
+    const smoother::SmoothResult sr = smoother::smooth_session(recorder, smoother::smoother_config(cfg.engine), smoothed);
+    if (!sr.ok || !smoothed.close(err)) {
+      std::fprintf(stderr, "qfusion-replay: --smooth: %s\n", sr.ok ? err.c_str() : sr.error.c_str());
+      return kExitNotSmoothed;
+    }
+    if (!quiet) {
+      std::printf("smoothed: %" PRIu64 " samples over %" PRIu64 " accepted shots -> %s\n", sr.samples, sr.nodes,
+                  smooth_path.c_str());
+    }
+  }
   if (accepted == 0) {
     // Always printed (also with --quiet): an error-level finding.
     std::fprintf(stderr,

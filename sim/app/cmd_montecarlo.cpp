@@ -1,6 +1,6 @@
 // qfusion-sim montecarlo --study NAME [--runs N] [--duration S] [--seed N]
 //   [--threads N] [--bin S] [--cases a,b] [--out PREFIX] [--keep-runs]
-//   [--classical-rate HZ] [--no-predict] [--progress] [--quiet]
+//   [--classical-rate HZ] [--no-predict] [--smooth] [--progress] [--quiet]
 //
 // Runs a named study (docs/montecarlo-schema.md) on a thread pool, writes
 // PREFIX.json and PREFIX.csv (and PREFIX.runs.csv with --keep-runs), and
@@ -37,6 +37,7 @@ struct McArgs {
   std::string out;
   bool keep_runs = false;
   bool no_predict = false;
+  bool smooth = false;
   bool progress = false;
   bool quiet = false;
 };
@@ -101,6 +102,26 @@ void print_table(std::FILE* out, const StudyResult& r) {
                    c.t_s[b], c.rms_at(b, RunBins::kClassicalV), c.rms_at(b, RunBins::kFusedV),
                    c.rms_pred(b, kPredVelocity), c.rms_at(b, RunBins::kClassicalP), c.rms_at(b, RunBins::kFusedP),
                    c.rms_pred(b, kPredPosition), c.rms_bin(b, 3));
+    }
+  }
+  for (std::size_t i = 0; i < r.cases.size(); ++i) {
+    const CampaignResult& c = r.cases[i];
+    if (!c.smoothed) continue;
+    if (i == 0 || !r.cases[i - 1].smoothed) {
+      std::fprintf(out, "\n%-24s %7s %11s %11s %11s %11s %11s %11s\n", "smoothed", "t [s]", "v fused", "v smooth",
+                   "v sm sigma", "p fused", "p smooth", "p sm sigma");
+    }
+    for (double t : st.checkpoints_s) {
+      const std::size_t b = c.bin_at(t);
+      if (b >= c.bins) continue;
+      std::fprintf(out, "%-24s %7g %11.4e %11.4e %11.4e %11.4e %11.4e %11.4e\n", st.cases[i].name.c_str(), c.t_s[b],
+                   c.rms_at(b, RunBins::kFusedV), c.rms_smooth(b, kSmoothVelocityError),
+                   c.rms_smooth(b, kSmoothVelocitySigma), c.rms_at(b, RunBins::kFusedP),
+                   c.rms_smooth(b, kSmoothPositionError), c.rms_smooth(b, kSmoothPositionSigma));
+    }
+    if (c.smooth_failed > 0) {
+      std::fprintf(out, "%-24s %llu runs not smoothed (no accepted shot)\n", st.cases[i].name.c_str(),
+                   static_cast<unsigned long long>(c.smooth_failed));
     }
   }
   std::fprintf(out, "\n%-24s %10s %10s %10s %11s %11s %10s\n", "fringes", "shots", "accepted", "rejected",
@@ -181,6 +202,7 @@ int run_montecarlo(const McArgs& a) {
   CampaignOptions opt;
   opt.threads = a.threads;
   opt.predict = !a.no_predict;
+  opt.smooth = a.smooth;
   opt.on_progress = [&bar](std::uint64_t d, std::uint64_t t) { bar.update(d, t); };
   if (runs_csv) {
     BufferedWriter* w = runs_csv.get();
@@ -250,6 +272,8 @@ MontecarloCommand add_montecarlo_command(CLI::App& app) {
   c->add_option("--out", a->out, "Write PREFIX.json and PREFIX.csv");
   c->add_flag("--keep-runs", a->keep_runs, "Also write every run's errors at the bin ends to PREFIX.runs.csv");
   c->add_flag("--no-predict", a->no_predict, "Skip the consistency propagator (velocity/position sigma)");
+  c->add_flag("--smooth", a->smooth,
+              "Also smooth every run afterwards (fixed-interval RTS) and report the smoothed errors and sigmas");
   c->add_flag("--progress", a->progress, "Show the progress bar even when stderr is not a terminal");
   c->add_flag("--quiet", a->quiet, "Print nothing on success");
   return MontecarloCommand{c, [a] { return run_montecarlo(*a); }};

@@ -4,6 +4,8 @@
 // count), and a study as its cases one after the other.
 #include "qfusion/sim/montecarlo.hpp"
 
+#include "campaign_smooth.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -34,6 +36,8 @@ using Propagator = CovariancePropagator;
 struct RunRecord {
   RunBins bins;
   std::vector<double> pred;  // bins * kPredFields
+  std::vector<double> smooth;  // bins * kSmoothFields (CampaignOptions::smooth)
+  bool smooth_ok = false;
   FringeTotals fringes;
   std::uint64_t classical = 0;
   std::uint64_t unmatched = 0;
@@ -107,7 +111,15 @@ void simulate_run(const CaseConfig& c, const CampaignOptions& opt, std::uint64_t
   ro.sample_callbacks = false;
   ro.bins = &rec.bins;
   ro.faults = c.faults;
+  SmoothFeed feed(obs);
+  if (opt.smooth) {
+    if (!feed.open()) throw std::runtime_error("cannot create the smoother's temporary files");
+    ro.observer = &feed;
+    ro.sample_callbacks = true;
+    ro.filter_observer = &feed.recorder();
+  }
   const RunResult r = run_scenario(*sc, c.engine, ro);
+  if (opt.smooth) rec.smooth_ok = smooth_run_bins(feed, c.engine, sc->t_start(), bin_ns, nbins, rec.smooth);
   rec.refused = !r.engine_configured;
   rec.classical = r.classical_samples;
   rec.unmatched = r.fused_unmatched;
@@ -186,6 +198,12 @@ double CampaignResult::rms_bin(std::size_t b, int q) const {
   return dm::sqrt(sum_bin_sq[b * RunBins::kSumFields + static_cast<std::size_t>(q)] / static_cast<double>(bin_count[b]));
 }
 
+double CampaignResult::rms_smooth(std::size_t b, int k) const {
+  if (!smoothed || b >= bins || smooth_reached[b] == 0) return 0.0;
+  return dm::sqrt(sum_smooth_sq[b * kSmoothFields + static_cast<std::size_t>(k)] /
+                  static_cast<double>(smooth_reached[b]));
+}
+
 double CampaignResult::rms_pred(std::size_t b, int k) const {
   if (b >= bins || reached[b] == 0) return 0.0;
   return dm::sqrt(sum_pred_sq[b * kPredFields + static_cast<std::size_t>(k)] / static_cast<double>(reached[b]));
@@ -241,6 +259,11 @@ CampaignResult run_campaign(const CaseConfig& c, const CampaignOptions& opt) {
   res.sum_bin_sq.assign(nb * RunBins::kSumFields, 0.0);
   res.bin_count.assign(nb, 0);
   res.sum_pred_sq.assign(nb * kPredFields, 0.0);
+  res.smoothed = opt.smooth;
+  if (opt.smooth) {
+    res.smooth_reached.assign(nb, 0);
+    res.sum_smooth_sq.assign(nb * kSmoothFields, 0.0);
+  }
 
   unsigned threads = opt.threads != 0 ? opt.threads : std::thread::hardware_concurrency();
   if (threads == 0) threads = 1;
@@ -272,6 +295,15 @@ CampaignResult run_campaign(const CaseConfig& c, const CampaignOptions& opt) {
       res.bin_count[b] += rec.bins.count[b];
       for (int k = 0; k < kPredFields; ++k) {
         res.sum_pred_sq[b * kPredFields + static_cast<std::size_t>(k)] += rec.pred[b * kPredFields + static_cast<std::size_t>(k)];
+      }
+    }
+    if (opt.smooth && !rec.smooth_ok) ++res.smooth_failed;
+    for (std::size_t b = 0; opt.smooth && rec.smooth_ok && b < nb; ++b) {
+      if (rec.bins.reached[b] == 0) continue;
+      ++res.smooth_reached[b];
+      for (int k = 0; k < kSmoothFields; ++k) {
+        const double x = rec.smooth[b * kSmoothFields + static_cast<std::size_t>(k)];
+        res.sum_smooth_sq[b * kSmoothFields + static_cast<std::size_t>(k)] += x * x;
       }
     }
     add_fringes(res.fringes, rec.fringes);

@@ -13,6 +13,41 @@ namespace {
 
 constexpr const char* kQtyNames[3] = {"accel", "velocity", "position"};
 
+// The smoothed case (CampaignOptions::smooth, docs/montecarlo-schema.md).
+void write_smoothed(JsonWriter& j, const StudyConfig& st, const CampaignResult& r) {
+  const std::size_t nb = r.bins;
+  static constexpr const char* kNames[3] = {"velocity", "position", "bias"};
+  j.key("smoothed");
+  j.begin_object();
+  j.key("runs"); j.value(r.runs - r.smooth_failed);
+  j.key("failed_runs"); j.value(r.smooth_failed);
+  for (int side = 0; side < 2; ++side) {
+    j.key(side == 0 ? "rms" : "sigma");
+    j.begin_object();
+    for (int q = 0; q < 3; ++q) {
+      const int k = (side == 0 ? kSmoothVelocityError : kSmoothVelocitySigma) + q;
+      j.key(kNames[q]);
+      j.number_array(nb, [&](std::size_t b) { return r.rms_smooth(b, k); });
+    }
+    j.end_object();
+  }
+  j.key("checkpoints");
+  j.begin_array();
+  for (double t : st.checkpoints_s) {
+    const std::size_t b = r.bin_at(t);
+    if (b >= nb) continue;
+    j.begin_object();
+    j.key("t_s"); j.value(r.t_s[b]);
+    for (int q = 0; q < 3; ++q) {
+      j.key((std::string(kNames[q]) + "_rms")); j.value(r.rms_smooth(b, kSmoothVelocityError + q));
+      j.key((std::string(kNames[q]) + "_sigma")); j.value(r.rms_smooth(b, kSmoothVelocitySigma + q));
+    }
+    j.end_object();
+  }
+  j.end_array();
+  j.end_object();
+}
+
 void put_case(JsonWriter& j, const CaseConfig& c, const CampaignResult& r, const StudyConfig& st) {
   const ScenarioConfig& sc = c.scenario;
   const core::EngineConfig& ec = c.engine;
@@ -127,6 +162,7 @@ void put_case(JsonWriter& j, const CaseConfig& c, const CampaignResult& r, const
     j.end_object();
   }
   j.end_array();
+  if (r.smoothed) write_smoothed(j, st, r);
   const FringeTotals& f = r.fringes;
   j.key("fringes");
   j.begin_object();

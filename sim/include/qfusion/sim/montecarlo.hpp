@@ -64,6 +64,9 @@ struct CampaignOptions {
   double bin_s = 1.0;
   std::vector<double> checkpoints_s = {10.0, 100.0, 500.0, 1000.0};
   bool predict = true;           // run the consistency propagator
+  // Also smooth every run afterwards (qfusion/smoother/rts_smoother.hpp) and
+  // aggregate its errors and sigmas (CampaignResult::sum_smooth_sq).
+  bool smooth = false;
   // Called from the worker that reduced them, in run-index order, with the
   // run's own bins and the consistency propagator's variances at the bin
   // ends (pred[b * kPredFields + kPredVelocity] etc.; zeros with predict
@@ -71,6 +74,15 @@ struct CampaignOptions {
   std::function<void(std::uint64_t run, const RunBins& bins, std::span<const double> pred)> on_run;
   // Called from the calling thread about 4 times a second and at the end.
   std::function<void(std::uint64_t done, std::uint64_t total)> on_progress;
+};
+
+// Per-bin smoothed fields (CampaignOptions::smooth): errors (estimate -
+// truth) and the smoother's own sigma at the first sample at or after the
+// bin end.
+enum SmoothField : int {
+  kSmoothVelocityError, kSmoothPositionError, kSmoothBiasError,
+  kSmoothVelocitySigma, kSmoothPositionSigma, kSmoothBiasSigma,
+  kSmoothFields
 };
 
 // Per-bin aggregate fields (ms_at).
@@ -104,6 +116,10 @@ struct CampaignResult {
   std::vector<double> sum_bin_sq;             // bins * RunBins::kSumFields
   std::vector<std::uint64_t> bin_count;       // bins: samples over all runs
   std::vector<double> sum_pred_sq;            // bins * kPredFields
+  bool smoothed = false;                      // CampaignOptions::smooth
+  std::uint64_t smooth_failed = 0;            // runs the smoother refused (no accepted shot): left out
+  std::vector<std::uint64_t> smooth_reached;  // bins: smoothed runs that reached each bin
+  std::vector<double> sum_smooth_sq;          // bins * kSmoothFields: sum over smoothed runs of x^2
   FringeTotals fringes{};
   std::uint64_t classical_samples = 0;
   std::uint64_t fused_unmatched = 0;
@@ -114,6 +130,7 @@ struct CampaignResult {
   double rms_at(std::size_t b, int field) const;
   double rms_bin(std::size_t b, int q) const;   // q: RunBins sum field
   double rms_pred(std::size_t b, int k) const;
+  double rms_smooth(std::size_t b, int k) const;  // k: SmoothField
   // The bin whose end is t (nearest), or bins if none.
   std::size_t bin_at(double t) const;
 };

@@ -37,6 +37,7 @@ class Replayer final : public hal::OutputSink {
   void finish();
 
   const core::Engine& engine() const { return *engine_; }
+  core::Engine& engine() { return *engine_; }  // e.g. set_filter_observer
   const EventAssembler& assembler() const { return asm_; }
   EventAssembler& assembler() { return asm_; }
   const OutputStage& output() const { return out_; }
