@@ -74,3 +74,7 @@ qfusion_add_test(sim_smoother_tests
   SOURCES test_smoother.cpp
   LIBS qfusion::smoother
   LABELS sim unit)
+qfusion_add_test(sim_smoother_engine_tests
+  SOURCES test_smoother_engine.cpp
+  LIBS qfusion::sim_studies qfusion::smoother
+  LABELS sim integration)

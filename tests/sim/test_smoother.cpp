@@ -233,8 +233,9 @@ TEST_CASE("smoother: a linear-Gaussian session matches the batch solution to rou
   // correction C m2 C^T that removes that much goes through the inverse of
   // a predicted covariance whose condition number on the correlation scale
   // is ~1e6: 1e-16 x 1e6 x 500 ~ 5e-8 (seen: 4.9e-8 there, 3e-11 after the
-  // first shot), so 1e-6. A modelling error (a wrong sign, a missing Q
-  // term, a node in the wrong interval) moves them by more than 1e-3.
+  // first shot), so 1e-6. A modelling error is well above both: a shot
+  // variance r off by 0.1 % alone moves the states by 5e-6 sigma and the
+  // covariances by 2e-6.
   std::size_t k = 0;
   double worst_x = 0.0, worst_P = 0.0;
   for (int i = 0; i < n; ++i) {
