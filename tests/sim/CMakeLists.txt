@@ -78,3 +78,12 @@ qfusion_add_test(sim_smoother_engine_tests
   SOURCES test_smoother_engine.cpp
   LIBS qfusion::sim_studies qfusion::smoother
   LABELS sim integration)
+
+# --smooth on qfusion-sim run / montecarlo and qfusion-replay (a simulated recording).
+if(TARGET qfusion-sim AND TARGET qfusion-replay AND TARGET qfusion-sim-record AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME sim_cli_smooth
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_smooth_test.sh $<TARGET_FILE:qfusion-sim>
+                   $<TARGET_FILE:qfusion-replay> $<TARGET_FILE:qfusion-sim-record>
+                   ${CMAKE_SOURCE_DIR}/tests/cross/replay_config.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_smooth)
+  set_tests_properties(sim_cli_smooth PROPERTIES LABELS "sim;unit" TIMEOUT 60)
+endif()
