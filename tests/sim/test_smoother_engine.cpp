@@ -1,6 +1,7 @@
 // The smoother over the real engine: its forward pass is the engine's bias
 // filter again, and its smoothed sigmas agree with the Monte Carlo errors.
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>

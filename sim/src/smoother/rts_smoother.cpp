@@ -1,6 +1,7 @@
 #include "qfusion/smoother/rts_smoother.hpp"
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
