@@ -14,7 +14,7 @@ Engine::Prior Engine::make_prior(TimeNs t0) {
   const TimeNs t_mid = t0 + two_T_ns_ / 2;
   if (filter_started_) {
     if (t_mid > filter_t_) {
-      filter_.predict(static_cast<double>(t_mid - filter_t_) * 1e-9);
+      filter_.predict(static_cast<double>(t_mid - filter_t_) * 1e-9, t_mid);
       filter_t_ = t_mid;
     }
   } else {
