@@ -39,7 +39,7 @@ def thin_case(case, keep):
             return {k: pick(x) for k, x in v.items()}
         return v
 
-    for key in ('t_s', 'rms', 'rms_bin', 'predicted', 'bias_error_rms'):
+    for key in ('t_s', 'rms', 'rms_bin', 'predicted', 'bias_error_rms', 'smoothed'):
         if key in case:
             case[key] = pick(case[key])
 

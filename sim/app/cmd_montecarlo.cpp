@@ -39,6 +39,7 @@ struct McArgs {
   bool keep_runs = false;
   bool no_predict = false;
   bool smooth = false;
+  bool no_window_smoother = false;
   bool progress = false;
   bool quiet = false;
 };
@@ -187,6 +188,9 @@ int run_montecarlo(const McArgs& a) {
       if (c.engine.mode == core::Mode::QFusion) c.engine.filter.output_bias_tau_s = a.output_bias_tau_s;
     }
   }
+  if (a.no_window_smoother) {
+    for (CaseConfig& c : st.cases) c.engine.classical.window_smoother = false;
+  }
   if (!(a.bin >= 1e-3 && a.bin <= st.duration_s)) {
     std::fprintf(stderr, "qfusion-sim montecarlo: --bin must be in [0.001, duration] s (got %g)\n", a.bin);
     return 2;
@@ -281,6 +285,8 @@ MontecarloCommand add_montecarlo_command(CLI::App& app) {
   c->add_option("--out", a->out, "Write PREFIX.json and PREFIX.csv");
   c->add_flag("--keep-runs", a->keep_runs, "Also write every run's errors at the bin ends to PREFIX.runs.csv");
   c->add_flag("--no-predict", a->no_predict, "Skip the consistency propagator (velocity/position sigma)");
+  c->add_flag("--no-window-smoother", a->no_window_smoother,
+              "qfusion cases: classical.window_smoother = false (the interpolating window prediction alone)");
   c->add_flag("--smooth", a->smooth,
               "Also smooth every run afterwards (fixed-interval RTS) and report the smoothed errors and sigmas");
   c->add_flag("--progress", a->progress, "Show the progress bar even when stderr is not a terminal");
