@@ -11,6 +11,7 @@ set(QFUSION_CORE_SOURCES
   src/window_smoother.cpp
   src/prior_error.cpp
   src/fringe_tracker.cpp
+  src/phase_diversity.cpp
   src/bias_filter.cpp
   src/nav1d.cpp
   src/config.cpp

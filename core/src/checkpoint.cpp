@@ -98,6 +98,9 @@ void fields(Io& io, Snap& s) {
     io(f.var_contrast);
     io(f.cov);
   }
+  io(s.phase_n);
+  io(s.phase_cos);
+  io(s.phase_sin);
   const auto jitter = [&io](auto& j) {
     io(j.n);
     io(j.mean_s);

@@ -7,6 +7,7 @@
 #include "qfusion/core/filter_state.hpp"
 #include "qfusion/core/fringe_tracker.hpp"
 #include "qfusion/core/limits.hpp"
+#include "qfusion/core/phase_diversity.hpp"
 
 namespace qfusion::core {
 namespace {
@@ -186,7 +187,9 @@ bool checkpoint_values_ok(const EngineSnapshot& s) {
     const bool tracked = s.identity.estimate_fringe != 0 && ch < s.identity.channels;
     if (tracked ? !fringe_ok(s.fringe[ch]) : !all_zero(s.fringe[ch])) return false;
   }
-  return jitter_ok(s.classical_jitter) && jitter_ok(s.trigger_jitter) && smoother_ok(s.smoother);
+  const bool phase_ok = s.phase_n >= 0 && s.phase_n <= PhaseDiversity::kWindow && dm::is_finite(s.phase_cos) &&
+                        dm::is_finite(s.phase_sin) && s.phase_cos * s.phase_cos + s.phase_sin * s.phase_sin <= 1.0 + 1e-9;
+  return phase_ok && jitter_ok(s.classical_jitter) && jitter_ok(s.trigger_jitter) && smoother_ok(s.smoother);
 }
 
 }  // namespace qfusion::core

@@ -68,6 +68,9 @@ void Engine::snapshot(EngineSnapshot& s) const {
   if (track_fringe_) {
     for (int ch = 0; ch < cfg_.atom.channels; ++ch) save(fringe_[ch], resolvers_[ch], s.fringe[ch]);
   }
+  s.phase_n = phase_diversity_.count();
+  s.phase_cos = phase_diversity_.mean_cos();
+  s.phase_sin = phase_diversity_.mean_sin();
   save(classical_jitter_, s.classical_jitter);
   save(trigger_jitter_, s.trigger_jitter);
   if (smooth_window_) save_smoother(s.smoother);
@@ -128,6 +131,7 @@ bool Engine::resume(const EngineSnapshot& s, double outage_s) {
   // outside 0.5..1.5 times the mean) for good. Until 16 intervals are in
   // (0.08 s of classical samples, 16 shots) the configured floors apply.
   classical_jitter_.clear();
+  phase_diversity_.clear();  // the platform may be still or moving now: learnt again
   trigger_jitter_.clear();
   // The smoother keeps what it learnt of the platform (its q and the
   // estimate); its forward filter and blocks start on the new stream.
@@ -175,6 +179,7 @@ bool Engine::restore(const EngineSnapshot& s) {
   trigger_jitter_.set_state(s.trigger_jitter.n, s.trigger_jitter.mean_s, s.trigger_jitter.var_s2,
                             s.trigger_jitter.skip_next != 0);
   if (smooth_window_) restore_smoother(s.smoother);
+  phase_diversity_.set_state(s.phase_n, s.phase_cos, s.phase_sin);
   return true;
 }
 

@@ -59,6 +59,13 @@ void Engine::track_fringe(const PendingShot& p, const Prior& prior, const Resolu
   // drifting fringe keeps its shots accepted (a fraction of the residual
   // gate per shot) and is followed.
   if (!prior.ok || res.decision != ShotDecision::Accepted || after_refusal || reacq_.reacquiring()) return;
+  // Shots that all sit at one phase cannot separate the offset from the
+  // bias (phase_diversity.hpp): the estimate is held.
+  phase_diversity_.add(models_[0].phase(prior.a_prior));
+  if (!phase_diversity_.diverse()) {
+    ++counters_.fringe_held_static;
+    return;
+  }
   const double t_s = static_cast<double>(p.trigger.t) * 1e-9;
   for (int ch = 0; ch < cfg_.atom.channels; ++ch) {
     if (!(p.readout_mask & (1u << ch))) continue;

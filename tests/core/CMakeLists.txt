@@ -14,6 +14,7 @@ qfusion_add_test(qfusion_core_tests
     test_classical_window.cpp
     test_window_rate.cpp
     test_window_smoother.cpp
+    test_phase_diversity.cpp
     test_engine_rate.cpp
     test_bias_filter.cpp
     test_nav1d.cpp

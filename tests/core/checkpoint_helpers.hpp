@@ -40,6 +40,9 @@ inline core::EngineConfig sf_config() {
 // A snapshot of a real engine after 60 s (so every field is non-trivial).
 inline core::EngineSnapshot real_snapshot(const core::EngineConfig& cfg = sf_config()) {
   GenConfig g = clean_gen(60.0, 11);
+  // A moving platform: the shots' phases spread over several fringes, so the
+  // fringe estimate runs (phase_diversity.hpp).
+  g.amp = 0.5;
   g.scale_factor = cfg.filter.estimate_scale_factor ? 3e-4 : 0.0;
   const Generated gen = generate(g);
   RecordingSink sink;

@@ -157,7 +157,8 @@ TEST_CASE("another format version or size is refused even with a matching CRC", 
   // jitter; version 2: no window smoother): named as another version, not
   // as truncated or damaged.
   REQUIRE(kCheckpointVersion == 3);
-  const std::uint32_t v2_payload = static_cast<std::uint32_t>(kCheckpointPayload - kSmootherSnapshotBytes);
+  const std::uint32_t v2_payload =
+      static_cast<std::uint32_t>(kCheckpointPayload - kSmootherSnapshotBytes - kPhaseSnapshotBytes);
   for (const auto& [version, payload] : {std::pair{1u, 241u}, std::pair{2u, v2_payload}}) {
     Buf old(good.begin(), good.begin() + 8);
     for (std::uint32_t w : {version, payload}) {

@@ -23,7 +23,9 @@
 #include <numeric>
 #include <vector>
 
+#include "qfusion/core/config.hpp"
 #include "qfusion/sim/allan.hpp"
+#include "qfusion/sim/allan_study.hpp"
 #include "qfusion/sim/rng.hpp"
 
 using namespace qfusion;
@@ -253,4 +255,33 @@ TEST_CASE("allan: IEEE 1293 read-offs from an analytic white + Gauss-Markov curv
   REQUIRE(r.rrw_found);
   CHECK(r.rrw == Approx(sg * std::sqrt(2.0 / tc)).epsilon(0.15));
   CHECK(r.rrw_tau_hi < tc);
+}
+
+TEST_CASE("allan: the 6 h static run keeps its fringes right and the fused output within 1.05x classical to 40 s",
+          "[sim][allan]") {
+  // The static study of docs/RESULTS.md in qfusion mode with the defaults
+  // (fringe estimate on, window smoother, output blend). At rest every shot
+  // has one phase: without the phase-spread gate (phase_diversity.hpp) the
+  // fringe estimate walks with the bias into wrong fringes (440 in this
+  // run) and the fused Allan deviation grows as a random walk. Ratio bound:
+  // the issue's 1.05; the classical and fused curves share the classical
+  // noise, so their ratio scatters far less than either curve's own edf
+  // interval (measured 1.033 at most).
+  sim::ScenarioConfig sc{};
+  sc.seed = 1;
+  sc.duration_s = 6.0 * 3600.0;
+  const sim::AllanStudyResult r = sim::run_allan_study(sc, core::EngineConfig{}, {});
+  REQUIRE(r.run.engine_configured);
+  CHECK(r.run.fringe.wrong == 0);
+  CHECK(r.run.fringe.accepted > 20000);
+  REQUIRE(r.fused.points.size() == r.classical.points.size());
+  int compared = 0;
+  for (std::size_t i = 0; i < r.fused.points.size(); ++i) {
+    const double tau = r.fused.points[i].tau;
+    if (tau > 41.0) break;
+    INFO("tau " << tau << " fused " << r.fused.points[i].adev << " classical " << r.classical.points[i].adev);
+    CHECK(r.fused.points[i].adev <= 1.05 * r.classical.points[i].adev);
+    ++compared;
+  }
+  CHECK(compared >= 13);
 }

@@ -26,7 +26,8 @@ namespace qfusion::core {
 // 2: the online fringe estimate (fringe_tracker.hpp), the stamp-jitter
 // estimators (prior_error.hpp), engine.fringe.estimate in the identity.
 // 3: the window smoother's q, forward filter and dynamics estimate
-// (window_smoother.hpp, dynamics_estimate.hpp).
+// (window_smoother.hpp, dynamics_estimate.hpp), the shots' phase spread
+// (phase_diversity.hpp).
 inline constexpr std::uint32_t kCheckpointVersion = 3;
 
 // What identifies a compatible configuration: the fields that change the
@@ -112,6 +113,11 @@ struct EngineSnapshot {
   // Online fringe offset and contrast, per channel (all zero when the
   // identity has no fringe estimate; channels beyond identity.channels too).
   FringeSnapshot fringe[kMaxChannels] = {};
+  // The recent shots' phase spread that gates the fringe estimate
+  // (phase_diversity.hpp): shots averaged, mean cos and sin.
+  std::int32_t phase_n = 0;
+  double phase_cos = 0.0;
+  double phase_sin = 0.0;
 
   // Stamp jitter of the classical and trigger streams (restored on the same
   // time base only).
@@ -141,6 +147,7 @@ struct EngineSnapshot {
 inline constexpr std::size_t kCheckpointHeader = 16;
 inline constexpr std::size_t kFringeSnapshotBytes = 20 * 8 + 1 + 1 + 8 + 5 * 8;  // x, P, time, in use
 inline constexpr std::size_t kJitterSnapshotBytes = 4 + 8 + 8 + 1;
+inline constexpr std::size_t kPhaseSnapshotBytes = 4 + 8 + 8;
 inline constexpr std::size_t kSmootherSnapshotBytes = 8 + 1 + 8 + 4 + 3 * 8 + 4 + 8 + 4 + 8 + 1 + 2 * 8 + 1 + 8;
 inline constexpr std::size_t kCheckpointPayload =
     8 + 8 + 8 +                                                     // wall, engine t, sequence
@@ -148,6 +155,7 @@ inline constexpr std::size_t kCheckpointPayload =
     12 * 8 + 1 + 8 +                                                // x, P, filter time
     1 + 8 + 4 + 8 +                                                 // fringe tracking
     static_cast<std::size_t>(kMaxChannels) * kFringeSnapshotBytes +  // fringe estimate
+    kPhaseSnapshotBytes +                                           // phase spread
     2 * kJitterSnapshotBytes +                                      // stamp jitter
     kSmootherSnapshotBytes +                                        // window smoother
     1 + 8 + 4 + 8 + 1 + 8 + 1 +                                     // streams

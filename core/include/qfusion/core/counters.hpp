@@ -50,6 +50,10 @@ struct EngineCounters {
   // Shots whose signal was more than 5 sigma from the fringe estimate's
   // prediction (fringe_tracker.hpp): not used to update it.
   std::uint64_t fringe_outliers = 0;
+  // Accepted shots that left the fringe estimate as it was because the
+  // recent shots' phases were too alike (phase_diversity.hpp): a still
+  // platform.
+  std::uint64_t fringe_held_static = 0;
   // Shots whose classical window had already left the ring (a readout later
   // than ClassicalRing::kCapacity holds): counted as RejectedNoClassical too.
   std::uint64_t shots_window_evicted = 0;

@@ -27,6 +27,7 @@
 #include "qfusion/core/fringe_resolver.hpp"
 #include "qfusion/core/fringe_tracker.hpp"
 #include "qfusion/core/nav1d.hpp"
+#include "qfusion/core/phase_diversity.hpp"
 #include "qfusion/core/prior_error.hpp"
 #include "qfusion/core/shot_matcher.hpp"
 #include "qfusion/core/window_smoother.hpp"
@@ -145,6 +146,7 @@ class Engine {
   FringeResolver resolvers_[kMaxChannels]{};
   FringeTracker fringe_[kMaxChannels]{};
   bool track_fringe_ = false;
+  PhaseDiversity phase_diversity_{};
   BiasFilter filter_{};
   Nav1D nav_{};
   ClassicalRing ring_{};
