@@ -38,7 +38,7 @@ now_ms() { echo $(( $(date +%s%N) / 1000000 )); }
 secs() { printf '%d.%d' $(( $1 / 1000 )) $(( ($1 % 1000) / 100 )); }  # ms -> s.d
 T0=$(now_ms)
 step_no=0
-steps_total=16
+steps_total=17
 step_t0=$T0
 step() {
   local now
@@ -109,6 +109,17 @@ rate_runs=200
 "$SIM" montecarlo --study figs6-8 --cases qfusion --classical-rate 4000 --runs "$rate_runs" \
   --out "$WORK/montecarlo_figs6-8_4khz" --progress
 $PY scripts/thin_mc_json.py "$WORK/montecarlo_figs6-8_4khz.json" "$RES/montecarlo_figs6-8_4khz.json"
+step "closer to the noise limit: the window limit, figs6-8's qfusion case without the window smoother (1000 runs) and smoothed (200 runs)"
+$PY scripts/window_limit.py --json "$RES/window_limit.json" > /dev/null
+limit_runs=1000
+smooth_runs=200
+[[ $quick -eq 1 ]] && limit_runs=100 && smooth_runs=20
+"$SIM" montecarlo --study figs6-8 --cases qfusion --no-window-smoother --runs "$limit_runs" \
+  --out "$WORK/montecarlo_figs6-8_interp" --progress
+$PY scripts/thin_mc_json.py "$WORK/montecarlo_figs6-8_interp.json" "$RES/montecarlo_figs6-8_interp.json"
+"$SIM" montecarlo --study figs6-8 --cases qfusion --smooth --runs "$smooth_runs" \
+  --out "$WORK/montecarlo_figs6-8_smooth" --progress
+$PY scripts/thin_mc_json.py "$WORK/montecarlo_figs6-8_smooth.json" "$RES/montecarlo_figs6-8_smooth.json"
 step "stress: rocket sled"
 mc sled --bin 10 --keep-runs
 step "stress: classical scale factor 100 ppm"

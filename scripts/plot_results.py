@@ -26,6 +26,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.ticker import LogLocator  # noqa: E402
 
+import results_limit  # noqa: E402
 import results_rate  # noqa: E402
 
 # The paper's atom interferometer.
@@ -589,6 +590,7 @@ FIGURES = {
     'stress': fig_stress,
     'allan': fig_allan,
     'rate': lambda res, out: results_rate.fig_rate(res, out, load_json, save, plt),
+    'limit': lambda res, out: results_limit.fig_limit(res, out, load_json, save, plt),
 }
 
 

@@ -20,6 +20,7 @@ import sys
 import numpy as np
 
 import results_field
+import results_limit
 import results_rate
 
 WAVELENGTH = 780e-9
@@ -771,6 +772,7 @@ def main():
     lines += section_stress(res)
     lines += results_field.section_field(res, load, case_by_name, table, e)
     lines += results_rate.section_rate(res, load, table, e, fig)
+    lines += results_limit.section_limit(res, load, table, e, fig)
     lines += section_allan(allan)
     lines += section_disagreements(d_draws, load(res, 'draws_sigma_paper.json'), allan,
                                    load(res, 'allan_sigma_paper.json'))

@@ -74,10 +74,14 @@ void Engine::publish_shot(const PendingShot& p, const Prior& prior, const Resolu
 
 // First-order blend of the output bias towards the filter's: b_out moves by
 // (1 - e^{-dt/tau}) of the gap at every sample. It starts at (and jumps to)
-// the filter's bias until a shot is accepted and after every fringe
+// the filter's bias until a shot is accepted, while the filter has not
+// converged (its bias sigma above filter.converged_sigma: a start-up would
+// carry the initial bias error for tau) and after every fringe
 // re-acquisition: those corrections are information, not shot noise.
 double Engine::output_bias(hal::TimeNs t) {
-  if (!blend_started_ || !have_accepted_shot_ || counters_.fringe_reacquisitions != blend_reacq_seen_) {
+  const bool converged = out_bias_var_ < cfg_.filter.converged_sigma * cfg_.filter.converged_sigma;
+  if (!blend_started_ || !have_accepted_shot_ || !converged ||
+      counters_.fringe_reacquisitions != blend_reacq_seen_) {
     blend_started_ = have_accepted_shot_;
     blend_reacq_seen_ = counters_.fringe_reacquisitions;
     blend_bias_ = out_bias_;

@@ -376,6 +376,7 @@ TEST_CASE("with the output blend on a restore continues all but the blend, which
   EngineConfig cfg = sf_config();
   const double tau = cfg.filter.output_bias_tau_s;
   REQUIRE(tau > 0.0);  // the default blends
+  cfg.filter.converged_sigma = 1.0;  // from the first shot on (it waits for a converged filter)
   RecordingSink whole, before, after;
   Engine a(cfg, whole);
   for (const hal::InputEvent& ev : events) a.on_event(ev);

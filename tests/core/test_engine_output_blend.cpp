@@ -19,6 +19,9 @@ namespace {
 EngineConfig with_tau(double tau_s) {
   EngineConfig c = known_model_config();
   c.filter.output_bias_tau_s = tau_s;
+  // The blend waits for a converged filter (engine_output.cpp); these runs
+  // are seconds long: count the filter converged from its first shot.
+  c.filter.converged_sigma = 1.0;
   return c;
 }
 
@@ -128,4 +131,25 @@ TEST_CASE("output blend moves the output bias by 1 - exp(-dt/tau) of its gap, na
   const double gap1 = at(off, t0 + to_ns(tau)).bias - at(on, t0 + to_ns(tau)).bias;
   REQUIRE(std::fabs(gap0) > 1e-7);
   CHECK(gap1 / gap0 == Approx(std::exp(-1.0)).epsilon(1e-9));
+}
+
+TEST_CASE("output blend: until the filter has converged the output applies the filter's bias", "[engine][output_blend]") {
+  // 40 shots leave the bias sigma near 2e-4, above the default
+  // converged_sigma (1e-4): a start-up correction is information and is
+  // applied at once, not over tau.
+  const Generated g = generate(clean_gen(40.0, 12));
+  EngineConfig cfg = known_model_config();
+  cfg.filter.output_bias_tau_s = 100.0;
+  Run on(cfg);
+  cfg.filter.output_bias_tau_s = 0.0;
+  Run off(cfg);
+  on.feed(g.events);
+  off.feed(g.events);
+  REQUIRE(on.sink.fused.size() == off.sink.fused.size());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < on.sink.fused.size(); ++i) {
+    REQUIRE(!(on.sink.fused[i].flags & hal::fused_flags::kBiasConverged));
+    if (on.sink.fused[i].bias != off.sink.fused[i].bias) ++differ;
+  }
+  CHECK(differ == 0);
 }
