@@ -77,7 +77,7 @@ def section_limit(res, load, table, e, fig):
              'the window (docs/method.md, "The smoothed window prediction"), and smoothed after the run with the shots '
              'after each instant as well (docs/method.md, "Smoothing a recorded session"). MC / σ is the RMS over '
              'runs against the filter\'s own σ (the smoothed row: the smoother\'s). Classical-only: %s m/s.' % e(vcl),
-             '', *table(['figs6-8 qfusion, 1000 s', 'runs', 'v RMS [m/s]', 'p RMS [m]', 'v MC / σ', 'goal'], rows), '']
+             '', table(['figs6-8 qfusion, 1000 s', 'runs', 'v RMS [m/s]', 'p RMS [m]', 'v MC / σ', 'goal'], rows), '']
     if lim is not None:
         r = lim['rates']['200']
         v_lim, _ = limit_v(lim, vi, r['linear']['scenario_phase'])

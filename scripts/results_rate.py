@@ -65,7 +65,17 @@ def section_rate(res, load, table, e, fig):
     if static is not None and nominal is not None:
         fu4 = nominal_fused(static)
         vib4 = [c for r, c in cases if r >= 4000]
-        if fu4 is not None and vib4:
+        if fu4 is not None and vib4 and fu4 <= 1.5 * nominal:
+            v4 = vib4[0]['checkpoints'][-1]['fused']['velocity']
+            static_lines = [
+                'Without vibration the 4 kHz sensor costs nothing: figs6-8\'s qfusion case at 4 kHz, the same '
+                'sensor, gives %s m/s (%d runs; %.2f× the 200 Hz %s), because the window smoother weighs every '
+                'sample that carries information about the window (docs/method.md, "The smoothed window '
+                'prediction") and at a constant noise density the information below the dynamics\' 16 Hz is the '
+                'same at every rate. Under vibration (%s m/s) the smoother\'s model does not hold, the cubic '
+                'interpolation stands, and its white-noise factor Σw² = 2/(3T f_s) (2.6e-3 m/s² per shot at '
+                '4 kHz) sets the figure.' % (e(fu4), static['cases'][0]['runs'], fu4 / nominal, e(nominal), e(v4)), '']
+        elif fu4 is not None and vib4:
             v4 = vib4[0]['checkpoints'][-1]['fused']['velocity']
             static_lines = [
                 'What sets the 4 kHz figure is the sensor\'s noise, not the vibration: figs6-8\'s qfusion case '

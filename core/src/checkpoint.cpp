@@ -126,6 +126,9 @@ void fields(Io& io, Snap& s) {
   io(w.dyn_m1);
   io(w.dyn_have_t);
   io(w.dyn_last_t_ns);
+  io(s.blend_have);
+  io(s.blend_bias);
+  io(s.blend_t_ns);
   io(s.have_classical);
   io(s.last_classical_t_ns);
   io(s.last_classical_seq);

@@ -189,7 +189,8 @@ bool checkpoint_values_ok(const EngineSnapshot& s) {
   }
   const bool phase_ok = s.phase_n >= 0 && s.phase_n <= PhaseDiversity::kWindow && dm::is_finite(s.phase_cos) &&
                         dm::is_finite(s.phase_sin) && s.phase_cos * s.phase_cos + s.phase_sin * s.phase_sin <= 1.0 + 1e-9;
-  return phase_ok && jitter_ok(s.classical_jitter) && jitter_ok(s.trigger_jitter) && smoother_ok(s.smoother);
+  const bool blend_ok = flag_ok(s.blend_have) && dm::is_finite(s.blend_bias);
+  return phase_ok && blend_ok && jitter_ok(s.classical_jitter) && jitter_ok(s.trigger_jitter) && smoother_ok(s.smoother);
 }
 
 }  // namespace qfusion::core

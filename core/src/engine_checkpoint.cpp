@@ -74,6 +74,9 @@ void Engine::snapshot(EngineSnapshot& s) const {
   save(classical_jitter_, s.classical_jitter);
   save(trigger_jitter_, s.trigger_jitter);
   if (smooth_window_) save_smoother(s.smoother);
+  s.blend_have = blend_started_ ? 1 : 0;
+  s.blend_bias = blend_bias_;
+  s.blend_t_ns = blend_t_;
   s.have_classical = have_classical_ ? 1 : 0;
   s.last_classical_t_ns = last_classical_t_;
   s.last_classical_seq = last_classical_seq_;
@@ -180,6 +183,12 @@ bool Engine::restore(const EngineSnapshot& s) {
                             s.trigger_jitter.skip_next != 0);
   if (smooth_window_) restore_smoother(s.smoother);
   phase_diversity_.set_state(s.phase_n, s.phase_cos, s.phase_sin);
+  // The blend as it was (the counters restart at 0, so does the
+  // re-acquisition count it compares with).
+  blend_started_ = s.blend_have != 0;
+  blend_bias_ = s.blend_bias;
+  blend_t_ = s.blend_t_ns;
+  blend_reacq_seen_ = 0;
   return true;
 }
 

@@ -367,7 +367,7 @@ TEST_CASE("restoring a snapshot continues the engine bit for bit", "[checkpoint]
   }
 }
 
-TEST_CASE("with the output blend on a restore continues all but the blend, which rejoins as exp(-t/T)",
+TEST_CASE("with the output blend on a restore continues the blend bit for bit",
           "[checkpoint][output_blend]") {
   GenConfig g = clean_gen(200.0, 31);
   g.scale_factor = 2e-4;
@@ -394,24 +394,10 @@ TEST_CASE("with the output blend on a restore continues all but the blend, which
   REQUIRE(after.fused.size() > 1000);
   CHECK(mismatches(whole.shots, before.shots.size(), after.shots) == 0u);
   REQUIRE(whole.fused.size() - before.fused.size() == after.fused.size());
-  // The restored output starts at the filter's bias, away from the
-  // uninterrupted blend; both then move towards the same filter bias with
-  // the same factor, so their gap shrinks by e^{-dt/T} at every sample.
-  const std::size_t off = before.fused.size();
-  CHECK(after.fused[0].bias != whole.fused[off].bias);
-  std::size_t worse = 0;
-  for (std::size_t i = 0; i < after.fused.size(); ++i) {
-    const hal::FusedOutput& w = whole.fused[off + i];
-    const hal::FusedOutput& r = after.fused[i];
-    CHECK(r.velocity == w.velocity);
-    CHECK(r.position == w.position);
-    if (i == 0) continue;
-    const double dt = static_cast<double>(r.t - after.fused[i - 1].t) * 1e-9;
-    const double gap = whole.fused[off + i - 1].bias - after.fused[i - 1].bias;
-    const double want = gap * std::exp(-dt / tau);
-    if (std::fabs((w.bias - r.bias) - want) > 1e-17 + 1e-9 * std::fabs(gap)) ++worse;
-  }
-  CHECK(worse == 0u);
+  // The blended bias is in the snapshot: every output continues exactly,
+  // while the blend is running (the filter converged from the first shot).
+  CHECK(snap.blend_have == 1);
+  CHECK(mismatches(whole.fused, before.fused.size(), after.fused) == 0u);
 }
 
 TEST_CASE("the bit-exact comparison can fail: a fresh engine differs", "[checkpoint]") {

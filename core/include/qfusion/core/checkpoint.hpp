@@ -27,7 +27,7 @@ namespace qfusion::core {
 // estimators (prior_error.hpp), engine.fringe.estimate in the identity.
 // 3: the window smoother's q, forward filter and dynamics estimate
 // (window_smoother.hpp, dynamics_estimate.hpp), the shots' phase spread
-// (phase_diversity.hpp).
+// (phase_diversity.hpp), the output's blended bias (filter.output_bias_tau_s).
 inline constexpr std::uint32_t kCheckpointVersion = 3;
 
 // What identifies a compatible configuration: the fields that change the
@@ -126,6 +126,11 @@ struct EngineSnapshot {
   // The window smoother: its q and estimate always, its stream state on
   // the same time base only.
   SmootherSnapshot smoother{};
+  // The output's blended bias (engine_output.cpp), on the same time base
+  // only: running, its value, the sample it was last moved at.
+  std::uint8_t blend_have = 0;
+  double blend_bias = 0.0;
+  std::int64_t blend_t_ns = 0;
 
   // Stream continuity (used only when resuming on the same time base).
   std::uint8_t have_classical = 0;
@@ -148,6 +153,7 @@ inline constexpr std::size_t kCheckpointHeader = 16;
 inline constexpr std::size_t kFringeSnapshotBytes = 20 * 8 + 1 + 1 + 8 + 5 * 8;  // x, P, time, in use
 inline constexpr std::size_t kJitterSnapshotBytes = 4 + 8 + 8 + 1;
 inline constexpr std::size_t kPhaseSnapshotBytes = 4 + 8 + 8;
+inline constexpr std::size_t kBlendSnapshotBytes = 1 + 8 + 8;
 inline constexpr std::size_t kSmootherSnapshotBytes = 8 + 1 + 8 + 4 + 3 * 8 + 4 + 8 + 4 + 8 + 1 + 2 * 8 + 1 + 8;
 inline constexpr std::size_t kCheckpointPayload =
     8 + 8 + 8 +                                                     // wall, engine t, sequence
@@ -158,6 +164,7 @@ inline constexpr std::size_t kCheckpointPayload =
     kPhaseSnapshotBytes +                                           // phase spread
     2 * kJitterSnapshotBytes +                                      // stamp jitter
     kSmootherSnapshotBytes +                                        // window smoother
+    kBlendSnapshotBytes +                                           // output blend
     1 + 8 + 4 + 8 + 1 + 8 + 1 +                                     // streams
     1 + 8 + 8 + 8 + 8;                                              // nav
 inline constexpr std::size_t kCheckpointSize = kCheckpointHeader + kCheckpointPayload + 4;
