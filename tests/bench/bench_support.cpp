@@ -33,7 +33,9 @@ Stream make_stream(double warmup_s, double measured_s, double rate) {
   const auto n_classical = static_cast<std::size_t>(duration * rate);
   const auto n_shots = static_cast<std::size_t>(duration);  // 1 Hz
   const hal::TimeNs trigger_offset = dt_ns / 2;             // between two samples
-  const hal::TimeNs readout_latency = 50'000'000;           // 50 ms
+  // Later than the window smoother waits past the window (50 ms span,
+  // engine.cpp), so the readout is what closes the shot, as engine/shot times.
+  const hal::TimeNs readout_latency = 100'000'000;          // 100 ms
 
   std::mt19937_64 rng(20230101);
   std::normal_distribution<double> unit(0.0, 1.0);
