@@ -102,27 +102,19 @@ class Runner final : public hal::OutputSink {
   void feed() {
     hal::InputEvent ev{};
     std::uint64_t events = 0;
+    // With per-sample callbacks each output is scored inside the engine's
+    // call, so the observer sees samples and shots in their time order.
+    const bool per_sample = sample_observer_ != nullptr;
     for (;;) {
       // Classical samples go straight to the engine, in runs between the
       // shot events (the same sequence of calls as through next()).
       const std::span<const ClassicalTruth> run = sc_.classical_run();
       if (!run.empty()) {
-        hal::ClassicalSample cs{};
-        cs.time_source = hal::TimeSource::Simulated;
-        for (const ClassicalTruth& ct : run) {
-          // The classical-only navigation integrates on the stamped times,
-          // as the engine does.
-          nav_c_.step(ct.t_stamp, ct.accel);
-          cur_ = &ct;
-          cur_v_c_ = nav_c_.velocity();
-          cur_p_c_ = nav_c_.position();
-          cs.t = ct.t_stamp;
-          cs.accel = ct.accel;
-          cs.seq = ct.seq;
-          cs.status = ct.status;
-          engine_.on_classical(cs);
+        if (per_sample) {
+          feed_run_per_sample(run);
+        } else {
+          feed_run(run);
         }
-        cur_ = nullptr;
         sc_.consume_classical(run.size());
         res_.classical_samples += run.size();
         if (observer_ != nullptr && (events += run.size()) >= 0x4000u) {
@@ -134,6 +126,94 @@ class Runner final : public hal::OutputSink {
       if (!sc_.next(ev)) break;
       engine_.on_event(ev);
     }
+  }
+
+  // One run of samples, scored after the engine has seen all of them: the
+  // classical-only navigation first (it depends on the readings alone), the
+  // engine's outputs kept as they come, then one scoring loop with its sums
+  // in registers. The same arithmetic in the same order as score().
+  void feed_run(std::span<const ClassicalTruth> run) {
+    const std::size_t n = run.size();
+    // The classical-only navigation integrates on the stamped times, as the
+    // engine does.
+    core::Nav1D nav = nav_c_;
+    for (std::size_t k = 0; k < n; ++k) {
+      nav.step(run[k].t_stamp, run[k].accel);
+      run_v_c_[k] = nav.velocity();
+      run_p_c_[k] = nav.position();
+    }
+    nav_c_ = nav;
+    n_out_ = 0;
+    in_run_ = true;
+    hal::ClassicalSample cs{};
+    cs.time_source = hal::TimeSource::Simulated;
+    for (std::size_t k = 0; k < n; ++k) {
+      const ClassicalTruth& ct = run[k];
+      run_k_ = static_cast<std::uint32_t>(k);
+      cs.t = ct.t_stamp;
+      cs.accel = ct.accel;
+      cs.seq = ct.seq;
+      cs.status = ct.status;
+      engine_.on_classical(cs);
+    }
+    in_run_ = false;
+    score_outputs(run);
+  }
+
+  void score_outputs(std::span<const ClassicalTruth> run) {
+    Score s = score_;
+    const hal::TimeNs t0 = t_start_;
+    for (std::size_t j = 0; j < n_out_; ++j) {
+      const hal::FusedOutput& out = outs_[j];
+      const std::uint32_t k = out_k_[j];
+      const ClassicalTruth& tr = run[k];
+      if (tr.t_stamp != out.t || tr.seq != out.seq) {
+        ++res_.fused_unmatched;
+        continue;
+      }
+      const double ca = tr.accel - tr.a, cv = run_v_c_[k] - tr.v, cp = run_p_c_[k] - tr.p;
+      const double fa = out.accel - tr.a, fv = out.velocity - tr.v, fp = out.position - tr.p;
+      s.last_c[kAccel] = ca;
+      s.last_c[kVelocity] = cv;
+      s.last_c[kPosition] = cp;
+      s.last_f[kAccel] = fa;
+      s.last_f[kVelocity] = fv;
+      s.last_f[kPosition] = fp;
+      const hal::TimeNs r = tr.t - t0;
+      if (r > 0) {
+        s.sum_c[kAccel] += ca * ca;
+        s.sum_c[kVelocity] += cv * cv;
+        s.sum_c[kPosition] += cp * cp;
+        s.sum_f[kAccel] += fa * fa;
+        s.sum_f[kVelocity] += fv * fv;
+        s.sum_f[kPosition] += fp * fp;
+        ++s.count;
+      }
+      if (r >= next_mark_ns_) {
+        score_ = s;
+        marks(r, out, tr);
+      }
+    }
+    score_ = s;
+  }
+
+  // One run of samples scored sample by sample, inside the engine's calls.
+  void feed_run_per_sample(std::span<const ClassicalTruth> run) {
+    hal::ClassicalSample cs{};
+    cs.time_source = hal::TimeSource::Simulated;
+    for (const ClassicalTruth& ct : run) {
+      nav_c_.step(ct.t_stamp, ct.accel);
+      cur_ = &ct;
+      cur_accel_ = ct.accel;
+      cur_v_c_ = nav_c_.velocity();
+      cur_p_c_ = nav_c_.position();
+      cs.t = ct.t_stamp;
+      cs.accel = ct.accel;
+      cs.seq = ct.seq;
+      cs.status = ct.status;
+      engine_.on_classical(cs);
+    }
+    cur_ = nullptr;
   }
 
   // Every event through the injector. A classical sample's truth is found
@@ -164,34 +244,34 @@ class Runner final : public hal::OutputSink {
   }
 
   // The engine publishes a sample's output inside on_classical for that
-  // sample, so the truth is the sample being fed (cur_).
+  // sample: in a run it is kept with the sample's index (feed_run), else the
+  // truth is the sample being fed (cur_).
   void on_fused(const hal::FusedOutput& out) override {
     ++res_.fused_outputs;
+    if (in_run_) {
+      // One output per sample: a run holds at most kBlock of them.
+      if (n_out_ < Scenario::kBlock) {
+        outs_[n_out_] = out;
+        out_k_[n_out_] = run_k_;
+        ++n_out_;
+      } else {
+        ++res_.fused_unmatched;
+      }
+    } else {
+      fused_now(out);
+    }
+  }
+
+  // An output outside a run (faults, per-sample callbacks): scored at once.
+  // Out of line, so the common path above saves no registers.
+  [[gnu::noinline]] void fused_now(const hal::FusedOutput& out) {
     const ClassicalTruth* tr = cur_;
     // Through the injector a stamp may have been moved: match by seq alone.
     if (tr == nullptr || (inj_ == nullptr && tr->t_stamp != out.t) || tr->seq != out.seq) {
       ++res_.fused_unmatched;
       return;
     }
-    const double ca = (inj_ != nullptr ? cur_accel_ : tr->accel) - tr->a, cv = cur_v_c_ - tr->v, cp = cur_p_c_ - tr->p;
-    const double fa = out.accel - tr->a, fv = out.velocity - tr->v, fp = out.position - tr->p;
-    last_c_[kAccel] = ca;
-    last_c_[kVelocity] = cv;
-    last_c_[kPosition] = cp;
-    last_f_[kAccel] = fa;
-    last_f_[kVelocity] = fv;
-    last_f_[kPosition] = fp;
-    const hal::TimeNs r = tr->t - t_start_;
-    if (r > 0) {
-      sum_c_[kAccel] += ca * ca;
-      sum_c_[kVelocity] += cv * cv;
-      sum_c_[kPosition] += cp * cp;
-      sum_f_[kAccel] += fa * fa;
-      sum_f_[kVelocity] += fv * fv;
-      sum_f_[kPosition] += fp * fp;
-      ++count_;
-    }
-    if (r >= next_mark_ns_) marks(r, out, *tr);
+    score(*tr, out);
     if (sample_observer_ != nullptr) {
       SampleRecord rec{};
       rec.truth = tr;
@@ -200,6 +280,31 @@ class Runner final : public hal::OutputSink {
       rec.fused = &out;
       sample_observer_->on_sample(rec);
     }
+  }
+
+  // One output against its truth, with the classical-only solution at that
+  // sample in cur_accel_, cur_v_c_, cur_p_c_.
+  void score(const ClassicalTruth& tr, const hal::FusedOutput& out) {
+    Score& s = score_;
+    const double ca = cur_accel_ - tr.a, cv = cur_v_c_ - tr.v, cp = cur_p_c_ - tr.p;
+    const double fa = out.accel - tr.a, fv = out.velocity - tr.v, fp = out.position - tr.p;
+    s.last_c[kAccel] = ca;
+    s.last_c[kVelocity] = cv;
+    s.last_c[kPosition] = cp;
+    s.last_f[kAccel] = fa;
+    s.last_f[kVelocity] = fv;
+    s.last_f[kPosition] = fp;
+    const hal::TimeNs r = tr.t - t_start_;
+    if (r > 0) {
+      s.sum_c[kAccel] += ca * ca;
+      s.sum_c[kVelocity] += cv * cv;
+      s.sum_c[kPosition] += cp * cp;
+      s.sum_f[kAccel] += fa * fa;
+      s.sum_f[kVelocity] += fv * fv;
+      s.sum_f[kPosition] += fp * fp;
+      ++s.count;
+    }
+    if (r >= next_mark_ns_) marks(r, out, tr);
   }
 
   // A checkpoint or a bin end reached (rare: once per bin).
@@ -246,15 +351,16 @@ class Runner final : public hal::OutputSink {
   // close several bins when the bins are shorter than the sample period).
   void record_bins(hal::TimeNs r, const hal::FusedOutput& out, const ClassicalTruth& tr) {
     RunBins& b = *bins_;
-    const double cum[RunBins::kSumFields] = {sum_c_[0], sum_c_[1], sum_c_[2], sum_f_[0], sum_f_[1], sum_f_[2]};
+    const Score& s = score_;
+    const double cum[RunBins::kSumFields] = {s.sum_c[0], s.sum_c[1], s.sum_c[2], s.sum_f[0], s.sum_f[1], s.sum_f[2]};
     while (next_bin_ < b.bins && r >= static_cast<hal::TimeNs>(next_bin_ + 1) * b.bin_ns) {
       double* at = &b.at[next_bin_ * RunBins::kAtFields];
-      at[RunBins::kClassicalA] = last_c_[kAccel];
-      at[RunBins::kClassicalV] = last_c_[kVelocity];
-      at[RunBins::kClassicalP] = last_c_[kPosition];
-      at[RunBins::kFusedA] = last_f_[kAccel];
-      at[RunBins::kFusedV] = last_f_[kVelocity];
-      at[RunBins::kFusedP] = last_f_[kPosition];
+      at[RunBins::kClassicalA] = s.last_c[kAccel];
+      at[RunBins::kClassicalV] = s.last_c[kVelocity];
+      at[RunBins::kClassicalP] = s.last_c[kPosition];
+      at[RunBins::kFusedA] = s.last_f[kAccel];
+      at[RunBins::kFusedV] = s.last_f[kVelocity];
+      at[RunBins::kFusedP] = s.last_f[kPosition];
       at[RunBins::kAccelSigma] = out.accel_sigma;
       at[RunBins::kBiasError] = out.bias - tr.bias;
       double* sq = &b.sum_sq[next_bin_ * RunBins::kSumFields];
@@ -262,8 +368,8 @@ class Runner final : public hal::OutputSink {
         sq[k] = cum[k] - bin_cum_[k];
         bin_cum_[k] = cum[k];
       }
-      b.count[next_bin_] = static_cast<std::uint32_t>(count_ - bin_count_);
-      bin_count_ = count_;
+      b.count[next_bin_] = static_cast<std::uint32_t>(s.count - bin_count_);
+      bin_count_ = s.count;
       b.reached[next_bin_] = 1;
       ++next_bin_;
     }
@@ -283,10 +389,11 @@ class Runner final : public hal::OutputSink {
   void record_checkpoint() {
     CheckpointErrors& ce = res_.checkpoints[next_cp_++];
     ce.reached = true;
-    const double n = count_ > 0 ? static_cast<double>(count_) : 1.0;
+    const Score& s = score_;
+    const double n = s.count > 0 ? static_cast<double>(s.count) : 1.0;
     for (int q = 0; q < kQuantities; ++q) {
-      ce.classical[q] = ErrorAtTime{dm::sqrt(sum_c_[q] / n), last_c_[q], count_};
-      ce.fused[q] = ErrorAtTime{dm::sqrt(sum_f_[q] / n), last_f_[q], count_};
+      ce.classical[q] = ErrorAtTime{dm::sqrt(s.sum_c[q] / n), s.last_c[q], s.count};
+      ce.fused[q] = ErrorAtTime{dm::sqrt(s.sum_f[q] / n), s.last_f[q], s.count};
     }
   }
 
@@ -298,7 +405,7 @@ class Runner final : public hal::OutputSink {
   RunBins* bins_ = nullptr;
   const ClassicalTruth* cur_ = nullptr;  // the classical sample being fed to the engine
   std::unique_ptr<FaultInjector> inj_;   // when the run has faults
-  double cur_accel_ = 0.0;               // its delivered reading (through the injector)
+  double cur_accel_ = 0.0;               // its reading (through the injector: the delivered one)
   double cur_v_c_ = 0.0;
   double cur_p_c_ = 0.0;
   RunResult res_{};
@@ -311,11 +418,25 @@ class Runner final : public hal::OutputSink {
   hal::TimeNs t_start_ = 0;
   double bin_cum_[RunBins::kSumFields] = {};
   std::uint64_t bin_count_ = 0;
-  double sum_c_[kQuantities] = {};
-  double sum_f_[kQuantities] = {};
-  double last_c_[kQuantities] = {};
-  double last_f_[kQuantities] = {};
-  std::uint64_t count_ = 0;
+  // The running scores: sums of squared errors over the samples after the
+  // start, the errors at the last scored sample, how many were summed.
+  struct Score {
+    double sum_c[kQuantities] = {};
+    double sum_f[kQuantities] = {};
+    double last_c[kQuantities] = {};
+    double last_f[kQuantities] = {};
+    std::uint64_t count = 0;
+  };
+  Score score_{};
+  // The run being fed (feed_run): the classical-only solution at each of its
+  // samples, the engine's outputs in order and the sample each came with.
+  bool in_run_ = false;
+  std::uint32_t run_k_ = 0;
+  std::size_t n_out_ = 0;
+  std::array<double, Scenario::kBlock> run_v_c_{};
+  std::array<double, Scenario::kBlock> run_p_c_{};
+  std::array<hal::FusedOutput, Scenario::kBlock> outs_{};
+  std::array<std::uint32_t, Scenario::kBlock> out_k_{};
   double sum_sq_right_ = 0.0;
   std::uint64_t n_right_ = 0;
 };
