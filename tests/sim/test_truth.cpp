@@ -190,10 +190,14 @@ TEST_CASE("GM2 truth: deterministic path, monotonic time, odd steps", "[sim][tru
   CHECK(back.aborted);
   CHECK(back.stderr_text.find("GaussMarkovTruth: time went backwards") != std::string::npos);
   CHECK(truth.advance_to(t).a == truth.state().a);  // same time: no step, no draw
-  // Same seed, same path, whatever the grouping of the calls.
+  // Same seed, same path, whatever the grouping of the calls (odd steps,
+  // repeated times, more steps than one batch of deviates).
   GaussMarkovTruth x(GaussMarkovTruthConfig{}, 0, 9), y(GaussMarkovTruthConfig{}, 0, 9);
   std::vector<hal::TimeNs> times;
-  for (int i = 1; i <= 300; ++i) times.push_back(hal::TimeNs{i} * 5'000'000 + (i % 7 == 0 ? 1'300'000 : 0));
+  for (int i = 1; i <= 300; ++i) {
+    times.push_back(hal::TimeNs{i} * 5'000'000 + (i % 7 == 0 ? 1'300'000 : 0));
+    if (i % 11 == 0) times.push_back(times.back());
+  }
   std::vector<sim::TruthPoint> out(times.size());
   x.advance(times, out);
   for (std::size_t i = 0; i < times.size(); ++i) {

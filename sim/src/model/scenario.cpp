@@ -209,28 +209,35 @@ void Scenario::fill_block() {
     last_held_ = *last_classical_;
     last_classical_ = &last_held_;
   }
+  // The points: runs of classical instants on their grid, with the window
+  // nodes between them noted (point index, node, classical samples before).
   std::size_t np = 0;
   std::size_t nc = 0;
+  std::size_t nn = 0;
   const int last_node = quad_.nodes();
   while (np < kMaxPoints && nc < kBlock) {
     if (next_tc_ < next_tn_) {
-      // A run of classical instants up to the next window node.
-      const std::size_t room = std::min(kBlock - nc, kMaxPoints - np);
-      std::size_t k = 0;
-      while (k < room && next_tc_ < next_tn_) {
-        pt_time_[np + k] = next_tc_;
-        pt_node_[np + k] = -1;
-        ++k;
-        ++sched_classical_;
-        next_tc_ = sched_classical_ < n_classical_ ? next_tc_ + period_ns_ : kNever;
+      // Every classical instant before the next node, as room allows.
+      std::size_t k = std::min(kBlock - nc, kMaxPoints - np);
+      const std::uint64_t left = n_classical_ - sched_classical_;
+      if (left < k) k = static_cast<std::size_t>(left);
+      if (next_tn_ != kNever) {
+        const auto before = static_cast<std::uint64_t>((next_tn_ - next_tc_ + period_ns_ - 1) / period_ns_);
+        if (before < k) k = static_cast<std::size_t>(before);
       }
+      const hal::TimeNs t0 = next_tc_;
+      for (std::size_t i = 0; i < k; ++i) pt_time_[np + i] = t0 + static_cast<hal::TimeNs>(i) * period_ns_;
       np += k;
       nc += k;
+      sched_classical_ += k;
+      next_tc_ = sched_classical_ < n_classical_ ? t0 + static_cast<hal::TimeNs>(k) * period_ns_ : kNever;
     } else {
       if (next_tn_ == kNever) break;
-      pt_time_[np] = next_tn_;
-      pt_node_[np] = static_cast<std::int16_t>(sched_node_);
-      ++np;
+      node_pt_[nn] = static_cast<std::uint16_t>(np);
+      node_ci_[nn] = static_cast<std::uint16_t>(nc);
+      node_id_[nn] = static_cast<std::int16_t>(sched_node_);
+      ++nn;
+      pt_time_[np++] = next_tn_;
       if (++sched_node_ == last_node) {
         sched_node_ = 0;
         ++sched_shot_;
@@ -240,16 +247,17 @@ void Scenario::fill_block() {
   }
   truth_->advance(std::span<const hal::TimeNs>(pt_time_.data(), np), std::span<TruthPoint>(pt_truth_.data(), np));
 
-  // The classical samples (their deviates drawn ahead in one batch), numbered
-  // from the first unscheduled one; the window nodes are noted for below.
+  // The classical samples, numbered from the first unscheduled one: the
+  // points between the nodes.
   auto seq = static_cast<std::uint32_t>(sched_classical_ - nc);
   const double bias_before = classical_.bias();  // bias at the last sample of the previous block
-  std::size_t ci = 0;
-  std::size_t nn = 0;
   const bool sensed = aa_.on();
-  for (std::size_t i = 0; i < np; ++i) {
-    const TruthPoint& tp = pt_truth_[i];
-    if (pt_node_[i] < 0) {
+  std::size_t ci = 0;
+  std::size_t from = 0;
+  for (std::size_t k = 0; k <= nn; ++k) {
+    const std::size_t to = k < nn ? node_pt_[k] : np;
+    for (std::size_t i = from; i < to; ++i) {
+      const TruthPoint& tp = pt_truth_[i];
       ClassicalTruth& ct = block_[ci++];
       ct.t = tp.t;
       ct.t_stamp = tp.t;
@@ -259,12 +267,10 @@ void Scenario::fill_block() {
       ct.jerk = tp.jerk;
       ct.v = tp.v;
       ct.p = tp.p;
-    } else {
-      node_pt_[nn] = static_cast<std::uint16_t>(i);
-      node_ci_[nn] = static_cast<std::uint16_t>(ci);
-      ++nn;
     }
+    from = to + 1;
   }
+  // Their readings (the deviates drawn ahead in one batch).
   classical_.prepare(ci);
   ClassicalTruth* blk = block_.data();
   classical_.take_block(
@@ -283,7 +289,7 @@ void Scenario::fill_block() {
   // The atom-window nodes; a window's "bias at the trigger" is the bias at the
   // last classical sample before its first node.
   for (std::size_t k = 0; k < nn; ++k) {
-    const int node = pt_node_[node_pt_[k]];
+    const int node = node_id_[k];
     if (node == 0) {
       window_acc_ = 0.0;
       bias_at_trigger_ = node_ci_[k] > 0 ? block_[node_ci_[k] - 1u].bias : bias_before;
@@ -318,9 +324,13 @@ std::span<const ClassicalTruth> Scenario::classical_run() {
   while (block_pos_ == block_size_ && more_to_schedule()) fill_block();
   const hal::TimeNs tr = ro_count_ > 0 ? ro_[ro_head_].t_rx : kNever;
   const hal::TimeNs limit = next_trigger_t_ < tr ? next_trigger_t_ : tr;
-  std::size_t end = block_pos_;
-  while (end < block_size_ && block_[end].t <= limit) ++end;  // ties: classical first
-  return std::span<const ClassicalTruth>(block_.data() + block_pos_, end - block_pos_);
+  // The samples' times increase: the first one after the limit by bisection
+  // (ties: classical first).
+  const ClassicalTruth* first = block_.data() + block_pos_;
+  const ClassicalTruth* last = block_.data() + block_size_;
+  const ClassicalTruth* end =
+      std::upper_bound(first, last, limit, [](hal::TimeNs t, const ClassicalTruth& ct) { return t < ct.t; });
+  return std::span<const ClassicalTruth>(first, static_cast<std::size_t>(end - first));
 }
 
 void Scenario::consume_classical(std::size_t n) {

@@ -102,19 +102,21 @@ GaussMarkovTruth::GaussMarkovTruth(const GaussMarkovTruthConfig& cfg, hal::TimeN
 }
 
 // The nominal step: the same transition as any other, the Hermite rule with
-// its coefficients multiplied out (the same rule, rounded differently).
-inline void GaussMarkovTruth::step_nominal(double z1, double z2) {
-  const NominalStep& n = nom_;
-  const double a0 = s_.a;
-  const double j0 = s_.jerk;
+// its coefficients multiplied out (the same rule, rounded differently). One
+// function for every caller, so all of them round alike.
+inline void GaussMarkovTruth::nominal_step(const NominalStep& n, TruthPoint& st, double z1, double z2) {
+  const double a0 = st.a;
+  const double j0 = st.jerk;
   const double a1 = n.p00 * a0 + n.p01 * j0 + n.l11 * z1;
   const double j1 = n.p10 * a0 + n.p11 * j0 + n.l21 * z1 + n.l22 * z2;
-  s_.p += n.h * s_.v + (n.pa0 * a0 + n.pa1 * a1) + (n.pj0 * j0 + n.pj1 * j1);
-  s_.v += n.h_2 * (a0 + a1) + n.h2_12 * (j0 - j1);
-  s_.a = a1;
-  s_.jerk = j1;
-  s_.t += n.dt;
+  st.p += n.h * st.v + (n.pa0 * a0 + n.pa1 * a1) + (n.pj0 * j0 + n.pj1 * j1);
+  st.v += n.h_2 * (a0 + a1) + n.h2_12 * (j0 - j1);
+  st.a = a1;
+  st.jerk = j1;
+  st.t += n.dt;
 }
+
+inline void GaussMarkovTruth::step_nominal(double z1, double z2) { nominal_step(nom_, s_, z1, z2); }
 
 const Gm2Step& GaussMarkovTruth::step_for(hal::TimeNs dt) {
   for (auto& c : cache_) {
@@ -166,11 +168,24 @@ const TruthPoint& GaussMarkovTruth::step_to(hal::TimeNs t) {
 void GaussMarkovTruth::advance(std::span<const hal::TimeNs> times, std::span<TruthPoint> out) {
   if (out.size() < times.size()) contract_violation("GaussMarkovTruth: output span too small");
   // The nominal step on local copies (the stores to out[] could otherwise
-  // alias the coefficients and force reloads); the same arithmetic as
-  // step_nominal().
+  // alias the coefficients and force reloads).
   const NominalStep n = nom_;
   TruthPoint st = s_;
-  for (std::size_t i = 0; i < times.size(); ++i) {
+  const std::size_t count = times.size();
+  std::size_t i = 0;
+  while (i < count) {
+    // Nominal steps while the drawn deviates last: one test per step.
+    std::size_t end = i + (zlen_ - zpos_) / 2;
+    if (end > count) end = count;
+    const double* z = z_ + zpos_;
+    while (i < end && times[i] - st.t == n.dt) {
+      nominal_step(n, st, z[0], z[1]);
+      z += 2;
+      out[i++] = st;
+    }
+    zpos_ = static_cast<std::size_t>(z - z_);
+    if (i == count) break;
+    // Anything else: a repeated time, another step, the deviates used up.
     const hal::TimeNs dt = times[i] - st.t;
     if (dt != 0) {
       if (dt < 0) {
@@ -181,26 +196,18 @@ void GaussMarkovTruth::advance(std::span<const hal::TimeNs> times, std::span<Tru
       const double z1 = z_[zpos_], z2 = z_[zpos_ + 1];
       zpos_ += 2;
       if (dt == n.dt) {
-        const double a0 = st.a;
-        const double j0 = st.jerk;
-        const double a1 = n.p00 * a0 + n.p01 * j0 + n.l11 * z1;
-        const double j1 = n.p10 * a0 + n.p11 * j0 + n.l21 * z1 + n.l22 * z2;
-        st.p += n.h * st.v + (n.pa0 * a0 + n.pa1 * a1) + (n.pj0 * j0 + n.pj1 * j1);
-        st.v += n.h_2 * (a0 + a1) + n.h2_12 * (j0 - j1);
-        st.a = a1;
-        st.jerk = j1;
-        st.t += n.dt;
+        nominal_step(n, st, z1, z2);
       } else {
         s_ = st;
         step_with(dt, z1, z2);
         st = s_;
       }
     }
-    out[i] = st;
+    out[i++] = st;
   }
   s_ = st;
   if (sensed_) {
-    for (std::size_t i = 0; i < times.size(); ++i) out[i].a_sensed = out[i].a - delay_s_ * out[i].jerk;
+    for (std::size_t k = 0; k < count; ++k) out[k].a_sensed = out[k].a - delay_s_ * out[k].jerk;
   }
 }
 

@@ -103,22 +103,28 @@ class ClassicalSensor {
     return reading(a, zn_[kn_++]);
   }
   // take() for n samples at once: a[k * stride] in, out[k * stride] written
-  // through `put(out_k, reading)`; the sensor state stays in registers.
+  // through `put(out_k, reading)`; the sensor state and its constants stay in
+  // registers (put's stores cannot alias them), and the first sample of the
+  // run, which does not advance the bias, is peeled off the loop.
   template <class In, class Put>
   void take_block(std::size_t n, In in, Put put) {
     double b = b_gm_;
     std::size_t kb = kb_, kn = kn_;
-    bool started = started_;
     const double bc = b_const_, phi = gm_phi_, su = gm_step_uniform_;
-    for (std::size_t k = 0; k < n; ++k) {
-      if (started) b = phi * b + su * zb_[kb++];
-      started = true;
-      put(k, reading_at(in(k), zn_[kn++], bc + b));
+    const Model m = model();
+    std::size_t k = 0;
+    if (!started_ && n > 0) {
+      put(0, m.reading(in(0), zn_[kn++], bc + b));
+      started_ = true;
+      k = 1;
+    }
+    for (; k < n; ++k) {
+      b = phi * b + su * zb_[kb++];
+      put(k, m.reading(in(k), zn_[kn++], bc + b));
     }
     b_gm_ = b;
     kb_ = kb;
     kn_ = kn;
-    started_ = started;
   }
 
   double const_bias() const { return b_const_; }
@@ -129,21 +135,26 @@ class ClassicalSensor {
   const ClassicalSensorConfig& config() const { return cfg_; }
 
  private:
-  // The reading at the current bias for true a and white-noise deviate z.
-  Reading reading(double a, double z) const { return reading_at(a, z, b_const_ + b_gm_); }
-  Reading reading_at(double a, double z, double bias) const {
-    double y = (1.0 + cfg_.scale_factor) * a + bias + cfg_.white_sigma * z;
-    if (cfg_.quantisation > 0.0) y = cfg_.quantisation * core::dm::round_half_away(y / cfg_.quantisation);
-    std::uint8_t status = 0;
-    if (y > cfg_.range) {
-      y = cfg_.range;
-      status = hal::classical_status::kSaturated;
-    } else if (y < -cfg_.range) {
-      y = -cfg_.range;
-      status = hal::classical_status::kSaturated;
+  // What turns (a, z, bias) into a reading, as values a loop can hold.
+  struct Model {
+    double gain, white_sigma, quantisation, range;
+    Reading reading(double a, double z, double bias) const {
+      double y = gain * a + bias + white_sigma * z;
+      if (quantisation > 0.0) y = quantisation * core::dm::round_half_away(y / quantisation);
+      std::uint8_t status = 0;
+      if (y > range) {
+        y = range;
+        status = hal::classical_status::kSaturated;
+      } else if (y < -range) {
+        y = -range;
+        status = hal::classical_status::kSaturated;
+      }
+      return Reading{y, status, bias};
     }
-    return Reading{y, status, bias};
-  }
+  };
+  Model model() const { return Model{1.0 + cfg_.scale_factor, cfg_.white_sigma, cfg_.quantisation, cfg_.range}; }
+  // The reading at the current bias for true a and white-noise deviate z.
+  Reading reading(double a, double z) const { return model().reading(a, z, b_const_ + b_gm_); }
 
   ClassicalSensorConfig cfg_{};
   Xoshiro256pp noise_rng_;

@@ -168,11 +168,11 @@ class Scenario final : public hal::EventSource {
   // Truth block.
   static constexpr std::size_t kMaxPoints = kBlock + 2 * (WindowQuadrature::kMaxSubsteps + 1);
   std::array<hal::TimeNs, kMaxPoints> pt_time_{};
-  std::array<std::int16_t, kMaxPoints> pt_node_{};  // -1: classical sample, else window node index
   std::array<TruthPoint, kMaxPoints> pt_truth_{};
   std::array<ClassicalTruth, kBlock> block_{};
   std::array<std::uint16_t, kMaxPoints> node_pt_{};         // points that are window nodes
   std::array<std::uint16_t, kMaxPoints> node_ci_{};         // classical samples before each
+  std::array<std::int16_t, kMaxPoints> node_id_{};          // which node of its window each is
   std::size_t block_size_ = 0;
   std::size_t block_pos_ = 0;
 

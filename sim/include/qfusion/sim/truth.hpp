@@ -152,6 +152,7 @@ class GaussMarkovTruth final : public TruthProfile {
     double pa0 = 0.0, pa1 = 0.0, pj0 = 0.0, pj1 = 0.0;  // 7h^2/20, 3h^2/20, h^3/20, -h^3/30
   };
   static constexpr std::size_t kZ = 512;  // deviates drawn per batch (two per step)
+  static void nominal_step(const NominalStep& n, TruthPoint& st, double z1, double z2);
   void step_nominal(double z1, double z2);
   void step_with(hal::TimeNs dt, double z1, double z2);
   void refill();
