@@ -248,38 +248,43 @@ void Scenario::fill_block() {
   truth_->advance(std::span<const hal::TimeNs>(pt_time_.data(), np), std::span<TruthPoint>(pt_truth_.data(), np));
 
   // The classical samples, numbered from the first unscheduled one: the
-  // points between the nodes.
+  // points between the nodes, each segment with its readings in one loop
+  // (the deviates drawn ahead in one batch).
   auto seq = static_cast<std::uint32_t>(sched_classical_ - nc);
   const double bias_before = classical_.bias();  // bias at the last sample of the previous block
   const bool sensed = aa_.on();
+  classical_.prepare(nc);
   std::size_t ci = 0;
   std::size_t from = 0;
   for (std::size_t k = 0; k <= nn; ++k) {
     const std::size_t to = k < nn ? node_pt_[k] : np;
-    for (std::size_t i = from; i < to; ++i) {
-      const TruthPoint& tp = pt_truth_[i];
-      ClassicalTruth& ct = block_[ci++];
-      ct.t = tp.t;
-      ct.t_stamp = tp.t;
-      ct.seq = seq++;
-      ct.a = tp.a;
-      ct.a_sensed = sensed ? tp.a_sensed : tp.a;
-      ct.jerk = tp.jerk;
-      ct.v = tp.v;
-      ct.p = tp.p;
+    const TruthPoint* tp = pt_truth_.data() + from;
+    ClassicalTruth* ct = block_.data() + ci;
+    const std::uint32_t seq0 = seq;
+    const auto put = [tp, ct, seq0, sensed](std::size_t i, const ClassicalSensor::Reading& r) {
+      ClassicalTruth& c = ct[i];
+      c.t = tp[i].t;
+      c.t_stamp = tp[i].t;
+      c.seq = seq0 + static_cast<std::uint32_t>(i);
+      c.a = tp[i].a;
+      c.a_sensed = sensed ? tp[i].a_sensed : tp[i].a;
+      c.jerk = tp[i].jerk;
+      c.v = tp[i].v;
+      c.p = tp[i].p;
+      c.bias = r.bias;
+      c.accel = r.accel;
+      c.status = r.status;
+    };
+    const std::size_t len = to - from;
+    if (sensed) {
+      classical_.take_block(len, [tp](std::size_t i) { return tp[i].a_sensed; }, put);
+    } else {
+      classical_.take_block(len, [tp](std::size_t i) { return tp[i].a; }, put);
     }
+    ci += len;
+    seq += static_cast<std::uint32_t>(len);
     from = to + 1;
   }
-  // Their readings (the deviates drawn ahead in one batch).
-  classical_.prepare(ci);
-  ClassicalTruth* blk = block_.data();
-  classical_.take_block(
-      ci, [blk](std::size_t k) { return blk[k].a_sensed; },
-      [blk](std::size_t k, const ClassicalSensor::Reading& r) {
-        blk[k].bias = r.bias;
-        blk[k].accel = r.accel;
-        blk[k].status = r.status;
-      });
   if (jitter_ns_ > 0.0) {
     for (std::size_t k = 0; k < ci; ++k) {
       const double u = 2.0 * jitter_rng_.uniform() - 1.0;
