@@ -259,3 +259,66 @@ TEST_CASE("every study preset builds, names its cases, and runs at tiny N", "[si
   }
   CHECK_THROWS_AS(sim::make_study("no-such-study"), std::invalid_argument);
 }
+
+namespace {
+
+// Wants every sample: the runner then scores each output inside the
+// engine's call instead of after the run of samples.
+struct SampleCounter final : sim::RunObserver {
+  std::uint64_t samples = 0;
+  void on_sample(const sim::SampleRecord&) override { ++samples; }
+};
+
+}  // namespace
+
+TEST_CASE("a run scores the same in runs of samples as sample by sample (bit for bit)", "[sim][montecarlo]") {
+  // Without per-sample callbacks the runner scores a run of classical
+  // samples after the engine has seen all of them; with them, each output as
+  // it comes. Both must give the same sums, values and bins to the bit
+  // (one checkpoint falls between two samples, one bin is not reached).
+  for (core::Mode mode : {core::Mode::Paper, core::Mode::QFusion}) {
+    INFO("mode " << static_cast<int>(mode));
+    sim::ScenarioConfig sc{};
+    sc.seed = 3;
+    sc.duration_s = 120.0;
+    core::EngineConfig base{};
+    base.mode = mode;
+    const core::EngineConfig ec = sim::engine_config(sc, base);
+    sim::RunBins runs_bins, one_bins;
+    runs_bins.reset(1'000'000'000, 121);
+    one_bins.reset(1'000'000'000, 121);
+    sim::RunOptions by_runs;
+    by_runs.checkpoints_s = {10.0, 60.0025, 120.0};
+    by_runs.bins = &runs_bins;
+    SampleCounter counter;
+    sim::RunOptions one_by_one = by_runs;
+    one_by_one.bins = &one_bins;
+    one_by_one.observer = &counter;
+    const sim::RunResult a = sim::run_scenario(sc, ec, by_runs);
+    const sim::RunResult b = sim::run_scenario(sc, ec, one_by_one);
+    REQUIRE(counter.samples == b.classical_samples);
+    REQUIRE(a.classical_samples == 24001);
+    CHECK(a.fused_outputs == a.classical_samples);
+    CHECK(a.fused_unmatched == 0);
+    CHECK(b.fused_unmatched == 0);
+    REQUIRE(a.checkpoints.size() == b.checkpoints.size());
+    for (std::size_t c = 0; c < a.checkpoints.size(); ++c) {
+      for (int q = 0; q < sim::kQuantities; ++q) {
+        INFO("checkpoint " << a.checkpoints[c].t_s << " quantity " << q);
+        CHECK(a.checkpoints[c].classical[q].rms == b.checkpoints[c].classical[q].rms);
+        CHECK(a.checkpoints[c].classical[q].at == b.checkpoints[c].classical[q].at);
+        CHECK(a.checkpoints[c].fused[q].rms == b.checkpoints[c].fused[q].rms);
+        CHECK(a.checkpoints[c].fused[q].at == b.checkpoints[c].fused[q].at);
+        CHECK(a.checkpoints[c].fused[q].samples == b.checkpoints[c].fused[q].samples);
+      }
+    }
+    CHECK(runs_bins.at == one_bins.at);
+    CHECK(runs_bins.sum_sq == one_bins.sum_sq);
+    CHECK(runs_bins.count == one_bins.count);
+    CHECK(runs_bins.reached == one_bins.reached);
+    CHECK(runs_bins.reached[119] == 1);
+    CHECK(runs_bins.reached[120] == 0);
+    CHECK(a.fringe.accepted == b.fringe.accepted);
+    CHECK(a.final_bias_estimate == b.final_bias_estimate);
+  }
+}

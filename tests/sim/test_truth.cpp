@@ -191,7 +191,8 @@ TEST_CASE("GM2 truth: deterministic path, monotonic time, odd steps", "[sim][tru
   CHECK(back.stderr_text.find("GaussMarkovTruth: time went backwards") != std::string::npos);
   CHECK(truth.advance_to(t).a == truth.state().a);  // same time: no step, no draw
   // Same seed, same path, whatever the grouping of the calls (odd steps,
-  // repeated times, more steps than one batch of deviates).
+  // repeated times, more steps than one batch of deviates): advance() over
+  // the whole list against step_to() time by time (its own code).
   GaussMarkovTruth x(GaussMarkovTruthConfig{}, 0, 9), y(GaussMarkovTruthConfig{}, 0, 9);
   std::vector<hal::TimeNs> times;
   for (int i = 1; i <= 300; ++i) {
@@ -201,7 +202,7 @@ TEST_CASE("GM2 truth: deterministic path, monotonic time, odd steps", "[sim][tru
   std::vector<sim::TruthPoint> out(times.size());
   x.advance(times, out);
   for (std::size_t i = 0; i < times.size(); ++i) {
-    const sim::TruthPoint p = y.advance_to(times[i]);
+    const sim::TruthPoint p = y.step_to(times[i]);
     REQUIRE(p.a == out[i].a);
     REQUIRE(p.v == out[i].v);
     REQUIRE(p.p == out[i].p);

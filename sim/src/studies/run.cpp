@@ -131,7 +131,7 @@ class Runner final : public hal::OutputSink {
   // One run of samples, scored after the engine has seen all of them: the
   // classical-only navigation first (it depends on the readings alone), the
   // engine's outputs kept as they come, then one scoring loop with its sums
-  // in registers. The same arithmetic in the same order as score().
+  // in registers (Score::add, as score() for one output).
   void feed_run(std::span<const ClassicalTruth> run) {
     const std::size_t n = run.size();
     // The classical-only navigation integrates on the stamped times, as the
@@ -171,24 +171,7 @@ class Runner final : public hal::OutputSink {
         ++res_.fused_unmatched;
         continue;
       }
-      const double ca = tr.accel - tr.a, cv = run_v_c_[k] - tr.v, cp = run_p_c_[k] - tr.p;
-      const double fa = out.accel - tr.a, fv = out.velocity - tr.v, fp = out.position - tr.p;
-      s.last_c[kAccel] = ca;
-      s.last_c[kVelocity] = cv;
-      s.last_c[kPosition] = cp;
-      s.last_f[kAccel] = fa;
-      s.last_f[kVelocity] = fv;
-      s.last_f[kPosition] = fp;
-      const hal::TimeNs r = tr.t - t0;
-      if (r > 0) {
-        s.sum_c[kAccel] += ca * ca;
-        s.sum_c[kVelocity] += cv * cv;
-        s.sum_c[kPosition] += cp * cp;
-        s.sum_f[kAccel] += fa * fa;
-        s.sum_f[kVelocity] += fv * fv;
-        s.sum_f[kPosition] += fp * fp;
-        ++s.count;
-      }
+      const hal::TimeNs r = s.add(tr, tr.accel, run_v_c_[k], run_p_c_[k], out, t0);
       if (r >= next_mark_ns_) {
         score_ = s;
         marks(r, out, tr);
@@ -285,25 +268,7 @@ class Runner final : public hal::OutputSink {
   // One output against its truth, with the classical-only solution at that
   // sample in cur_accel_, cur_v_c_, cur_p_c_.
   void score(const ClassicalTruth& tr, const hal::FusedOutput& out) {
-    Score& s = score_;
-    const double ca = cur_accel_ - tr.a, cv = cur_v_c_ - tr.v, cp = cur_p_c_ - tr.p;
-    const double fa = out.accel - tr.a, fv = out.velocity - tr.v, fp = out.position - tr.p;
-    s.last_c[kAccel] = ca;
-    s.last_c[kVelocity] = cv;
-    s.last_c[kPosition] = cp;
-    s.last_f[kAccel] = fa;
-    s.last_f[kVelocity] = fv;
-    s.last_f[kPosition] = fp;
-    const hal::TimeNs r = tr.t - t_start_;
-    if (r > 0) {
-      s.sum_c[kAccel] += ca * ca;
-      s.sum_c[kVelocity] += cv * cv;
-      s.sum_c[kPosition] += cp * cp;
-      s.sum_f[kAccel] += fa * fa;
-      s.sum_f[kVelocity] += fv * fv;
-      s.sum_f[kPosition] += fp * fp;
-      ++s.count;
-    }
+    const hal::TimeNs r = score_.add(tr, cur_accel_, cur_v_c_, cur_p_c_, out, t_start_);
     if (r >= next_mark_ns_) marks(r, out, tr);
   }
 
@@ -426,6 +391,32 @@ class Runner final : public hal::OutputSink {
     double last_c[kQuantities] = {};
     double last_f[kQuantities] = {};
     std::uint64_t count = 0;
+
+    // One output against its truth, with the classical-only solution
+    // (reading, v, p) at that sample; returns the sample's time from the
+    // run start.
+    hal::TimeNs add(const ClassicalTruth& tr, double accel_c, double v_c, double p_c, const hal::FusedOutput& out,
+                    hal::TimeNs t_start) {
+      const double ca = accel_c - tr.a, cv = v_c - tr.v, cp = p_c - tr.p;
+      const double fa = out.accel - tr.a, fv = out.velocity - tr.v, fp = out.position - tr.p;
+      last_c[kAccel] = ca;
+      last_c[kVelocity] = cv;
+      last_c[kPosition] = cp;
+      last_f[kAccel] = fa;
+      last_f[kVelocity] = fv;
+      last_f[kPosition] = fp;
+      const hal::TimeNs r = tr.t - t_start;
+      if (r > 0) {
+        sum_c[kAccel] += ca * ca;
+        sum_c[kVelocity] += cv * cv;
+        sum_c[kPosition] += cp * cp;
+        sum_f[kAccel] += fa * fa;
+        sum_f[kVelocity] += fv * fv;
+        sum_f[kPosition] += fp * fp;
+        ++count;
+      }
+      return r;
+    }
   };
   Score score_{};
   // The run being fed (feed_run): the classical-only solution at each of its
