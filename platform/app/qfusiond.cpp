@@ -20,6 +20,7 @@
 // not a valid checkpoint), 2 bad arguments or configuration (also: --config
 // not a regular file, --duration negative or not finite, a --stats path that
 // cannot be written, all refused before the run).
+#include <malloc.h>
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/signalfd.h>
@@ -72,6 +73,7 @@ lb::LiveConfig live_config(const config::DaemonConfig& c) {
   l.gpio.line = c.gpio.line_name.empty() ? std::to_string(c.gpio.line_offset) : c.gpio.line_name;
   l.trigger = c.trigger();
   l.rt.lock_memory = c.realtime.mlockall;
+  l.rt.lock_on_fault = c.realtime.mlock_on_fault;
   l.rt.fifo_priority = c.realtime.sched_fifo_priority;
   l.rt.cpu = c.realtime.cpu;
   l.rt.stack_prefault = static_cast<std::size_t>(c.realtime.prefault_stack_kb) * 1024;
@@ -225,6 +227,10 @@ bool check_write_paths(const config::DaemonConfig& cfg, const std::string& state
 }  // namespace
 
 int main(int argc, char** argv) {
+  // One malloc arena for every thread: the helper threads allocate little
+  // (stdio buffers, the checkpoint writer's paths) and a per-thread arena
+  // costs 132 KiB resident each under mlockall (docs/linux-backend.md, "Footprint").
+  mallopt(M_ARENA_MAX, 1);
   CLI::App app{"qfusiond: classical + atom-interferometer accelerometer fusion daemon"};
   std::string config_path, backend, record_dir, stats_path, print = "shots";
   double duration = 0.0, pacing = -1.0;

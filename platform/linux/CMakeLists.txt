@@ -14,11 +14,13 @@ add_library(qfusion_linux STATIC
   src/checkpointer.cpp
   src/clock_map.cpp
   src/gpio_trigger.cpp
+  src/latency_histogram.cpp
   src/live_loop.cpp
   src/path_policy.cpp
   src/privileges.cpp
   src/recorder.cpp
   src/rt_setup.cpp
+  src/sized_thread.cpp
   src/rx_meta.cpp
 )
 add_library(qfusion::linux ALIAS qfusion_linux)

@@ -17,6 +17,7 @@ void read_runtime(Reader& top, DaemonConfig& c) {
     r.integer("sched_fifo_priority", c.realtime.sched_fifo_priority, 0, 99, "0 (SCHED_OTHER) .. 99 (SCHED_FIFO priority)");
     r.integer("cpu", c.realtime.cpu, -1, 1023, "-1 (no affinity) .. 1023");
     r.boolean("mlockall", c.realtime.mlockall);
+    r.boolean("mlock_on_fault", c.realtime.mlock_on_fault);
     r.integer("prefault_stack_kb", c.realtime.prefault_stack_kb, 0, 65536, "0 .. 65536 KiB");
     r.finish();
   }

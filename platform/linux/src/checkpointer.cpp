@@ -1,6 +1,5 @@
 #include "qfusion/linux/checkpointer.hpp"
 
-#include <pthread.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -60,8 +59,9 @@ bool Checkpointer::start(const CheckpointerConfig& cfg, std::string& error) {
   period_ns_ = static_cast<std::int64_t>(std::llround(cfg.period_s * 1e9));
   next_ns_ = 0;
   stop_.store(false);
-  th_ = std::thread([this] { run(); });
-  pthread_setname_np(th_.native_handle(), "qf-checkpoint");  // per-thread views (top -H, the HIL allocation count)
+  if (!th_.start(kStackBytes, "qf-checkpoint", [](void* self) { static_cast<Checkpointer*>(self)->run(); }, this,
+                 error))
+    return false;
   started_ = true;
   return true;
 }

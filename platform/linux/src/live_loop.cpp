@@ -57,7 +57,6 @@ bool LiveLoop::setup(std::string& error) {
   pc.decimation = cfg_.decimation;
   pipe_ = std::make_unique<pipeline::Pipeline>(pc, mono_, *this, &rec_);
   rx_ = std::make_unique<CanRx[]>(kCanBatch);
-  lat_ = std::make_unique<std::int32_t[]>(kLatencySamples);
 
   CanSocketConfig cc = cfg_.can;
   cc.rx_ids.clear();
@@ -133,6 +132,10 @@ bool LiveLoop::setup(std::string& error) {
 int LiveLoop::run() {
   t_start_ = mono_now();
   last_input_ = t_start_;
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  minflt_start_ = ru.ru_minflt;
+  majflt_start_ = ru.ru_majflt;
   cpu_start_ns_ = cpu_ns();
   epoll_event evs[8];
   while (!stop_) {
@@ -260,10 +263,7 @@ void LiveLoop::transmit(const protocol::CanFrame& f) {
 
 void LiveLoop::fused_sent(const hal::FusedOutput&) {
   const std::int64_t rx_t = pipe_->processing_t();  // the classical frame's rx stamp
-  if (rx_t >= 0 && lat_n_ < kLatencySamples) {
-    const std::int64_t d = mono_now() - rx_t;
-    lat_[lat_n_++] = static_cast<std::int32_t>(std::min<std::int64_t>(d, INT32_MAX));
-  }
+  if (rx_t >= 0) lat_.add(mono_now() - rx_t);
 }
 
 // The environment health flags (what a recording cannot derive); the output
@@ -307,19 +307,12 @@ void LiveLoop::on_tick() {
 
 LatencyStats LiveLoop::classical_latency() const {
   LatencyStats s;
-  if (lat_n_ == 0) return s;
-  const std::size_t n = lat_n_;
-  std::vector<std::int32_t> v(n);
-  std::copy(lat_.get(), lat_.get() + n, v.data());
-  std::sort(v.begin(), v.end());
-  double sum = 0;
-  for (auto x : v) sum += x;
-  s.count = n;
-  s.min_us = v[0] * 1e-3;
-  s.max_us = v[n - 1] * 1e-3;
-  s.median_us = v[n / 2] * 1e-3;
-  s.p99_us = v[std::min(n - 1, (n * 99) / 100)] * 1e-3;
-  s.mean_us = sum / static_cast<double>(n) * 1e-3;
+  s.count = lat_.count();
+  s.min_us = static_cast<double>(lat_.min()) * 1e-3;
+  s.max_us = static_cast<double>(lat_.max()) * 1e-3;
+  s.median_us = static_cast<double>(lat_.quantile(1, 2)) * 1e-3;
+  s.p99_us = static_cast<double>(lat_.quantile(99, 100)) * 1e-3;
+  s.mean_us = lat_.mean() * 1e-3;
   return s;
 }
 
@@ -336,6 +329,10 @@ std::string LiveLoop::stats_text() const {
   rusage ru{};
   getrusage(RUSAGE_SELF, &ru);
   o << "maxrss_kb " << ru.ru_maxrss << "\n";
+  // Page faults since the loop started (each one a stall; with MCL_ONFAULT
+  // the first use of a page not touched before).
+  o << "page_faults_minor " << (ru.ru_minflt - minflt_start_) << "\npage_faults_major " << (ru.ru_majflt - majflt_start_)
+    << "\n";
   o << "wakeups " << wakeups_ << "\nticks " << ticks_ << "\n";
   o << "can_rx_frames " << cc.rx_frames << "\ncan_rx_fd_frames " << cc.rx_fd_frames << "\ncan_rx_error_frames "
     << cc.rx_error_frames << "\ncan_rx_short " << cc.rx_short << "\ncan_fd " << (can_.fd_enabled() ? 1 : 0) << "\n";

@@ -1,12 +1,12 @@
 #include "qfusion/linux/recorder.hpp"
 
-#include <pthread.h>
 #include <sys/stat.h>
 
 #include <cerrno>
 #include <chrono>
 #include <cstdarg>
 #include <cstring>
+#include <thread>
 
 #include "qfusion/protocol/candump.hpp"
 
@@ -44,8 +44,10 @@ bool Recorder::start(const std::string& dir, const std::string& iface, bool reco
     recording_ = true;
   }
   stop_.store(false);
-  th_ = std::thread([this] { run(); });
-  pthread_setname_np(th_.native_handle(), "qf-recorder");  // per-thread views (top -H, the HIL allocation count)
+  if (!th_.start(kStackBytes, "qf-recorder", [](void* self) { static_cast<Recorder*>(self)->run(); }, this, error)) {
+    stop();
+    return false;
+  }
   started_ = true;
   return true;
 }
@@ -91,8 +93,7 @@ void Recorder::output_frame(std::int64_t t, const protocol::CanFrame& f) {
 }
 
 void Recorder::text(const char* fmt, ...) {
-  LogRecord r;
-  r.kind = LogRecord::Kind::Text;
+  TextRecord r;
   va_list ap;
   va_start(ap, fmt);
   std::vsnprintf(r.text, sizeof r.text, fmt, ap);
@@ -101,15 +102,12 @@ void Recorder::text(const char* fmt, ...) {
     std::fprintf(stderr, "qfusiond: %s\n", r.text);
     return;
   }
-  q_.push(r);
+  text_q_.push(r);
 }
 
 void Recorder::write_one(const LogRecord& r) {
   char line[192];
   switch (r.kind) {
-    case LogRecord::Kind::Text:
-      std::fprintf(stderr, "qfusiond: %s\n", r.text);
-      break;
     case LogRecord::Kind::InputFrame:
       if (can_) put_line(can_, line, protocol::format_candump_line(line, sizeof line, r.t, iface_, r.frame));
       break;
@@ -123,16 +121,28 @@ void Recorder::write_one(const LogRecord& r) {
   written_.fetch_add(1, std::memory_order_relaxed);
 }
 
-void Recorder::run() {
+// Everything queued so far; true if there was anything.
+bool Recorder::write_pending() {
+  bool any = false;
+  TextRecord t;
+  while (text_q_.pop(t)) {
+    std::fprintf(stderr, "qfusiond: %s\n", t.text);
+    written_.fetch_add(1, std::memory_order_relaxed);
+    any = true;
+  }
   LogRecord r;
+  while (q_.pop(r)) {
+    write_one(r);
+    any = true;
+  }
+  return any;
+}
+
+void Recorder::run() {
   for (;;) {
-    bool any = false;
-    while (q_.pop(r)) {
-      write_one(r);
-      any = true;
-    }
+    const bool any = write_pending();
     if (stop_.load(std::memory_order_acquire)) {
-      while (q_.pop(r)) write_one(r);
+      write_pending();
       break;
     }
     if (!any) {

@@ -30,7 +30,12 @@ __attribute__((noinline)) std::size_t prefault_stack(std::size_t bytes) {
 RtReport apply_rt(const RtConfig& cfg) {
   RtReport r;
   if (cfg.lock_memory) {
-    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+    // MCL_ONFAULT: what is resident stays, what is touched later is locked
+    // then; library pages the daemon never runs are not read in and pinned
+    // (~5 MiB of libstdc++, libc, libm). The loop's own memory is touched
+    // before it starts (buffers at construction, the stack prefault below).
+    const int flags = MCL_CURRENT | MCL_FUTURE | (cfg.lock_on_fault ? MCL_ONFAULT : 0);
+    if (mlockall(flags) == 0) {
       r.memory_locked = true;
     } else {
       r.warnings.push_back(err("mlockall(MCL_CURRENT|MCL_FUTURE) not permitted, memory may page", errno));

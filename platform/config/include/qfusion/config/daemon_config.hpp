@@ -80,6 +80,9 @@ struct RealtimeSettings {
   int sched_fifo_priority = 0;    // 0: stay SCHED_OTHER, 1..99: SCHED_FIFO
   int cpu = -1;                   // -1: no affinity
   bool mlockall = true;
+  // mlockall with MCL_ONFAULT: pages are locked as they are first touched
+  // (the loop's are before it starts), not every page of every library.
+  bool mlock_on_fault = true;
   int prefault_stack_kb = 256;
 };
 

@@ -3,7 +3,7 @@
 // The loop calls poll() often; once per period it copies the engine's
 // fixed-size snapshot (plus CLOCK_REALTIME) into a slot of a lock-free SPSC
 // queue: no allocation, no lock, no system call beyond clock_gettime (vDSO).
-// A plain std::thread pops the newest snapshot and does the slow part:
+// A thread with a small stack (SizedThread, kStackBytes) pops the newest snapshot and does the slow part:
 // serialise, write DIR/checkpoint.tmp, fsync, rename, fsync DIR
 // (checkpoint_file.hpp). A full queue drops the snapshot and counts it (the
 // next period brings a newer one). finish() takes a last snapshot at clean
@@ -13,9 +13,11 @@
 #include <atomic>
 #include <cstdint>
 #include <string>
+
 #include <thread>
 
 #include "qfusion/core/engine.hpp"
+#include "qfusion/linux/sized_thread.hpp"
 #include "qfusion/linux/spsc_queue.hpp"
 
 namespace qfusion::linux_backend {
@@ -45,6 +47,8 @@ bool checkpointer_test_hooks_from_env(CheckpointerTestHooks& hooks, std::string&
 class Checkpointer {
  public:
   static constexpr std::size_t kQueue = 4;
+  // Two snapshots and the serialised file on the stack (~3 KiB), stdio.
+  static constexpr std::size_t kStackBytes = 64 * 1024;
 
   Checkpointer() = default;
   ~Checkpointer();
@@ -77,7 +81,7 @@ class Checkpointer {
   CheckpointerConfig cfg_;
   CheckpointerTestHooks hooks_;
   SpscQueue<core::EngineSnapshot, kQueue> q_;
-  std::thread th_;
+  SizedThread th_;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> written_{0}, failed_{0};
   bool started_ = false;

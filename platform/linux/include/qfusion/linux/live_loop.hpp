@@ -27,6 +27,7 @@
 #include "qfusion/linux/checkpointer.hpp"
 #include "qfusion/linux/clock_map.hpp"
 #include "qfusion/linux/gpio_trigger.hpp"
+#include "qfusion/linux/latency_histogram.hpp"
 #include "qfusion/linux/recorder.hpp"
 #include "qfusion/linux/rt_setup.hpp"
 #include "qfusion/pipeline/pipeline.hpp"
@@ -92,7 +93,6 @@ class LiveLoop final : public pipeline::Port {
  private:
   static constexpr std::size_t kCanBatch = 256;
   static constexpr std::size_t kEdgeBatch = 64;
-  static constexpr std::size_t kLatencySamples = 1u << 18;
 
   void on_can_ready();
   void on_gpio_ready();
@@ -129,10 +129,10 @@ class LiveLoop final : public pipeline::Port {
   std::uint64_t user_stamps_ = 0, kernel_stamps_ = 0, hw_stamps_ = 0;
   std::uint64_t assembler_full_ = 0;
   std::uint64_t max_batch_ = 0;
+  long minflt_start_ = 0, majflt_start_ = 0;
 
   // Latency (kernel rx stamp of a classical frame -> after its fused frame's write).
-  std::unique_ptr<std::int32_t[]> lat_;
-  std::size_t lat_n_ = 0;
+  LatencyHistogram lat_;
 
   // "Since the last status" health baselines.
   std::uint64_t last_refused_ = 0, last_log_dropped_ = 0, last_gpio_full_ = 0;

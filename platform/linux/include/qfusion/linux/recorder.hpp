@@ -1,8 +1,11 @@
 // Logging and session recording off the real-time thread.
 //
-// The loop pushes fixed-size records into a lock-free SPSC queue (never
-// blocks, never allocates; a full queue drops the record and counts it); a
-// plain std::thread pops them and does the formatting and the file writes:
+// The loop pushes fixed-size records into lock-free SPSC queues (never
+// blocks, never allocates; a full queue drops the record and counts it): the
+// recording's frames and edges into one (88-byte records, room for twice the
+// default can.rx_burst_frames), text lines into a small one of their own.
+// A thread with a small stack (SizedThread, kStackBytes) pops them and does
+// the formatting and the file writes:
 //   DIR/can.log     candump log (-l format) of every input frame, stamped with
 //                   its mapped CLOCK_MONOTONIC receive time (floored to 1 us,
 //                   exactly what the engine was given)
@@ -16,7 +19,8 @@
 #include <cstdint>
 #include <cstdio>
 #include <string>
-#include <thread>
+
+#include "qfusion/linux/sized_thread.hpp"
 
 #include "qfusion/linux/spsc_queue.hpp"
 #include "qfusion/pipeline/pipeline.hpp"
@@ -25,18 +29,28 @@
 
 namespace qfusion::linux_backend {
 
+// One recorded item: a frame (input or output) or an edge / health record.
 struct LogRecord {
-  enum class Kind : std::uint8_t { Text, InputFrame, Edge, OutputFrame };
-  Kind kind = Kind::Text;
+  enum class Kind : std::uint8_t { InputFrame, Edge, OutputFrame };
+  Kind kind = Kind::InputFrame;
   std::int64_t t = 0;
-  protocol::CanFrame frame{};
-  protocol::GpioEdge edge{};
+  union {
+    protocol::CanFrame frame;
+    protocol::GpioEdge edge;
+  };
+  LogRecord() : frame{} {}
+};
+
+// One log line.
+struct TextRecord {
   char text[160] = {};
 };
 
 class Recorder final : public pipeline::Record {
  public:
-  static constexpr std::size_t kQueue = 8192;
+  static constexpr std::size_t kQueue = 8192;      // frames and edges
+  static constexpr std::size_t kTextQueue = 64;    // log lines
+  static constexpr std::size_t kStackBytes = 64 * 1024;
 
   Recorder() = default;
   ~Recorder() override;
@@ -65,15 +79,17 @@ class Recorder final : public pipeline::Record {
   }
 
   bool recording() const { return recording_; }
-  std::uint64_t dropped() const { return q_.dropped(); }
+  std::uint64_t dropped() const { return q_.dropped() + text_q_.dropped(); }
   std::uint64_t written() const { return written_.load(std::memory_order_relaxed); }
 
  private:
   void run();
   void write_one(const LogRecord& r);
+  bool write_pending();
 
   SpscQueue<LogRecord, kQueue> q_;
-  std::thread th_;
+  SpscQueue<TextRecord, kTextQueue> text_q_;
+  SizedThread th_;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> written_{0};
   bool started_ = false;

@@ -11,6 +11,7 @@ namespace qfusion::linux_backend {
 
 struct RtConfig {
   bool lock_memory = true;      // mlockall(MCL_CURRENT | MCL_FUTURE)
+  bool lock_on_fault = true;    // ... | MCL_ONFAULT: lock pages when first touched
   int fifo_priority = 0;        // SCHED_FIFO priority 1..99; 0 = leave the policy alone
   int cpu = -1;                 // pin the loop thread to this CPU; -1 = no pinning
   std::size_t stack_prefault = 256 * 1024;  // bytes of stack touched up front
