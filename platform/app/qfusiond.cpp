@@ -74,6 +74,7 @@ lb::LiveConfig live_config(const config::DaemonConfig& c) {
   l.trigger = c.trigger();
   l.rt.lock_memory = c.realtime.mlockall;
   l.rt.lock_on_fault = c.realtime.mlock_on_fault;
+  l.can.rx_burst_frames = static_cast<std::size_t>(c.can.rx_burst_frames);
   l.rt.fifo_priority = c.realtime.sched_fifo_priority;
   l.rt.cpu = c.realtime.cpu;
   l.rt.stack_prefault = static_cast<std::size_t>(c.realtime.prefault_stack_kb) * 1024;

@@ -19,7 +19,9 @@ add_library(qfusion_linux STATIC
   src/path_policy.cpp
   src/privileges.cpp
   src/recorder.cpp
+  src/rcvbuf.cpp
   src/rt_setup.cpp
+  src/rx_batch.cpp
   src/sized_thread.cpp
   src/rx_meta.cpp
 )

@@ -48,6 +48,8 @@ void read_can(Reader& r, CanSettings& c, std::vector<std::string>& errors) {
   r.boolean("kernel_filter", c.kernel_filter);
   r.boolean("hw_timestamps", c.hw_timestamps);
   r.boolean("fd", c.fd);
+  r.integer("rx_burst_frames", c.rx_burst_frames, 0, CanSettings::kMaxRxBurstFrames,
+            "0 (the kernel's default receive buffer) .. 1048576 frames");
   Reader ids = r.sub("ids");
   ids.boolean("extended", c.extended_ids);
   protocol::FrameIds f{};

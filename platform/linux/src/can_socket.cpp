@@ -15,6 +15,7 @@
 #include <cstring>
 
 #include "qfusion/linux/clock_map.hpp"
+#include "qfusion/linux/rx_batch.hpp"
 
 #ifndef SO_RXQ_OVFL
 #define SO_RXQ_OVFL 40
@@ -25,9 +26,6 @@ namespace qfusion::linux_backend {
 namespace {
 std::string syserr(const std::string& what) { return what + ": " + std::strerror(errno); }
 
-// Room for SO_TIMESTAMPING (3 x 16-byte timespec, or 3 x __kernel_timespec),
-// SO_TIMESTAMPNS and SO_RXQ_OVFL, with headroom for messages we do not know.
-constexpr std::size_t kControlBytes = CMSG_SPACE(3 * 16) + CMSG_SPACE(16) + CMSG_SPACE(4) + 128;
 }  // namespace
 
 static_assert(kCanMtu == CAN_MTU && kCanFdMtu == CANFD_MTU && kCanFdMaxLen == CANFD_MAX_DLEN,
@@ -98,6 +96,7 @@ bool interface_mtu(const std::string& interface, int& mtu, std::string& error) {
   return true;
 }
 
+CanSocket::CanSocket() = default;
 CanSocket::~CanSocket() { close(); }
 
 void CanSocket::close() {
@@ -156,13 +155,13 @@ bool CanSocket::open(const CanSocketConfig& cfg, std::string& error) {
     close();
     return false;
   }
-  if (cfg.rcvbuf > 0) {
-    if (setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &cfg.rcvbuf, sizeof cfg.rcvbuf) < 0) {
-      error = syserr("SO_RCVBUF");
-      close();
-      return false;
-    }
+  rcvbuf_ = RcvbufResult{};
+  if (cfg.rx_burst_frames > 0 &&
+      !size_receive_buffer(fd_, rcvbuf_bytes_for(cfg.rx_burst_frames), true, rcvbuf_, error)) {
+    close();
+    return false;
   }
+  if (!batch_) batch_ = std::make_unique<RxBatch>();
   const int one = 1;
   if (setsockopt(fd_, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one) < 0) {
     error = syserr("SO_RXQ_OVFL");
@@ -210,38 +209,7 @@ bool CanSocket::open(const CanSocketConfig& cfg, std::string& error) {
 
 std::size_t CanSocket::drain(CanRx* out, std::size_t max) {
   c_.drains++;
-  std::size_t n = 0;
-  alignas(cmsghdr) unsigned char control[kControlBytes];
-  while (n < max) {
-    canfd_frame frame{};  // a classic can_frame is its prefix (same id, len, data offsets)
-    iovec iov{&frame, sizeof frame};
-    msghdr msg{};
-    msg.msg_iov = &iov;
-    msg.msg_iovlen = 1;
-    msg.msg_control = control;
-    msg.msg_controllen = sizeof control;
-    const ssize_t r = recvmsg(fd_, &msg, MSG_DONTWAIT);
-    if (r < 0) {
-      if (errno == EINTR) continue;
-      if (errno != EAGAIN && errno != EWOULDBLOCK) c_.rx_errors++;
-      break;
-    }
-    const Ns mono = mono_now();
-    CanRx& rx = out[n];
-    const RxKind kind = parse_can_datagram(&frame, static_cast<long>(r), fd_enabled_, rx);
-    if (kind == RxKind::Short) {
-      c_.rx_short++;
-      continue;
-    }
-    n++;
-    if (kind == RxKind::Fd) c_.rx_fd_frames++;
-    rx.mono_read = mono;
-    rx.meta = parse_rx_meta(msg);
-    if (rx.meta.truncated) c_.rx_ctrunc++;
-    c_.rx_frames++;
-    if (frame.can_id & CAN_ERR_FLAG) c_.rx_error_frames++;
-  }
-  return n;
+  return batch_->drain(fd_, fd_enabled_, out, max, c_);
 }
 
 bool CanSocket::send(std::uint32_t id, std::uint8_t dlc, const std::uint8_t data[8]) {

@@ -123,6 +123,14 @@ bool LiveLoop::setup(std::string& error) {
                                     .c_str()
                               : "no gpio",
             rt_.memory_locked ? 1 : 0, rt_.fifo ? 1 : 0, rt_.pinned ? cfg_.rt.cpu : -1);
+  if (const RcvbufResult& rb = can_.rcvbuf(); rb.wanted > 0) {
+    if (!rb.warning.empty()) {
+      rec_.text("warning: can.rx_burst_frames = %zu: %s; continuing", cfg_.can.rx_burst_frames, rb.warning.c_str());
+    } else {
+      rec_.text("can: receive buffer %zu bytes (%zu frames, can.rx_burst_frames = %zu%s)", rb.achieved, rb.frames(),
+                cfg_.can.rx_burst_frames, rb.forced ? ", SO_RCVBUFFORCE" : "");
+    }
+  }
   rec_.text("can: %s input; fused output every %u classical sample(s)",
             can_.fd_enabled() ? "CAN FD (CAN_RAW_FD_FRAMES) and classic" : "classic", pipe_->decimation());
   if (!pipe_->engine().configured()) rec_.text("warning: engine configuration invalid: every input is refused");
@@ -195,7 +203,15 @@ int LiveLoop::run() {
 }
 
 void LiveLoop::on_gpio_ready() {
-  const std::size_t n = gpio_.drain(edges_.data(), edges_.size());
+  // Every pending edge, however many: a full edge array is read again.
+  for (;;) {
+    const std::size_t n = gpio_.drain(edges_.data(), edges_.size());
+    push_edges(n);
+    if (n < edges_.size()) break;
+  }
+}
+
+void LiveLoop::push_edges(std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) {
     protocol::GpioEdge e{};
     e.t = edges_[i].t;
@@ -339,7 +355,9 @@ std::string LiveLoop::stats_text() const {
   o << "can_rx_errors " << cc.rx_errors << "\ncan_rx_ctrunc " << cc.rx_ctrunc << "\n";
   o << "can_tx_frames " << cc.tx_frames << "\ncan_tx_dropped " << cc.tx_dropped << "\ncan_tx_errors " << cc.tx_errors
     << "\n";
-  o << "can_max_batch " << max_batch_ << "\n";
+  o << "can_max_batch " << max_batch_ << "\ncan_rx_batches " << cc.rx_batches << "\n";
+  o << "can_rcvbuf_wanted_bytes " << can_.rcvbuf().wanted << "\ncan_rcvbuf_bytes " << can_.rcvbuf().achieved
+    << "\ncan_rcvbuf_frames " << can_.rcvbuf().frames() << "\ncan_rcvbuf_forced " << can_.rcvbuf().forced << "\n";
   o << "socket_drops " << bus_.socket_drops() << "\n";
   o << "bus_state " << static_cast<int>(bus_.state()) << "\nbus_warnings " << bc.warnings << "\nbus_passives "
     << bc.passives << "\nbus_offs " << bc.bus_offs << "\nbus_restarts " << bc.restarts << "\n";

@@ -48,6 +48,10 @@ struct CanSettings {
   // MTU must be 72). Not given: on when engine.classical.rate_hz > kFdAboveHz.
   bool fd = false;
   static constexpr double kFdAboveHz = 1000.0;
+  // can.rx_burst_frames: the socket receive buffer holds this many frames
+  // unread (docs/linux-backend.md, "Bursts"); 0: the kernel's default size.
+  int rx_burst_frames = 4096;
+  static constexpr int kMaxRxBurstFrames = 1 << 20;
 };
 
 // [output]: what qfusiond sends.

@@ -5,8 +5,13 @@
 //     classes (controller, bus-off, restarted) when error_frames is on;
 //   * receive stamps: SO_TIMESTAMPING (software rx + hardware rx when the
 //     driver provides them), falling back to SO_TIMESTAMPNS; SO_RXQ_OVFL;
-//   * non-blocking: drain() reads with recvmsg() until EAGAIN into fixed
-//     buffers (no allocation), send() is one write() per frame;
+//   * receive buffer sized for can.rx_burst_frames unread frames
+//     (rcvbuf.hpp: SO_RCVBUFFORCE when permitted, else SO_RCVBUF up to
+//     net.core.rmem_max, with a warning when short);
+//   * non-blocking: drain() reads with recvmmsg() (RxBatch, up to 64
+//     datagrams a call, each with its own stamps and drop count) until
+//     EAGAIN into fixed buffers (no allocation), send() is one write() per
+//     frame;
 //   * CAN FD (fd = true): CAN_RAW_FD_FRAMES, reads a struct canfd_frame; the
 //     datagram's length tells the frame type (CANFD_MTU: FD, CAN_MTU:
 //     classic, both delivered); open() refuses an interface whose MTU is
@@ -16,9 +21,11 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "qfusion/linux/rcvbuf.hpp"
 #include "qfusion/linux/rx_meta.hpp"
 
 namespace qfusion::linux_backend {
@@ -29,7 +36,7 @@ struct CanSocketConfig {
   bool accept_all = false;             // no id filter: every data frame (rx_ids ignored)
   bool error_frames = true;            // subscribe to bus-state error frames
   bool timestamping = true;            // SO_TIMESTAMPING; false: SO_TIMESTAMPNS only
-  int rcvbuf = 0;                      // SO_RCVBUF bytes; 0 = kernel default
+  std::size_t rx_burst_frames = 0;     // receive buffer for this many unread frames; 0 = kernel default
   bool recv_own_msgs = false;          // receive our own transmitted frames (tests)
   bool fd = false;                     // CAN FD: CAN_RAW_FD_FRAMES, needs interface MTU 72
 };
@@ -88,11 +95,14 @@ struct CanSocketCounters {
   std::uint64_t tx_dropped = 0;     // EAGAIN / ENOBUFS on write
   std::uint64_t tx_errors = 0;
   std::uint64_t drains = 0;
+  std::uint64_t rx_batches = 0;     // recvmmsg calls that returned datagrams
 };
+
+class RxBatch;
 
 class CanSocket {
  public:
-  CanSocket() = default;
+  CanSocket();
   ~CanSocket();
   CanSocket(const CanSocket&) = delete;
   CanSocket& operator=(const CanSocket&) = delete;
@@ -118,12 +128,16 @@ class CanSocket {
   bool fd_enabled() const { return fd_enabled_; }
 
   const CanSocketCounters& counters() const { return c_; }
+  // The receive buffer as sized by open() (wanted 0: kernel default kept).
+  const RcvbufResult& rcvbuf() const { return rcvbuf_; }
 
  private:
   int fd_ = -1;
   StampMode mode_ = StampMode::None;
   bool fd_enabled_ = false;
   CanSocketCounters c_{};
+  RcvbufResult rcvbuf_{};
+  std::unique_ptr<RxBatch> batch_;
   bool write_frame(const void* frame, std::size_t size);
 };
 

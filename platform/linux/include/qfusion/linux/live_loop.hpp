@@ -96,6 +96,7 @@ class LiveLoop final : public pipeline::Port {
 
   void on_can_ready();
   void on_gpio_ready();
+  void push_edges(std::size_t n);
   void on_tick();
 
   LiveConfig cfg_;
