@@ -2,7 +2,8 @@
 # needed): control-message parsing (also on a real UDP loopback socket with
 # SO_TIMESTAMPING / SO_RXQ_OVFL), CAN FD datagram parsing and the MTU rule,
 # clock mapping, the SPSC queue, bus
-# state. The kernel-stack tests are in tests/hil.
+# state, batched receive and receive-buffer sizing, sized threads, the
+# latency histogram. The kernel-stack tests are in tests/hil.
 if(TARGET qfusion_linux)
   qfusion_add_test(linux_unit_tests
     SOURCES
@@ -13,6 +14,8 @@ if(TARGET qfusion_linux)
       ${CMAKE_CURRENT_LIST_DIR}/linux_devices_test.cpp
       ${CMAKE_CURRENT_LIST_DIR}/linux_can_fd_test.cpp
       ${CMAKE_CURRENT_LIST_DIR}/linux_batch_stamps_test.cpp
+      ${CMAKE_CURRENT_LIST_DIR}/linux_rx_batch_test.cpp
+      ${CMAKE_CURRENT_LIST_DIR}/linux_footprint_test.cpp
     LIBS qfusion::linux
     LABELS "platform;linux")
 endif()
