@@ -92,6 +92,41 @@ proc_cpu_ticks() { awk '{print $14 + $15}' "/proc/$1/stat"; }
 # proc_rss_kb PID
 proc_rss_kb() { awk '/^VmRSS:/ {print $2}' "/proc/$1/status"; }
 
+# qfusiond's max RSS bound in the HIL runs (t20, t30): 6.0-6.2 MiB measured,
+# ~1 MiB of margin (docs/linux-backend.md, "Footprint").
+QF_MAXRSS_LIMIT_KB=7168
+
+# proc_hwm_kb PID: the peak resident set (VmHWM, what getrusage's ru_maxrss reports).
+proc_hwm_kb() { awk '/^VmHWM:/ {print $2}' "/proc/$1/status"; }
+
+# proc_smaps_rss_kb PID: the resident set counted page by page
+# (/proc/PID/smaps_rollup). VmRSS / VmHWM come from counters that lag: with
+# every page locked (MCL_CURRENT without MCL_ONFAULT) they read 6.4 MiB where
+# the page walk finds 8.0 MiB.
+proc_smaps_rss_kb() { awk '/^Rss:/ {print $2}' "/proc/$1/smaps_rollup"; }
+
+# check_footprint NAME MAXRSS_KB SMAPS_RSS_KB: both within QF_MAXRSS_LIMIT_KB;
+# MEASURE lines to /tmp/measure.txt; returns 1 if either is above.
+check_footprint() {
+  echo "MEASURE ${1}_maxrss $2 KiB" | tee -a /tmp/measure.txt
+  echo "MEASURE ${1}_smaps_rss $3 KiB" | tee -a /tmp/measure.txt
+  if [ "${2:-999999}" -le "$QF_MAXRSS_LIMIT_KB" ] && [ "${3:-999999}" -le "$QF_MAXRSS_LIMIT_KB" ]; then
+    echo "check: ok   $1 max RSS $2 KiB, resident at the end $3 KiB (smaps): both <= $QF_MAXRSS_LIMIT_KB KiB"
+    return 0
+  fi
+  echo "check: FAIL $1 max RSS $2 KiB, resident at the end $3 KiB (smaps): above $QF_MAXRSS_LIMIT_KB KiB"
+  return 1
+}
+
+# rss_parts PID: resident KiB per mapping from /proc/PID/smaps, largest first
+# ("KiB name": the file, [heap], [stack], or "[anon START-END]" for other
+# anonymous memory: thread stacks, large allocations).
+rss_parts() {
+  awk '/^[0-9a-f]+-[0-9a-f]+ / { name = $6; if (name == "") name = "[anon " $1 "]"; next }
+       /^Rss:/ { rss[name] += $2 }
+       END { for (n in rss) if (rss[n] > 0) print rss[n], n }' "/proc/$1/smaps" | sort -rn
+}
+
 # The LD_PRELOAD allocation counter (tests/hil/alloc_count.cpp).
 ALLOC_SO=/usr/bin/libqfusion_hil_alloc_count.so
 

@@ -2,7 +2,8 @@
 # plays a 25 s scenario in real time; qfusiond's output frames (candump) are
 # checked against the scenario's truth; the recorded session is replayed
 # with qfusion-replay and must give bit-identical frames. Also measures
-# qfusiond's CPU use, RSS and the rx -> fused tx latency, bounds that latency
+# qfusiond's CPU use and the rx -> fused tx latency, bounds its max RSS
+# (mlockall on: docs/linux-backend.md, "Footprint") and that latency
 # against a raw vcan echo running at the same time, and checks with a
 # preloaded allocation counter that no thread of qfusiond allocates once
 # warmed up.
@@ -34,11 +35,20 @@ wait $ECHO_CLIENT || die "echo client failed"
 wait_quiet "$T/capture.log" || echo "hil-test: capture still growing"
 alloc_snapshot $QF_PID "$T/alloc.txt" || die "no allocation snapshot at the end"
 RSS=$(proc_rss_kb $QF_PID)
+HWM=$(proc_hwm_kb $QF_PID)
+SMAPS_RSS=$(proc_smaps_rss_kb $QF_PID)
+rss_parts $QF_PID > "$T/rss_parts.txt"
 stop $QF_PID || die "qfusiond exited with $?"
 stop $ECHO_PID
 stop $CANDUMP_PID
 sed 's/^/  /' "$T/qfusiond.err"
 echo "MEASURE qfusiond_rss_at_end $RSS KiB" | tee -a /tmp/measure.txt
+echo "MEASURE qfusiond_vmhwm $HWM KiB" | tee -a /tmp/measure.txt
+sed 's/^/  rss: /' "$T/rss_parts.txt"
+# Footprint (docs/linux-backend.md, "Footprint"): the peak resident set over
+# the whole run and the page-walk count at its end, mlockall on, the
+# allocation counter preloaded (24 KiB).
+check_footprint qfusiond_linux "$(stat_of "$T/stats.txt" maxrss_kb)" "$SMAPS_RSS" || rc=1
 # Edges the feeder wrote > 100 ms late (host stalls under TCG): each one
 # can look like a missed cycle to the trigger rules; named, not hidden.
 awk '$1 == "end" {print "MEASURE feeder_late_edges " $11 " edges, max " $13 " ms"}' "$T/truth.txt" \
@@ -66,7 +76,7 @@ qfusion-hil-check latency-ratio --measurements /tmp/measure.txt --echo vcan_echo
   --max-p50 2.5 --max-p99 4.0 > "$T/ratio.txt" || rc=1
 cat "$T/ratio.txt"
 grep '^MEASURE' "$T/ratio.txt" >> /tmp/measure.txt
-grep -E '^(cpu_s|wall_s|maxrss_kb|latency_|stamps_|socket_drops|can_max_batch|rt_|shots_|trigger_)' "$T/stats.txt" \
+grep -E '^(cpu_s|wall_s|maxrss_kb|page_faults_|latency_|stamps_|socket_drops|can_max_batch|can_rcvbuf|rt_|shots_|trigger_)' "$T/stats.txt" \
   | sed 's/^/  stats: /'
 echo "recording: $(wc -l < "$T/rec/can.log") frames, $(grep -vc '^#' "$T/rec/gpio.log") edge/health records"
 # Replay: the recording through qfusion-replay must give the frames qfusiond

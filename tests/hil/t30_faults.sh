@@ -22,11 +22,10 @@ FAULTS="--fault bad-crc@800 --fault bad-crc@1300 --fault bad-crc@3100
         --fault burst@2200:3000"
 # vcan hands every frame to the CPU's input backlog; when the burst at
 # SCHED_FIFO 80 outruns the softirq (deferred to ksoftirqd on a busy CPU),
-# what overflows the backlog (netdev_max_backlog, 1000) is lost before any
-# socket. The kernel counts it (/proc/net/softnet_stat): part of the exact
-# accounting below. (A larger backlog is no cure: the burst then reaches the
-# sockets at ksoftirqd's pace, which qfusiond keeps up with, and nothing
-# overflows its socket queue.)
+# what overflows the backlog (net.core.netdev_max_backlog) is lost before any
+# socket. The kernel counts it (/proc/net/softnet_stat): with the default
+# 1000 some runs lost ~2000 frames there; the guest sets 10000 (init) and
+# the test asserts 0 there too, naming the count if not.
 BACKLOG0=$(softnet_drops)
 start_candump "$HIL_CAN_IF" "$T/capture.log"
 STATE_DIRECTORY=$T/state:$T; export STATE_DIRECTORY   # checkpoints to $T/state; stats and recording in $T
@@ -42,10 +41,17 @@ alloc_snapshot $QF_PID "$T/alloc.txt" || die "no allocation snapshot (counter no
 wait $FEED || die "feeder failed"
 wait_quiet "$T/capture.log" || echo "hil-test: capture still growing"
 alloc_snapshot $QF_PID "$T/alloc.txt" || die "no allocation snapshot at the end"
+HWM=$(proc_hwm_kb $QF_PID)
+SMAPS_RSS=$(proc_smaps_rss_kb $QF_PID)
+rss_parts $QF_PID > "$T/rss_parts.txt"
 stop $QF_PID || die "qfusiond exited with $?"
 stop $CANDUMP_PID
 sed 's/^/  /' "$T/qfusiond.err"
 rc=0
+echo "MEASURE fault_run_qfusiond_vmhwm $HWM KiB" | tee -a /tmp/measure.txt
+sed 's/^/  rss: /' "$T/rss_parts.txt"
+# Footprint with both helper threads (recorder, checkpoint writer) and the burst.
+check_footprint fault_run_qfusiond_linux "$(stat_of "$T/stats.txt" maxrss_kb)" "$SMAPS_RSS" || rc=1
 # Edges the feeder wrote > 100 ms late (host stalls under TCG): each one
 # can look like a missed cycle to the trigger rules; named, not hidden.
 awk '$1 == "end" {print "MEASURE feeder_late_edges " $11 " edges, max " $13 " ms"}' "$T/truth.txt" \
@@ -63,9 +69,9 @@ BACKLOG=$(($(softnet_drops) - BACKLOG0))
 # frames (none adjacent); the readout gap: shot 6's readout never sent;
 # missing triggers 2 = the lost cycle (6) + the orphan's lost edge (9);
 # glitches 2; one readout without its trigger (9); every edge sent seen.
-# Burst: every frame sent reaches the decoder except the counted socket
-# and backlog drops, and every burst frame that arrives is OutOfRange (so
-# the drops hit burst frames only: decode_accepted holds every other frame).
+# Burst: every frame sent reaches the decoder (no socket or backlog drop),
+# and every burst frame is OutOfRange (decode_accepted holds every other
+# frame); the receive buffer held the burst (can_rcvbuf_frames).
 qfusion-hil-check stats "$T/stats.txt" \
   --expect 'decode_reject_bad_crc==3' --expect 'decode_reject_wrong_dlc==2' \
   --expect 'decode_reject_unknown_id==4' --expect 'decode_reject_bad_counter==0' \
@@ -73,24 +79,19 @@ qfusion-hil-check stats "$T/stats.txt" \
   --expect 'trigger_missing==2' --expect 'trigger_glitches==2' --expect "trigger_edges==$EDGES" \
   --expect 'engine_readouts_no_trigger==1' \
   --expect "decode_accepted==$((SENT - 9))" \
-  --expect "decode_frames==$((SENT + BURST - DROPS - BACKLOG))" \
-  --expect "decode_reject_out_of_range==$((BURST - DROPS - BACKLOG))" \
+  --expect 'socket_drops==0' \
+  --expect "can_rcvbuf_frames>=$BURST" \
+  --expect "decode_frames==$((SENT + BURST - BACKLOG))" \
+  --expect "decode_reject_out_of_range==$((BURST - BACKLOG))" \
   --expect 'shots_accepted>=10' || rc=1
-# The burst overflows one of the two queues: qfusiond's socket or, when the
-# softirq falls behind the sender, the kernel's backlog before any socket
-# (which run it is depends on host scheduling; seen both ways on an idle
-# host). Only a socket overflow raises kCanRxOverflow (health bit 4).
-if [ $((DROPS + BACKLOG)) -le 0 ]; then
-  echo "check: FAIL the burst overflowed neither the socket nor the backlog"; rc=1
+if [ "$BACKLOG" -ne 0 ]; then
+  echo "check: FAIL $BACKLOG frames lost in the kernel's input backlog (netdev_max_backlog $(cat /proc/sys/net/core/netdev_max_backlog))"
+  rc=1
 fi
-if [ "$DROPS" -gt 0 ]; then
-  qfusion-hil-check health --config "$CFG" --capture "$T/capture.log" --flag 4 --recovered 3 || rc=1
-else
-  echo "check: note: the burst was lost in the kernel backlog ($BACKLOG frames), none at the socket:" \
-       "the rx-overflow flag is not exercised in this run (decode-rejects flag and recovery still checked)"
-  qfusion-hil-check health --config "$CFG" --capture "$T/capture.log" --flag 6 --recovered 3 || rc=1
-fi
-[ $rc -eq 0 ] || grep -E '^(decode_|trigger_|engine_|shots_|socket_|can_rx)' "$T/stats.txt" | sed 's/^/  stats: /'
+# The burst's rejects show in the status sets (decode-rejects flag), and the
+# flags clear again.
+qfusion-hil-check health --config "$CFG" --capture "$T/capture.log" --flag 6 --recovered 3 || rc=1
+[ $rc -eq 0 ] || grep -E '^(decode_|trigger_|engine_|shots_|socket_|can_rx|can_rcvbuf)' "$T/stats.txt" | sed 's/^/  stats: /'
 # The fused output against the truth, within its own sigma (bounds derived
 # in hil_check_fused.cpp).
 qfusion-hil-check fused --config "$CFG" --truth "$T/truth.txt" --capture "$T/capture.log" > "$T/fused.txt" || rc=1
