@@ -32,7 +32,7 @@ RtReport apply_rt(const RtConfig& cfg) {
   if (cfg.lock_memory) {
     // MCL_ONFAULT: what is resident stays, what is touched later is locked
     // then; library pages the daemon never runs are not read in and pinned
-    // (~5 MiB of libstdc++, libc, libm). The loop's own memory is touched
+    // (1.6 MiB of libstdc++, libc, libm in the HIL VM). The loop's own memory is touched
     // before it starts (buffers at construction, the stack prefault below).
     const int flags = MCL_CURRENT | MCL_FUTURE | (cfg.lock_on_fault ? MCL_ONFAULT : 0);
     if (mlockall(flags) == 0) {
