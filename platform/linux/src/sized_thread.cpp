@@ -3,6 +3,7 @@
 #include <limits.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstring>
 
 namespace qfusion::linux_backend {
@@ -26,17 +27,22 @@ bool SizedThread::start(std::size_t stack_bytes, const char* name, void (*fn)(vo
   struct Start {
     void (*fn)(void*);
     void* arg;
+    char name[16];  // the kernel's limit, NUL included
   };
   // The trampoline's argument lives until the thread has read it: the thread
   // gets its own copy on the heap (start-up, not the real-time path).
   Start* s = nullptr;
   if (rc == 0) {
-    s = new Start{fn, arg};
+    s = new Start{fn, arg, {}};
+    std::snprintf(s->name, sizeof s->name, "%s", name);
     rc = pthread_create(
         &th_, &attr,
         [](void* p) -> void* {
           const Start st = *static_cast<Start*>(p);
           delete static_cast<Start*>(p);
+          // Named by itself before its work starts (per-thread views: top -H,
+          // the HIL allocation count).
+          pthread_setname_np(pthread_self(), st.name);
           st.fn(st.arg);
           return nullptr;
         },
@@ -49,7 +55,6 @@ bool SizedThread::start(std::size_t stack_bytes, const char* name, void (*fn)(vo
             std::strerror(rc);
     return false;
   }
-  pthread_setname_np(th_, name);  // per-thread views (top -H, the HIL allocation count)
   running_ = true;
   stack_bytes_ = size;
   return true;
