@@ -48,6 +48,10 @@ struct CanSettings {
   // MTU must be 72). Not given: on when engine.classical.rate_hz > kFdAboveHz.
   bool fd = false;
   static constexpr double kFdAboveHz = 1000.0;
+  // can.rx_burst_frames: the socket receive buffer holds this many frames
+  // unread (docs/linux-backend.md, "Bursts"); 0: the kernel's default size.
+  int rx_burst_frames = 4096;
+  static constexpr int kMaxRxBurstFrames = 1 << 20;
 };
 
 // [output]: what qfusiond sends.
@@ -80,6 +84,9 @@ struct RealtimeSettings {
   int sched_fifo_priority = 0;    // 0: stay SCHED_OTHER, 1..99: SCHED_FIFO
   int cpu = -1;                   // -1: no affinity
   bool mlockall = true;
+  // mlockall with MCL_ONFAULT: pages are locked as they are first touched
+  // (the loop's are before it starts), not every page of every library.
+  bool mlock_on_fault = true;
   int prefault_stack_kb = 256;
 };
 
