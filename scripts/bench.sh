@@ -8,7 +8,8 @@
 #
 # --strict: exit 1 when a benchmark misses its target (the table says which).
 #
-# Results: build/bench/bench.json (Google Benchmark JSON). The machine may be
+# Results: build/bench/bench.json (Google Benchmark JSON) and the per-call
+# histograms in build/bench/histograms/*.csv. The machine may be
 # shared and noisy: read the medians and the ratios, not single runs.
 set -euo pipefail
 
@@ -26,6 +27,9 @@ cmake --build --preset bench
 
 BIN=build/bench/tests/bench/qfusion-bench
 OUT=build/bench/bench.json
+# The per-call benchmarks write their histograms here (bench_support.hpp).
+export QFUSION_BENCH_HISTOGRAMS=build/bench/histograms
+mkdir -p "$QFUSION_BENCH_HISTOGRAMS"
 
 PIN=()
 if command -v taskset >/dev/null 2>&1; then

@@ -11,7 +11,9 @@ the ratio median/target and pass/fail. A benchmark with a `batch` counter
 reports per-iteration time for `batch` calls; the table divides by it. A
 benchmark that times every call on its own (counters p50_ns, p99_ns, max_ns)
 also gets the distribution per call: the median over repetitions of each
-repetition's p50, p99 and max.
+repetition's p50, p99 and max, and the tail ratio p99/p50, which must be at
+most TAIL_LIMIT (3: a call in a hundred may take three times the typical one,
+no more) or the row fails.
 
 Exit status: 0, or with --strict 1 when a target is missed. Standard library only.
 """
@@ -22,6 +24,7 @@ import re
 import sys
 
 UNIT_TO_NS = {"ns": 1.0, "us": 1e3, "ms": 1e6, "s": 1e9}
+TAIL_LIMIT = 3.0
 
 
 def load(path):
@@ -95,7 +98,7 @@ def main(argv):
     for run_name, aggs in rows:
         name = display_name(run_name)
         if "error" in aggs:
-            table.append((name, "-", "", "", "", "", "-", "-",
+            table.append((name, "-", "", "", "", "", "", "-", "-",
                           "ERROR: " + aggs["error"].get("error_message", "")))
             missed += 1
             continue
@@ -107,22 +110,31 @@ def main(argv):
         cv = aggs.get("cv")
         cv_s = f"{100.0 * float(cv['real_time']):.1f}%" if cv is not None else ""
         dist = tuple(fmt_ns(float(med[k])) if k in med else "" for k in ("p50_ns", "p99_ns", "max_ns"))
+        tail = None
+        if float(med.get("p50_ns", 0.0)) > 0.0 and "p99_ns" in med:
+            tail = float(med["p99_ns"]) / float(med["p50_ns"])
+        tail_s = f"{tail:.2f}" if tail is not None else ""
+        tail_ok = tail is None or tail <= TAIL_LIMIT
         target = med.get("target_ns")
         if target:
             target = float(target)
             ratio = m / target
-            ok = ratio <= 1.0
+            ok = ratio <= 1.0 and tail_ok
+            result = "pass" if ok else ("FAIL" if ratio > 1.0 else "FAIL (tail)")
             met += 1 if ok else 0
             missed += 0 if ok else 1
-            table.append((name, fmt_ns(m), cv_s) + dist + (fmt_ns(target), f"{ratio:.2f}",
-                                                          "pass" if ok else "FAIL"))
+            table.append((name, fmt_ns(m), cv_s) + dist + (tail_s, fmt_ns(target), f"{ratio:.2f}", result))
+        elif tail is not None:
+            met += 1 if tail_ok else 0
+            missed += 0 if tail_ok else 1
+            table.append((name, fmt_ns(m), cv_s) + dist + (tail_s, "-", "-", "pass" if tail_ok else "FAIL (tail)"))
         else:
-            table.append((name, fmt_ns(m), cv_s) + dist + ("-", "-", "-"))
+            table.append((name, fmt_ns(m), cv_s) + dist + (tail_s, "-", "-", "-"))
 
-    header = ("benchmark", "median ns", "cv", "p50 ns", "p99 ns", "max ns", "target ns", "ratio",
-              "result")
+    header = ("benchmark", "median ns", "cv", "p50 ns", "p99 ns", "max ns", "p99/p50", "target ns",
+              "ratio", "result")
     widths = [max(len(str(r[i])) for r in [header] + table) for i in range(len(header))]
-    aligns = ["<", ">", ">", ">", ">", ">", ">", ">", "<"]
+    aligns = ["<", ">", ">", ">", ">", ">", ">", ">", ">", "<"]
 
     def line(r):
         return "  ".join(f"{str(c):{a}{w}}" for c, a, w in zip(r, aligns, widths)).rstrip()
@@ -133,7 +145,8 @@ def main(argv):
     loadavg = ctx.get("load_avg") or []
     load_s = f"; load avg {', '.join(f'{x:.2f}' for x in loadavg)}" if loadavg else ""
     print(f"# {host}: {cpus} CPUs @ {mhz} MHz{load_s}; median of {reps or '?'} repetitions; "
-          "cv = spread across repetitions; p50/p99/max: per call, timed one by one")
+          "cv = spread across repetitions; p50/p99/max: per call, timed one by one; "
+          f"p99/p50 at most {TAIL_LIMIT:g}")
     print(line(header))
     print(line(tuple("-" * w for w in widths)))
     for r in table:

@@ -18,6 +18,7 @@ PACKAGES=(
   libcli11-dev         # sim/ command line
   libtomlplusplus-dev  # configuration files
   libbenchmark-dev     # tests/bench (Google Benchmark)
+  valgrind             # scripts/bench_instructions.sh (callgrind instruction counts)
   python3              # scripts/bench_table.py, sim plots
   python3-numpy
   python3-matplotlib

@@ -30,18 +30,8 @@ void DynamicsEstimate::restart_blocks() {
   st_.have_t = 0;
 }
 
-void DynamicsEstimate::add(const BufferedSample& s) {
-  const bool gap = st_.have_t != 0 && s.t - st_.last_t_ns > max_gap_ns_;
-  st_.have_t = 1;
-  st_.last_t_ns = s.t;
-  if (!s.valid || gap) {
-    restart_blocks();
-    if (!s.valid) return;
-    st_.have_t = 1;
-    st_.last_t_ns = s.t;
-  }
-  st_.sum += s.accel;
-  if (++st_.count < block_) return;
+// A block is complete: its mean, and the second difference of the last three.
+void DynamicsEstimate::close_block() {
   const double mean = st_.sum / static_cast<double>(block_);
   st_.count = 0;
   st_.sum = 0.0;

@@ -53,6 +53,8 @@ Engine::Engine(const EngineConfig& cfg, hal::OutputSink& sink) : cfg_(cfg), sink
   }
   classical_var_ = cfg_.classical.white_sigma * cfg_.classical.white_sigma;
   smooth_window_ = cfg_.mode == Mode::QFusion && cfg_.classical.window_smoother && classical_var_ > 0.0;
+  learn_dynamics_ = smooth_window_ && cfg_.classical.dynamics_q <= 0.0;
+  qfusion_mode_ = cfg_.mode == Mode::QFusion;
   if (smooth_window_) {
     const ClassicalConfig& c = cfg_.classical;
     smoother_.configure(c.rate_hz, classical_var_, c.smoother_span_s, a.half_interrogation_s, c.max_gap_s);
@@ -104,22 +106,28 @@ void Engine::on_classical(const hal::ClassicalSample& s) {
     return;
   }
   std::uint16_t flags = check_stream(s);
-  if (have_classical_ && flags == 0) classical_jitter_.add(s.t - last_classical_t_);
+  // The stamps' jitter enters qfusion's prior only (paper mode: eq 3.3's raw a_c).
+  if (qfusion_mode_ && have_classical_ && flags == 0) classical_jitter_.add(s.t - last_classical_t_);
   bool valid = true;
   const double accel = condition_classical(s, flags, valid);
   have_classical_ = true;
   last_classical_t_ = s.t;
   last_classical_seq_ = s.seq;
   last_classical_accel_ = accel;
-  BufferedSample b{};
+  BufferedSample& b = ring_.push_slot();
   b.t = s.t;
   b.accel = accel;
   b.valid = valid;
   if (smooth_window_) {
     smoother_.forward(b);
-    if (cfg_.classical.dynamics_q <= 0.0) dynamics_.add(b);
+    if (learn_dynamics_) dynamics_.add(b);
+  } else {
+    b.fwd_epoch = 0;
+    b.fwd_n = 0;
+    b.fwd_a = 0.0;
+    b.fwd_j = 0.0;
+    b.fwd_nis = 0.0;
   }
-  ring_.push(b);
   // A shot whose window this sample closes is resolved first, so this output
   // already carries the new bias.
   if (shots_.pending_count() > 0) service_pending(s.t);

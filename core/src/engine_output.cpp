@@ -5,6 +5,36 @@
 
 namespace qfusion::core {
 
+// First-order blend of the output bias towards the filter's: b_out moves by
+// (1 - e^{-dt/tau}) of the gap at every sample. It starts at (and jumps to)
+// the filter's bias until a shot is accepted, while the filter has not
+// converged (its bias sigma above filter.converged_sigma: a start-up would
+// carry the initial bias error for tau) and after every fringe
+// re-acquisition: those corrections are information, not shot noise.
+inline double Engine::output_bias(hal::TimeNs t) {
+  const bool converged = out_bias_var_ < cfg_.filter.converged_sigma * cfg_.filter.converged_sigma;
+  if (!blend_started_ || !have_accepted_shot_ || !converged ||
+      counters_.fringe_reacquisitions != blend_reacq_seen_) {
+    blend_started_ = have_accepted_shot_;
+    blend_reacq_seen_ = counters_.fringe_reacquisitions;
+    blend_bias_ = out_bias_;
+    blend_t_ = t;
+    return blend_bias_;
+  }
+  const hal::TimeNs dt = t - blend_t_;
+  if (dt != blend_dt_ns_) {
+    // Jittered stamps change dt at every sample: below x = 1e-4 (5 ms
+    // against T > 50 s) the series to x^4 is exact to rounding (the next
+    // term is x^5 / 120 < 1e-18 x) and costs no exp.
+    blend_dt_ns_ = dt;
+    const double x = static_cast<double>(dt) * 1e-9 / cfg_.filter.output_bias_tau_s;
+    blend_alpha_ = x < 1e-4 ? x * (1.0 - 0.5 * x * (1.0 - x / 3.0 * (1.0 - 0.25 * x))) : 1.0 - dm::exp(-x);
+  }
+  blend_bias_ += (out_bias_ - blend_bias_) * blend_alpha_;
+  blend_t_ = t;
+  return blend_bias_;
+}
+
 void Engine::publish_fused(const hal::ClassicalSample& s, double accel, std::uint16_t flags) {
   hal::FusedOutput out;
   out.t = s.t;
@@ -70,36 +100,6 @@ void Engine::publish_shot(const PendingShot& p, const Prior& prior, const Resolu
   st.bias_sigma = dm::sqrt(filter_.bias_variance());
   st.scale_factor = filter_.scale_factor();
   sink_.on_shot(st);
-}
-
-// First-order blend of the output bias towards the filter's: b_out moves by
-// (1 - e^{-dt/tau}) of the gap at every sample. It starts at (and jumps to)
-// the filter's bias until a shot is accepted, while the filter has not
-// converged (its bias sigma above filter.converged_sigma: a start-up would
-// carry the initial bias error for tau) and after every fringe
-// re-acquisition: those corrections are information, not shot noise.
-double Engine::output_bias(hal::TimeNs t) {
-  const bool converged = out_bias_var_ < cfg_.filter.converged_sigma * cfg_.filter.converged_sigma;
-  if (!blend_started_ || !have_accepted_shot_ || !converged ||
-      counters_.fringe_reacquisitions != blend_reacq_seen_) {
-    blend_started_ = have_accepted_shot_;
-    blend_reacq_seen_ = counters_.fringe_reacquisitions;
-    blend_bias_ = out_bias_;
-    blend_t_ = t;
-    return blend_bias_;
-  }
-  const hal::TimeNs dt = t - blend_t_;
-  if (dt != blend_dt_ns_) {
-    // Jittered stamps change dt at every sample: below x = 1e-4 (5 ms
-    // against T > 50 s) the series to x^4 is exact to rounding (the next
-    // term is x^5 / 120 < 1e-18 x) and costs no exp.
-    blend_dt_ns_ = dt;
-    const double x = static_cast<double>(dt) * 1e-9 / cfg_.filter.output_bias_tau_s;
-    blend_alpha_ = x < 1e-4 ? x * (1.0 - 0.5 * x * (1.0 - x / 3.0 * (1.0 - 0.25 * x))) : 1.0 - dm::exp(-x);
-  }
-  blend_bias_ += (out_bias_ - blend_bias_) * blend_alpha_;
-  blend_t_ = t;
-  return blend_bias_;
 }
 
 // The filter summary the per-sample output uses until the next shot.

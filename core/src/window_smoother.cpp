@@ -129,30 +129,6 @@ void WindowSmoother::backward_table() {
   }
 }
 
-void WindowSmoother::forward(BufferedSample& s) {
-  const bool restart = fwd_.n == 0 || fwd_.have == 0 || s.t - fwd_.t_ns > max_gap_ns_;
-  const double dt = static_cast<double>(s.t - fwd_.t_ns) * kNsToS;
-  fwd_.have = 1;
-  fwd_.t_ns = s.t;
-  if (!has_q() || !s.valid || restart) {
-    fwd_.n = has_q() && s.valid ? 1u : 0u;
-    fwd_.a = s.accel;
-    fwd_.j = 0.0;
-  } else {
-    const double a_pred = fwd_.a + fwd_.j * dt;
-    const double e = s.accel - a_pred;
-    fwd_.a = a_pred + k0_ * e;
-    fwd_.j += k1_ * e;
-    fwd_.nis += e * e * inv_s_;
-    if (fwd_.n < 0xffffffffu) ++fwd_.n;
-  }
-  s.fwd_epoch = epoch_;
-  s.fwd_n = fwd_.n;
-  s.fwd_a = fwd_.a;
-  s.fwd_j = fwd_.j;
-  s.fwd_nis = fwd_.nis;
-}
-
 SmoothedWindow WindowSmoother::predict(const ClassicalRing& ring, hal::TimeNs t_mid) const {
   SmoothedWindow out;
   if (!has_q()) return out;

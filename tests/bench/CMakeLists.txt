@@ -9,3 +9,8 @@ add_executable(qfusion-bench
 )
 target_link_libraries(qfusion-bench PRIVATE
   qfusion::core benchmark::benchmark benchmark::benchmark_main qfusion::warnings)
+
+# Instruction counts per engine call under callgrind (scripts/bench_instructions.sh):
+# steady where wall time drifts with the machine's load.
+add_executable(qfusion-engine-instructions bench_support.cpp engine_instructions.cpp)
+target_link_libraries(qfusion-engine-instructions PRIVATE qfusion::core benchmark::benchmark qfusion::warnings)

@@ -111,7 +111,7 @@ void engine_classical(benchmark::State& st, const Stream& stream) {
     st.SetIterationTime(elapsed);
   }
   st.counters["batch"] = static_cast<double>(kBatch);
-  st.counters["target_ns"] = 20.0;
+  st.counters["target_ns"] = 10.0;
   st.counters["shots_in_timed"] = static_cast<double>(shots_during_classical);
   st.counters["rewinds"] = static_cast<double>(r.rewinds);
   add_converged_counters(st, r);
@@ -126,13 +126,14 @@ void BM_EngineClassical4k(benchmark::State& st) { engine_classical(st, stream_4k
 BENCHMARK(BM_EngineClassical4k)->Name("engine/on_classical/4khz")->UseManualTime();
 
 // (a') The same calls, each timed on its own, for the distribution per call:
-// p50_ns, p99_ns and max_ns counters (CallTimes). A single ~10 ns call is
-// close to the clock's own read cost (subtracted, calibrated), so the median
-// here is rougher than (a)'s batch mean; the tail is what this is for: a call
-// that takes 10x the median shows up in p99 and max, not in a mean.
-void BM_EngineClassicalPerCall(benchmark::State& st) {
+// p50_ns, p90_ns, p99_ns, p999_ns and max_ns counters and a histogram
+// (CallTimes). A single ~10 ns call is close to the clock's own read cost
+// (subtracted, calibrated), so the median here is rougher than (a)'s batch
+// mean; the tail is what this is for: a call that takes 10x the median shows
+// up in p99 and max, not in a mean.
+void engine_classical_per_call(benchmark::State& st, const Stream& stream, const char* name) {
   constexpr std::size_t kCalls = 200'000;  // per run; enough for a stable p99
-  Replay r(default_stream());
+  Replay r(stream);
   CallTimes times(kCalls);
   for (auto _ : st) {
     r.rewind_if_done();
@@ -151,17 +152,25 @@ void BM_EngineClassicalPerCall(benchmark::State& st) {
     times.add_seconds(dt);
     st.SetIterationTime(dt);
   }
-  times.report(st);  // no target: (a) holds the budget, this the distribution
+  times.report(st, name);  // no target: (a) holds the budget, this the distribution
+}
+void BM_EngineClassicalPerCall(benchmark::State& st) {
+  engine_classical_per_call(st, default_stream(), "engine_on_classical_per_call");
 }
 BENCHMARK(BM_EngineClassicalPerCall)->Name("engine/on_classical/per_call")->UseManualTime()
+    ->Iterations(200'000);
+void BM_EngineClassicalPerCall4k(benchmark::State& st) {
+  engine_classical_per_call(st, stream_4khz(), "engine_on_classical_per_call_4khz");
+}
+BENCHMARK(BM_EngineClassicalPerCall4k)->Name("engine/on_classical/per_call/4khz")->UseManualTime()
     ->Iterations(200'000);
 
 // (b) The per-shot update: on_trigger plus the on_readout that pairs it,
 // forms the window prediction, resolves the fringe and updates the filter.
 // The classical samples in between are replayed untimed. An iteration is one
 // shot; the readout must be processed inside on_readout (checked).
-void BM_EngineShot(benchmark::State& st) {
-  Replay r(default_stream());
+void engine_shot(benchmark::State& st, const Stream& stream, const char* name) {
+  Replay r(stream);
   CallTimes times(20'000);
   for (auto _ : st) {
     r.rewind_if_done();
@@ -191,15 +200,19 @@ void BM_EngineShot(benchmark::State& st) {
     times.add_seconds(dt);
     st.SetIterationTime(dt);
   }
-  st.counters["target_ns"] = 500.0;
-  times.report(st);
+  st.counters["target_ns"] = 250.0;
+  times.report(st, name);
   st.counters["accepted"] = r.sink.shots > 0 ? static_cast<double>(r.sink.accepted) /
                                                    static_cast<double>(r.sink.shots)
                                              : 0.0;
   st.counters["rewinds"] = static_cast<double>(r.rewinds);
   add_converged_counters(st, r);
 }
+void BM_EngineShot(benchmark::State& st) { engine_shot(st, default_stream(), "engine_shot"); }
 BENCHMARK(BM_EngineShot)->Name("engine/shot")->UseManualTime()->Iterations(20000);
+// At 4 kHz the cubic window and the smoother's span hold 20x the samples.
+void BM_EngineShot4k(benchmark::State& st) { engine_shot(st, stream_4khz(), "engine_shot_4khz"); }
+BENCHMARK(BM_EngineShot4k)->Name("engine/shot/4khz")->UseManualTime()->Iterations(20000);
 
 // Context, no target: the whole engine cost of one second of data (200
 // classical samples, one trigger, one readout), from trigger to trigger.

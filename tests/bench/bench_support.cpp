@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <random>
+#include <string>
 
 namespace qfusion::bench {
 namespace {
@@ -127,7 +130,7 @@ double Timer::seconds(Clock::time_point a, Clock::time_point b) {
   return d > 0.0 ? d : 0.0;
 }
 
-void CallTimes::report(benchmark::State& st) {
+void CallTimes::report(benchmark::State& st, const char* name) {
   st.counters["calls_timed"] = static_cast<double>(ns_.size());
   if (ns_.empty()) return;
   std::sort(ns_.begin(), ns_.end());
@@ -138,8 +141,36 @@ void CallTimes::report(benchmark::State& st) {
     return ns_[k == 0 ? 0 : k - 1];
   };
   st.counters["p50_ns"] = rank(0.50);
+  st.counters["p90_ns"] = rank(0.90);
   st.counters["p99_ns"] = rank(0.99);
+  st.counters["p999_ns"] = rank(0.999);
   st.counters["max_ns"] = ns_.back();
+  write_histogram(name);
+}
+
+void CallTimes::write_histogram(const char* name) const {
+  const char* dir = std::getenv("QFUSION_BENCH_HISTOGRAMS");
+  if (dir == nullptr || *dir == '\0') return;
+  const std::string path = std::string(dir) + "/" + name + ".csv";
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) {
+    std::fprintf(stderr, "qfusion-bench: cannot write %s\n", path.c_str());
+    return;
+  }
+  // Bin k holds [2^(k/8), 2^((k+1)/8)) ns; bin 0 also holds everything
+  // below 1 ns (a call at the clock's resolution, its overhead subtracted).
+  std::fprintf(f, "lower_ns,upper_ns,calls\n");
+  std::size_t i = 0;
+  for (int k = 0; i < ns_.size(); ++k) {
+    const double upper = std::exp2(static_cast<double>(k + 1) / 8.0);
+    std::size_t n = 0;
+    while (i < ns_.size() && ns_[i] < upper) {
+      ++n;
+      ++i;
+    }
+    if (n > 0) std::fprintf(f, "%.1f,%.1f,%zu\n", k == 0 ? 0.0 : std::exp2(k / 8.0), upper, n);
+  }
+  std::fclose(f);
 }
 
 }  // namespace qfusion::bench

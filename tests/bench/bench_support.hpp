@@ -77,10 +77,14 @@ class CallTimes {
     if (ns_.size() < ns_.capacity()) ns_.push_back(s * 1e9);
   }
   std::size_t size() const { return ns_.size(); }
-  // Sets p50_ns, p99_ns, max_ns and calls_timed on st (sorts the samples).
-  void report(benchmark::State& st);
+  // Sets p50_ns, p90_ns, p99_ns, p999_ns, max_ns and calls_timed on st
+  // (sorts the samples). With QFUSION_BENCH_HISTOGRAMS=DIR in the
+  // environment it also writes DIR/<name>.csv: the per-call histogram, 8 bins
+  // per octave (lower edge ns, upper edge ns, calls), empty bins left out.
+  void report(benchmark::State& st, const char* name);
 
  private:
+  void write_histogram(const char* name) const;
   std::vector<double> ns_;
 };
 

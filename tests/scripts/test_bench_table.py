@@ -62,6 +62,19 @@ rc, out = run(missed)
 check(rc == 0 and "FAIL" in out, "missed target without --strict: reported, exit 0", out)
 check("590" in out and "1500" in out and "40000" in out, "p50 / p99 / max columns from the counters", out)
 
+# The tail: p99 at most 3x p50 (TAIL_LIMIT), on a row with a target and on
+# a per-call row without one.
+long_tail = report(agg("engine/shot", "median", 200.0, target_ns=250.0, p50_ns=190.0, p99_ns=800.0,
+                       max_ns=9000.0))
+rc, out = run(long_tail, "--strict")
+check(rc == 1 and "FAIL (tail)" in out and "4.21" in out, "median met but p99/p50 = 4.21 > 3: missed", out)
+short_tail = report(agg("engine/shot", "median", 200.0, target_ns=250.0, p50_ns=190.0, p99_ns=500.0,
+                        max_ns=9000.0),
+                    agg("engine/on_classical/per_call", "median", 12.0, p50_ns=10.0, p99_ns=40.0,
+                        max_ns=900.0))
+rc, out = run(short_tail, "--strict")
+check(rc == 1 and "1 of 2 targets met" in out, "p99/p50 2.63 passes; a per-call row at 4.0 fails", out)
+
 errored = report({"name": "engine/shot", "run_name": "engine/shot", "run_type": "iteration",
                   "error_occurred": True, "error_message": "the readout did not complete"})
 rc, out = run(errored, "--strict")

@@ -82,6 +82,14 @@ class ClassicalRing {
     head_ = (head_ + 1) % kCapacity;
     if (size_ < kCapacity) ++size_;
   }
+  // The slot of a new newest sample, for the caller to fill in place (the
+  // per-sample path writes each field once instead of building and copying).
+  BufferedSample& push_slot() {
+    BufferedSample& s = buf_[head_];
+    head_ = (head_ + 1) % kCapacity;
+    if (size_ < kCapacity) ++size_;
+    return s;
+  }
   std::size_t size() const { return size_; }
   // i = 0 is the oldest retained sample.
   const BufferedSample& at(std::size_t i) const {

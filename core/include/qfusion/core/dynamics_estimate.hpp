@@ -46,6 +46,7 @@ class DynamicsEstimate {
   void restart_blocks();  // a new time base: the estimate stays, the blocks go
 
  private:
+  void close_block();
   std::uint32_t block_ = 2;
   double white_var_ = 0.0;
   double tau_ = 0.0;
@@ -59,5 +60,21 @@ class DynamicsEstimate {
 // floor_q so its gains change rarely; the current level is kept while it is
 // within a factor 1.5 above what is needed (hysteresis).
 double smoother_q(double estimate, double current, double floor_q);
+
+// Per sample: defined here so the engine inlines it (a block's end is not).
+inline void DynamicsEstimate::add(const BufferedSample& s) {
+  const bool gap = st_.have_t != 0 && s.t - st_.last_t_ns > max_gap_ns_;
+  st_.have_t = 1;
+  st_.last_t_ns = s.t;
+  if (!s.valid || gap) {
+    restart_blocks();
+    if (!s.valid) return;
+    st_.have_t = 1;
+    st_.last_t_ns = s.t;
+  }
+  st_.sum += s.accel;
+  if (++st_.count < block_) return;
+  close_block();
+}
 
 }  // namespace qfusion::core

@@ -153,6 +153,8 @@ class Engine {
   WindowSmoother smoother_{};
   DynamicsEstimate dynamics_{};
   bool smooth_window_ = false;  // qfusion mode with classical.window_smoother
+  bool learn_dynamics_ = false; // smooth_window_ and classical.dynamics_q <= 0: q is learnt
+  bool qfusion_mode_ = false;   // cfg_.mode == Mode::QFusion, read per sample
   double smoother_floor_q_ = 0.0;
   StampJitter classical_jitter_{};
   StampJitter trigger_jitter_{};

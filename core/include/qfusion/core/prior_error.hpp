@@ -72,4 +72,32 @@ struct PriorErrorTerms {
 // The error terms of the window prediction wp (from ring.predict_window).
 PriorErrorTerms window_error(const ClassicalRing& ring, const WindowPrediction& wp, const PriorErrorInputs& in);
 
+// Per sample: defined here so the engine inlines it.
+inline void StampJitter::add(hal::TimeNs interval_ns) {
+  const double dt = static_cast<double>(interval_ns) * 1e-9;
+  if (!(dt > 0.0)) return;
+  // A moved, lost or extra event is not jitter: from the second interval on,
+  // those far from the running mean are skipped, and the one after (it
+  // starts at the odd event) too.
+  if (n_ >= 1 && (dt > 1.5 * mean_s_ || dt < 0.5 * mean_s_)) {
+    skip_next_ = true;
+    return;
+  }
+  if (skip_next_) {
+    skip_next_ = false;
+    return;
+  }
+  // After the warm-up the weight is a constant (no division per sample).
+  double alpha = 1.0 / static_cast<double>(kWarmup);
+  if (n_ < kWarmup) alpha = 1.0 / static_cast<double>(++n_);
+  const double d = dt - mean_s_;
+  mean_s_ += alpha * d;
+  // Each square is capped at 16 variances once the estimate stands (a 4 sigma
+  // Huber clip: under 0.1 % low for Gaussian jitter, none for bounded jitter),
+  // so one stray interval cannot inflate it for the EWMA's 256 intervals.
+  double sq = d * (dt - mean_s_);
+  if (n_ > kMinIntervals && sq > 16.0 * var_s2_) sq = 16.0 * var_s2_;
+  var_s2_ += alpha * (sq - var_s2_);
+}
+
 }  // namespace qfusion::core
