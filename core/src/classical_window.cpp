@@ -29,11 +29,20 @@ inline void add_piece(double l, double r, double ta, double tb, double T, double
 }  // namespace
 
 std::ptrdiff_t ClassicalRing::last_at_or_before(hal::TimeNs time) const {
-  // Shots are resolved a few samples behind the newest one: scan backwards.
-  for (std::size_t k = size_; k > 0; --k) {
-    if (at(k - 1).t <= time) return static_cast<std::ptrdiff_t>(k - 1);
+  // The samples are in strictly increasing time (the engine drops any other):
+  // bisect. A shot's window lies 50 ms or more behind the newest sample,
+  // 200+ samples at 4 kHz, which a backward scan walked one by one.
+  std::size_t lo = 0, n = size_;  // the answer + 1 lies in [lo, lo + n]
+  while (n > 0) {
+    const std::size_t half = n / 2;
+    if (at(lo + half).t <= time) {
+      lo += half + 1;
+      n -= half + 1;
+    } else {
+      n = half;
+    }
   }
-  return -1;
+  return static_cast<std::ptrdiff_t>(lo) - 1;
 }
 
 WindowPrediction ClassicalRing::predict_window(hal::TimeNs t0, hal::TimeNs two_T_ns, hal::TimeNs max_gap_ns,

@@ -161,6 +161,9 @@ bool Engine::restore(const EngineSnapshot& s) {
   last_accepted_t_ = s.last_accepted_t_ns;
   have_classical_ = s.have_classical != 0;
   last_classical_t_ = s.last_classical_t_ns;
+  // The ring stays in time order (ClassicalRing::last_at_or_before bisects
+  // it): samples of this engine's own past at or after the restored time go.
+  if (ring_.size() > 0 && (!have_classical_ || ring_.newest().t >= last_classical_t_)) ring_.clear();
   last_classical_seq_ = s.last_classical_seq;
   last_classical_accel_ = s.last_classical_accel;
   have_trigger_ = s.have_trigger != 0;

@@ -340,7 +340,9 @@ TEST_CASE("restoring a snapshot continues the engine bit for bit", "[checkpoint]
           b.snapshot(snap);
           if (snap.pending_shots != 0) continue;  // a late readout still open
           if (mode == Mode::QFusion) REQUIRE(snap.fringe[0].started == 1);
-          REQUIRE(snap.classical_jitter.var_s2 > 0.0);
+          // The stamps' jitter is learnt for qfusion's prior only.
+          if (mode == Mode::QFusion) REQUIRE(snap.classical_jitter.var_s2 > 0.0);
+          if (mode == Mode::Paper) REQUIRE(snap.classical_jitter.n == 0);
           const Buf bytes = encode(snap);
           EngineSnapshot back;
           REQUIRE(decode_checkpoint(bytes.data(), bytes.size(), back) == CheckpointStatus::Ok);

@@ -116,3 +116,42 @@ TEST_CASE("a resumed engine starts converged while a fresh one has to relearn", 
   CHECK(sr * 3.0 < sf);
   CHECK(rs.shots.front().decision == hal::ShotDecision::Accepted);
 }
+
+// The ring must stay in time order (ClassicalRing::last_at_or_before bisects
+// it): restoring an engine that has run past the snapshot drops its newer
+// samples, and it then continues exactly like a fresh engine restored from
+// the same snapshot. Kept, they would sit before the restored stream's samples
+// in the ring and the bisection would find windows in the wrong place.
+TEST_CASE("an engine restored after running past the snapshot continues like a fresh one", "[checkpoint]") {
+  GenConfig g = clean_gen(200.0, 37);
+  g.amp = 0.3;
+  const std::vector<hal::InputEvent> events = jittered(generate(g).events, 20.0, 20.0);
+  EngineConfig cfg = sf_config();
+  cfg.filter.output_bias_tau_s = 0.0;
+  const hal::TimeNs t_cut = g.t_start_ns + static_cast<hal::TimeNs>(100.8 * 1e9);
+  std::size_t k = 0;
+  while (k < events.size() && event_time(events[k]) < t_cut) ++k;
+  RecordingSink first;
+  Engine b(cfg, first);
+  for (std::size_t i = 0; i < k; ++i) b.on_event(events[i]);
+  EngineSnapshot snap;
+  b.snapshot(snap);
+  REQUIRE(snap.pending_shots == 0u);
+  for (std::size_t i = k; i < events.size(); ++i) b.on_event(events[i]);  // runs on to 200 s
+
+  RecordingSink fresh_sink;
+  Engine fresh(cfg, fresh_sink);
+  REQUIRE(fresh.restore(snap));
+  REQUIRE(b.restore(snap));
+  RecordingSink& used_sink = first;  // b's sink, from here on
+  used_sink.shots.clear();
+  used_sink.fused.clear();
+  for (std::size_t i = k; i < k + (events.size() - k) / 2; ++i) {
+    fresh.on_event(events[i]);
+    b.on_event(events[i]);
+  }
+  REQUIRE(fresh_sink.shots.size() > 40);
+  CHECK(fresh.counters().shot_count(hal::ShotDecision::Accepted) > 40u);
+  CHECK(mismatches(fresh_sink.shots, 0, used_sink.shots) == 0u);
+  CHECK(mismatches(fresh_sink.fused, 0, used_sink.fused) == 0u);
+}

@@ -267,6 +267,39 @@ TEST_CASE("ClassicalRing wraps around after kCapacity pushes", "[window]") {
   CHECK(r.last_at_or_before(t_of(n)) == -1);
 }
 
+// last_at_or_before bisects: against a backward scan on rings of every fill
+// (partial, full, wrapped) with irregular, strictly increasing stamps, for
+// queries before, on, between and after the samples.
+TEST_CASE("last_at_or_before equals a backward scan", "[window]") {
+  Rng rng(415);
+  for (const std::size_t pushes : {std::size_t{0}, std::size_t{1}, std::size_t{2}, std::size_t{37},
+                                   ClassicalRing::kCapacity - 1, ClassicalRing::kCapacity,
+                                   ClassicalRing::kCapacity + 1, 3 * ClassicalRing::kCapacity + 129}) {
+    ClassicalRing r;
+    TimeNs t = 1'000'000'000;
+    for (std::size_t i = 0; i < pushes; ++i) {
+      t += rng.integer(1, 9'000'000);
+      r.push(BufferedSample{t, 0.0, true});
+    }
+    auto scan = [&r](TimeNs q) {
+      for (std::size_t k = r.size(); k > 0; --k) {
+        if (r.at(k - 1).t <= q) return static_cast<std::ptrdiff_t>(k - 1);
+      }
+      return std::ptrdiff_t{-1};
+    };
+    const TimeNs lo = r.size() > 0 ? r.at(0).t - 5 : 0;
+    const TimeNs hi = r.size() > 0 ? r.newest().t + 5 : 10;
+    for (int q = 0; q < 2000; ++q) {
+      const TimeNs at = rng.integer(lo, hi);
+      REQUIRE(r.last_at_or_before(at) == scan(at));
+    }
+    for (std::size_t k = 0; k < r.size(); k += 97) {
+      REQUIRE(r.last_at_or_before(r.at(k).t) == static_cast<std::ptrdiff_t>(k));
+      REQUIRE(r.last_at_or_before(r.at(k).t - 1) == static_cast<std::ptrdiff_t>(k) - 1);
+    }
+  }
+}
+
 TEST_CASE("nearest() picks the nearest sample", "[window]") {
   const std::vector<Pt> s = {{0, 1.0}, {5'000'000, 2.0}, {10'000'000, 3.0}, {15'000'000, 4.0}};
   const ClassicalRing r = ring_of(s);

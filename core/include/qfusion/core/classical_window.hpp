@@ -97,7 +97,8 @@ class ClassicalRing {
   }
   const BufferedSample& newest() const { return at(size_ - 1); }
 
-  // Index of the last sample with t <= time, or -1 if none.
+  // Index of the last sample with t <= time, or -1 if none. The samples
+  // must be in strictly increasing time (the engine keeps them so).
   std::ptrdiff_t last_at_or_before(hal::TimeNs time) const;
 
   // Sensitivity-weighted prediction over [t0, t0 + 2T] (t0 on the samples'
