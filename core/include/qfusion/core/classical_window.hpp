@@ -82,6 +82,14 @@ class ClassicalRing {
     head_ = (head_ + 1) % kCapacity;
     if (size_ < kCapacity) ++size_;
   }
+  // The slot of a new newest sample, for the caller to fill in place (the
+  // per-sample path writes each field once instead of building and copying).
+  BufferedSample& push_slot() {
+    BufferedSample& s = buf_[head_];
+    head_ = (head_ + 1) % kCapacity;
+    if (size_ < kCapacity) ++size_;
+    return s;
+  }
   std::size_t size() const { return size_; }
   // i = 0 is the oldest retained sample.
   const BufferedSample& at(std::size_t i) const {
@@ -89,7 +97,8 @@ class ClassicalRing {
   }
   const BufferedSample& newest() const { return at(size_ - 1); }
 
-  // Index of the last sample with t <= time, or -1 if none.
+  // Index of the last sample with t <= time, or -1 if none. The samples
+  // must be in strictly increasing time (the engine keeps them so).
   std::ptrdiff_t last_at_or_before(hal::TimeNs time) const;
 
   // Sensitivity-weighted prediction over [t0, t0 + 2T] (t0 on the samples'
