@@ -9,6 +9,8 @@ add_library(qfusion_protocol STATIC
   src/event_assembler.cpp
   src/output_stage.cpp
   src/recording.cpp
+  src/recording_stream.cpp
+  src/log_reader.cpp
   src/wire_feed.cpp
   src/replay.cpp
 )

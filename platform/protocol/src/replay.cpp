@@ -6,10 +6,23 @@ Replayer::Replayer(const core::EngineConfig& engine, const FrameIds& ids, const 
     : asm_(ids, trigger, classical_period_ns(engine.classical.rate_hz)), out_(ids), engine_(std::make_unique<core::Engine>(engine, *this)) {}
 
 void Replayer::run(const Recording& rec) {
-  rec_ = &rec;
+  std::size_t next = 0;
+  health_ = [&rec, &next](std::uint16_t& flags) {
+    if (next >= rec.health.size()) return false;
+    flags = rec.health[next++];
+    return true;
+  };
   replay_recording(rec, asm_, [this](const AssembledItem& it) { feed(it); });
   finish();
-  rec_ = nullptr;
+  health_ = nullptr;
+}
+
+bool Replayer::run(RecordingStream& rec) {
+  health_ = [&rec](std::uint16_t& flags) { return rec.next_health(flags); };
+  const bool ok = rec.replay(asm_, [this](const AssembledItem& it) { feed(it); });
+  finish();
+  health_ = nullptr;
+  return ok;
 }
 
 void Replayer::feed(const AssembledItem& item) {
@@ -29,10 +42,10 @@ void Replayer::on_fused(const hal::FusedOutput& o) {
 
 void Replayer::on_shot(const hal::ShotStatus& st) {
   std::uint16_t env = 0;
-  if (rec_ != nullptr && sets_ < rec_->health.size()) {
-    env = rec_->health[static_cast<std::size_t>(sets_)];  // < size(): fits size_t
+  if (health_ && health_(env)) {
     ++health_used_;
   } else {
+    env = 0;
     ++health_missing_;
   }
   CanFrame frames[Encoder::kStatusFrames];

@@ -14,6 +14,7 @@
 #include "qfusion/protocol/event_assembler.hpp"
 #include "qfusion/protocol/output_stage.hpp"
 #include "qfusion/protocol/recording.hpp"
+#include "qfusion/protocol/recording_stream.hpp"
 
 namespace qfusion::protocol {
 
@@ -31,6 +32,9 @@ class Replayer final : public hal::OutputSink {
 
   // Feeds the whole recording, then flushes the engine.
   void run(const Recording& rec);
+  // The same from the files (the same items in the same order, memory
+  // independent of the length); false when a read error cut a file short.
+  bool run(RecordingStream& rec);
 
   // Pieces of run(), for callers that drive the order themselves.
   void feed(const AssembledItem& item);
@@ -53,7 +57,9 @@ class Replayer final : public hal::OutputSink {
   EventAssembler asm_;
   OutputStage out_;
   std::unique_ptr<core::Engine> engine_;
-  const Recording* rec_ = nullptr;
+  // The n-th call gives the n-th status set its recorded health flags;
+  // false (or unset) when there is none.
+  std::function<bool(std::uint16_t&)> health_;
   FrameFn frame_fn_;
   std::function<void(const AssembledItem&)> item_fn_;
   hal::OutputSink* user_ = nullptr;
