@@ -2,7 +2,7 @@
 # platform/app/CMakeLists.txt. Host tools: no Linux backend needed.
 find_package(CLI11 CONFIG REQUIRED)
 
-add_executable(qfusion-replay ${CMAKE_CURRENT_LIST_DIR}/qfusion_replay.cpp)
+add_executable(qfusion-replay ${CMAKE_CURRENT_LIST_DIR}/qfusion_replay.cpp ${CMAKE_CURRENT_LIST_DIR}/replay_expect.cpp)
 target_link_libraries(qfusion-replay PRIVATE qfusion::pipeline qfusion::protocol qfusion::smoother qfusion_app_config CLI11::CLI11
                       qfusion::warnings)
 

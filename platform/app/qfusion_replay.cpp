@@ -25,11 +25,13 @@
 #include <vector>
 
 #include "load_config.hpp"
+#include "replay_expect.hpp"
 #include "qfusion/config/daemon_config.hpp"
 #include "qfusion/core/counters.hpp"
 #include "qfusion/pipeline/replay_decimation.hpp"
 #include "qfusion/protocol/candump.hpp"
 #include "qfusion/protocol/recording.hpp"
+#include "qfusion/protocol/recording_stream.hpp"
 #include "qfusion/protocol/replay.hpp"
 #include "qfusion/smoother/rts_smoother.hpp"
 #include "qfusion/smoother/smoothed_csv.hpp"
@@ -109,7 +111,7 @@ std::string frame_text(const protocol::CanFrame& f) {
 int main(int argc, char** argv) {
   CLI::App app{"qfusion-replay: replay a recorded qfusiond session through the fusion engine"};
   std::string config_path, candump_path, gpio_path, out_path, csv_path, expect_path, iface, smooth_path;
-  bool strict = false, quiet = false;
+  bool strict = false, quiet = false, in_memory = false;
   app.add_option("--config", config_path, "qfusiond configuration (TOML): engine, frame ids, trigger rule")
       ->required()
       ->check(CLI::ExistingFile);
@@ -128,6 +130,10 @@ int main(int argc, char** argv) {
   app.add_option("--iface", iface, "Interface name written in --out-candump [default: can.interface]");
   app.add_flag("--strict", strict, "Fail (exit 1) if a log line cannot be parsed");
   app.add_flag("-q,--quiet", quiet, "Print only errors");
+  // Hidden: the loaded path, the reference the streamed replay is tested
+  // against (tests/platform/replay_memory_test.sh).
+  app.add_flag("--in-memory", in_memory, "Load the logs into memory before replaying (memory grows with the recording)")
+      ->group("");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -138,17 +144,50 @@ int main(int argc, char** argv) {
   if (!app::load_config_or_report("qfusion-replay", config_path, cfg)) return 2;
   if (iface.empty()) iface = cfg.can.interface;
 
+  auto report_skipped = [](const std::string& e) { std::fprintf(stderr, "qfusion-replay: skipped: %s\n", e.c_str()); };
+  std::string err;
+  // The logs are streamed (memory independent of the session's length)
+  // unless --in-memory, or a log merged by time is not in time order: then
+  // it is loaded and sorted as a whole (RecordingStream::streamable).
+  protocol::RecordingStream stream;
   protocol::Recording rec;
-  std::vector<std::string> log_errors;
-  if (!protocol::load_recording(candump_path, gpio_path, rec, log_errors)) {
-    for (const auto& e : log_errors) std::fprintf(stderr, "qfusion-replay: %s\n", e.c_str());
+  if (!in_memory) {
+    if (!stream.open(candump_path, gpio_path, cfg.can.ids, err)) {
+      std::fprintf(stderr, "qfusion-replay: %s\n", err.c_str());
+      return 2;
+    }
+    stream.set_error_sink(report_skipped);
+    if (!stream.streamable()) {
+      in_memory = true;
+      std::fprintf(stderr,
+                   "qfusion-replay: %s / %s have no recorded order (frames_before) and are not in time order: "
+                   "loading them into memory to sort them (memory grows with the recording)\n",
+                   candump_path.c_str(), gpio_path.c_str());
+    } else if (strict && stream.check_lines() != 0) {
+      return 1;
+    }
+  }
+  std::uint64_t bad_lines = 0;
+  if (in_memory) {
+    std::vector<std::string> log_errors;
+    if (!protocol::load_recording(candump_path, gpio_path, rec, log_errors)) {
+      for (const auto& e : log_errors) std::fprintf(stderr, "qfusion-replay: %s\n", e.c_str());
+      return 2;
+    }
+    for (const auto& e : log_errors) report_skipped(e);
+    if (strict && !log_errors.empty()) return 1;
+    bad_lines = log_errors.size();
+  }
+
+  app::ExpectCompare expect;
+  if (!expect_path.empty() &&
+      !expect.open(
+          expect_path, [](const std::string& e) { std::fprintf(stderr, "qfusion-replay: %s\n", e.c_str()); }, err)) {
+    std::fprintf(stderr, "qfusion-replay: %s\n", err.c_str());
     return 2;
   }
-  for (const auto& e : log_errors) std::fprintf(stderr, "qfusion-replay: skipped: %s\n", e.c_str());
-  if (strict && !log_errors.empty()) return 1;
 
   protocol::RecordingWriter out;
-  std::string err;
   if (!out_path.empty() && !out.open("", "", out_path, iface, err)) {
     std::fprintf(stderr, "qfusion-replay: %s\n", err.c_str());
     return 2;
@@ -167,7 +206,6 @@ int main(int argc, char** argv) {
   }
   TeeSink tee(csv_path.empty() ? nullptr : &csv, smooth_path.empty() ? nullptr : &recorder);
 
-  std::vector<protocol::CanFrame> produced;
   protocol::Replayer rp(cfg.engine, cfg.can.ids, cfg.trigger());
   if (!smooth_path.empty()) rp.engine().set_filter_observer(&recorder);
   // The daemon's [output] decimation, as qfusiond applies it (every engine
@@ -176,14 +214,25 @@ int main(int argc, char** argv) {
       rp, cfg.can.ids, static_cast<std::uint32_t>(cfg.output.decimation),
       [&](hal::TimeNs t, const protocol::CanFrame& f) {
         out.output(t, f);
-        if (!expect_path.empty()) produced.push_back(f);
+        if (!expect_path.empty()) expect.on_frame(f);
       },
       csv_path.empty() && smooth_path.empty() ? nullptr : &tee);
   if (!rp.engine().configured()) {
     std::fprintf(stderr, "qfusion-replay: the engine refuses the configuration\n");
     return 2;
   }
-  rp.run(rec);
+  if (in_memory) {
+    rp.run(rec);
+  } else if (!rp.run(stream)) {
+    std::fprintf(stderr, "qfusion-replay: read error in %s or %s: the replay is incomplete\n", candump_path.c_str(),
+                 gpio_path.c_str());
+    return 2;
+  }
+  const std::uint64_t n_frames = in_memory ? rec.frames.size() : stream.frames();
+  const std::uint64_t n_edges = in_memory ? rec.edges.size() : stream.edges();
+  const std::uint64_t n_health = in_memory ? rec.health.size() : stream.health_records();
+  const bool ordered = in_memory ? rec.ordered : stream.ordered();
+  if (!in_memory) bad_lines = stream.bad_lines();
   if (!out.close(err)) {
     std::fprintf(stderr, "qfusion-replay: %s\n", err.c_str());
     return 2;
@@ -205,40 +254,28 @@ int main(int argc, char** argv) {
   if (accepted == 0) {
     // Always printed (also with --quiet): an error-level finding.
     std::fprintf(stderr,
-                 "qfusion-replay: no frame accepted: %zu frames read from %s, none decoded with the configured ids "
-                 "(can.ids in %s) -- nothing was replayed\n",
-                 rec.frames.size(), candump_path.c_str(), config_path.c_str());
+                 "qfusion-replay: no frame accepted: %" PRIu64 " frames read from %s, none decoded with the configured "
+                 "ids (can.ids in %s) -- nothing was replayed\n",
+                 n_frames, candump_path.c_str(), config_path.c_str());
   }
   if (!expect_path.empty()) {
-    protocol::CandumpLog expect;
-    if (!protocol::read_candump_file(expect_path, expect, err)) {
-      std::fprintf(stderr, "qfusion-replay: %s\n", err.c_str());
+    if (!expect.finish()) {
+      std::fprintf(stderr, "qfusion-replay: read error in %s\n", expect_path.c_str());
       return 2;
     }
-    for (const auto& e : expect.errors) std::fprintf(stderr, "qfusion-replay: %s %s\n", expect_path.c_str(), e.c_str());
-    std::size_t n = std::min(expect.records.size(), produced.size());
-    std::size_t first_bad = n;
-    for (std::size_t i = 0; i < n; ++i) {
-      const auto& a = expect.records[i].frame;
-      const auto& b = produced[i];
-      bool same = a.id == b.id && a.dlc == b.dlc && a.flags == b.flags;
-      for (int k = 0; same && k < a.dlc && k < protocol::kCanFdMaxLen; ++k) same = a.data[k] == b.data[k];
-      if (!same) {
-        first_bad = i;
-        break;
-      }
-    }
-    if (first_bad < n || expect.records.size() != produced.size()) {
+    if (!expect.same()) {
       status = 1;
-      std::fprintf(stderr, "qfusion-replay: MISMATCH against %s: %zu expected frames, %zu replayed", expect_path.c_str(),
-                   expect.records.size(), produced.size());
-      if (first_bad < n) {
-        std::fprintf(stderr, "; first difference at frame %zu: expected %s, replayed %s", first_bad,
-                     frame_text(expect.records[first_bad].frame).c_str(), frame_text(produced[first_bad]).c_str());
+      std::fprintf(stderr,
+                   "qfusion-replay: MISMATCH against %s: %" PRIu64 " expected frames, %" PRIu64 " replayed",
+                   expect_path.c_str(), expect.expected(), expect.replayed());
+      if (expect.has_difference()) {
+        std::fprintf(stderr, "; first difference at frame %" PRIu64 ": expected %s, replayed %s",
+                     expect.first_difference(), frame_text(expect.expected_frame()).c_str(),
+                     frame_text(expect.replayed_frame()).c_str());
       }
       std::fputc('\n', stderr);
     } else if (!quiet) {
-      std::printf("expect: %zu frames identical to %s\n", produced.size(), expect_path.c_str());
+      std::printf("expect: %" PRIu64 " frames identical to %s\n", expect.replayed(), expect_path.c_str());
     }
   }
 
@@ -246,8 +283,9 @@ int main(int argc, char** argv) {
     const auto& dc = rp.assembler().decode_counters();
     const auto& tc = rp.assembler().trigger_counters();
     const auto& ec = rp.engine().counters();
-    std::printf("recording: %zu frames, %zu edges, %zu health records, order %s, %zu bad lines\n", rec.frames.size(),
-                rec.edges.size(), rec.health.size(), rec.ordered ? "recorded" : "by time", log_errors.size());
+    std::printf("recording: %" PRIu64 " frames, %" PRIu64 " edges, %" PRIu64 " health records, order %s, %" PRIu64
+                " bad lines\n",
+                n_frames, n_edges, n_health, ordered ? "recorded" : "by time", bad_lines);
     std::printf("decoder: frames %" PRIu64 " accepted %" PRIu64, dc.frames, dc.accepted);
     for (int r = 1; r < protocol::kRejectCount; ++r) {
       std::printf(" %s %" PRIu64, protocol::to_string(static_cast<protocol::Reject>(r)), dc.rejected[r]);
