@@ -6,7 +6,7 @@ qfusion_add_test(platform_protocol_tests
   LABELS platform unit)
 
 qfusion_add_test(platform_replay_tests
-  SOURCES test_replay.cpp
+  SOURCES test_replay.cpp test_recording_stream.cpp
   LIBS qfusion::pipeline qfusion::protocol qfusion::sim_model qfusion_test_support
   LABELS platform integration)
 
@@ -80,6 +80,22 @@ if(TARGET qfusion-sim-record AND TARGET qfusion-replay)
                      --sim-record $<TARGET_FILE:qfusion-sim-record>
                      --config ${PROJECT_SOURCE_DIR}/platform/examples/qfusiond.toml "--emulator=${_qf_emu}")
     set_tests_properties(platform_candump_fd_canutils PROPERTIES LABELS "platform;integration" SKIP_RETURN_CODE 77)
+  endif()
+  # Replay in bounded memory: streamed outputs byte-identical to the loaded
+  # path's, peak RSS independent of the length, a 2 h recording under a
+  # 32 MiB address-space limit (tests/platform/replay_memory_test.py). Native
+  # only (qemu-user's RSS is the emulator's); ASan: the memory part is skipped.
+  if(NOT CMAKE_CROSSCOMPILING AND Python3_Interpreter_FOUND)
+    set(_qf_sanitized 0)
+    if(QFUSION_SANITIZE OR CMAKE_CXX_FLAGS MATCHES "sanitize=address")
+      set(_qf_sanitized 1)
+    endif()
+    add_test(NAME platform_replay_memory
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/replay_memory_test.py
+                     --replay $<TARGET_FILE:qfusion-replay> --record $<TARGET_FILE:qfusion-sim-record>
+                     --config ${PROJECT_SOURCE_DIR}/platform/examples/qfusiond.toml
+                     --work ${CMAKE_CURRENT_BINARY_DIR}/replay_memory --sanitized ${_qf_sanitized})
+    set_tests_properties(platform_replay_memory PROPERTIES LABELS "platform;integration" TIMEOUT 180)
   endif()
 endif()
 

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <string>
 #include <unistd.h>
@@ -19,6 +20,7 @@
 #include "qfusion/core/engine.hpp"
 #include "qfusion/protocol/output_stage.hpp"
 #include "qfusion/protocol/recording.hpp"
+#include "qfusion/protocol/recording_stream.hpp"
 #include "qfusion/protocol/replay.hpp"
 #include "qfusion/protocol/wire_feed.hpp"
 #include "qfusion/sim/scenario.hpp"
@@ -137,7 +139,9 @@ struct ReplayOut {
   std::uint64_t health_used = 0;
 };
 
-ReplayOut run_replay(const sim::ScenarioConfig& sc, const Recording& rec) {
+// rec: a loaded Recording, or a RecordingStream on the files.
+template <class Rec>
+ReplayOut run_replay(const sim::ScenarioConfig& sc, Rec& rec) {
   ReplayOut out;
   Replayer rp(sim::engine_config(sc), kIds, trigger_for(sc));
   rp.set_frame_sink([&](hal::TimeNs t, const CanFrame& f) { out.frames.push_back({t, f}); });
@@ -226,6 +230,42 @@ TEST_CASE("replay with wire faults and health records is bit-identical") {
   CHECK(last.trigger_faults == 1);  // the glitch, dropped before the engine, is counted
   CHECK(warn > 0);
   CHECK(rejects > 0);
+}
+
+TEST_CASE("streamed from its files, a recording with wire faults and health records replays bit-identically") {
+  TempDir dir;
+  const sim::ScenarioConfig sc = scenario(60.0, 7);
+  const auto live = run_live(sc, dir, Faults::Some);
+  RecordingStream rec;
+  std::string err;
+  REQUIRE(rec.open(dir.file("can.log"), dir.file("gpio.log"), kIds, err));
+  REQUIRE(rec.ordered());
+  const ReplayOut rp = run_replay(sc, rec);
+  require_identical(*live, rp);
+  CHECK(rp.health_used == rec.health_records());
+  CHECK(rp.health_used > 50);
+}
+
+TEST_CASE("streamed from its files, edge logs without frames_before are merged by time") {
+  TempDir dir;
+  const sim::ScenarioConfig sc = scenario(30.0, 3);
+  const auto live = run_live(sc, dir, Faults::None);
+  // The edge log without its last column.
+  std::ifstream in(dir.file("gpio.log"));
+  std::ofstream out(dir.file("gpio_by_time.log"));
+  std::string line;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line[0] != '#') line = line.substr(0, line.rfind(' '));
+    out << line << '\n';
+  }
+  out.close();
+  RecordingStream rec;
+  std::string err;
+  REQUIRE(rec.open(dir.file("can.log"), dir.file("gpio_by_time.log"), kIds, err));
+  REQUIRE_FALSE(rec.ordered());
+  REQUIRE(rec.streamable());
+  const ReplayOut rp = run_replay(sc, rec);
+  require_identical(*live, rp);
 }
 
 TEST_CASE("edge logs without frames_before are merged by time") {
