@@ -2,6 +2,9 @@
 // GPIO edge log) through core::Engine offline, in the order the live daemon
 // processed it (protocol::Replayer: the same EventAssembler, engine and
 // OutputStage as qfusiond), and writes the output frames as a candump log.
+// The logs (and --expect's) are streamed a line at a time
+// (protocol::RecordingStream), so memory does not grow with the session;
+// only logs merged by time that are out of time order are loaded to sort.
 //
 //   qfusion-replay --config qfusiond.toml --candump can.log --gpio gpio.log
 //                  [--out-candump out.log] [--csv fused.csv] [--expect live-out.log]

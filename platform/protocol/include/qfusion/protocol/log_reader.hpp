@@ -1,6 +1,7 @@
 // Streaming readers for the line-oriented logs (candump, GPIO edges): one
 // record at a time from a fixed buffer, so reading a log of any length takes
-// the same memory (replay of a day-long session, docs/replay.md). The records
+// the same memory (replay of a day-long session: docs/can-protocol.md,
+// "Recording"). The records
 // and the "line N: reason" errors are those of read_candump / read_edge_log.
 //
 // A line longer than kMaxLogLine is cut there: its start is parsed (a comment
