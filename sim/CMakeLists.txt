@@ -39,6 +39,9 @@ add_library(qfusion_smoother STATIC
 add_library(qfusion::smoother ALIAS qfusion_smoother)
 target_include_directories(qfusion_smoother PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(qfusion_smoother PUBLIC qfusion::core PRIVATE qfusion::warnings)
+# A day-long session's files pass 2 GiB (the smoothed CSV: ~230 bytes per
+# sample): 64-bit file offsets on 32-bit ARM too (no off_t in its interface).
+target_compile_definitions(qfusion_smoother PRIVATE _FILE_OFFSET_BITS=64)
 
 # qfusion_sim_studies: what drives the engine over the model and scores it
 # (the run scorer, the Figs 3/4 draws, Allan, the Monte Carlo campaigns with

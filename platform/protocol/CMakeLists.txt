@@ -17,3 +17,6 @@ add_library(qfusion_protocol STATIC
 add_library(qfusion::protocol ALIAS qfusion_protocol)
 target_include_directories(qfusion_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(qfusion_protocol PUBLIC qfusion::core PRIVATE qfusion::warnings)
+# Recordings pass 2 GiB (a day at 4 kHz): 64-bit file offsets on 32-bit ARM
+# too, for reading and writing them (no off_t in the library's interface).
+target_compile_definitions(qfusion_protocol PRIVATE _FILE_OFFSET_BITS=64)
