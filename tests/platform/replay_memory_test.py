@@ -192,6 +192,7 @@ def main():
                  % (LIMIT_BYTES >> 20))
         print("loaded path under the same limit: exit %d (as it must: it holds the recording)" % rc)
     print("replay_memory_test: ok (%d assertions skipped)" % skipped)
+    shutil.rmtree(args.work, ignore_errors=True)  # ~0.4 GB; kept when a check fails
 
 
 if __name__ == "__main__":
