@@ -48,13 +48,13 @@ BINS=()
 if [[ -n "${QFUSION_HIL_BINS:-}" ]]; then
   IFS=: read -r -a BINS <<< "$QFUSION_HIL_BINS"
 else
-  for b in qfusiond qfusion-sim-feed qfusion-replay qfusion-hil-check qfusion-hil-echo qfusion-hil-alloc-probe \
+  for b in qfusiond qfusion-sim-feed qfusion-replay qfusion-hil-check qfusion-hil-echo qfusion-hil-raw-echo qfusion-hil-alloc-probe \
            libqfusion_hil_alloc_count.so; do
     p=$(find "$BUILD" -type f -name "$b" -perm -u+x 2>/dev/null | head -n1)
     [[ -n "$p" ]] && BINS+=("$p")
   done
 fi
-for b in qfusiond qfusion-sim-feed qfusion-hil-check qfusion-hil-echo; do
+for b in qfusiond qfusion-sim-feed qfusion-hil-check qfusion-hil-echo qfusion-hil-raw-echo; do
   found=0
   for p in "${BINS[@]}"; do [[ $(basename "$p") == "$b" && -x "$p" ]] && found=1; done
   [[ $found -eq 1 ]] || { echo "hil/run: $b not built in $BUILD (build first)" >&2; exit 1; }

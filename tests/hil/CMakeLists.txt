@@ -8,10 +8,13 @@ endif()
 find_package(CLI11 CONFIG REQUIRED)
 add_executable(qfusion-hil-check hil_check.cpp hil_check_report.cpp hil_check_inputs.cpp
   hil_check_nominal.cpp hil_check_stats.cpp hil_check_health.cpp hil_check_latency.cpp
-  hil_check_same.cpp hil_check_fused.cpp hil_check_alloc.cpp)
+  hil_check_same.cpp hil_check_fused.cpp hil_check_alloc.cpp hil_check_ratio.cpp)
 target_link_libraries(qfusion-hil-check PRIVATE qfusion::daemon_config qfusion::protocol CLI11::CLI11 qfusion::warnings)
 add_executable(qfusion-hil-echo hil_echo.cpp)
 target_link_libraries(qfusion-hil-echo PRIVATE qfusion::linux qfusion::warnings)
+# The raw reference doing qfusiond's I/O on its configuration (t70's ratios).
+add_executable(qfusion-hil-raw-echo hil_raw_echo.cpp)
+target_link_libraries(qfusion-hil-raw-echo PRIVATE qfusion::linux qfusion::daemon_config qfusion::warnings)
 # The LD_PRELOAD allocation counter for qfusiond in the VM, and its self-test.
 add_library(qfusion_hil_alloc_count MODULE alloc_count.cpp)
 target_link_libraries(qfusion_hil_alloc_count PRIVATE qfusion::warnings)
@@ -19,7 +22,7 @@ add_executable(qfusion-hil-alloc-probe alloc_probe.cpp)
 target_link_libraries(qfusion-hil-alloc-probe PRIVATE qfusion::warnings)
 
 set(QFUSION_HIL_BINARIES qfusiond qfusion-sim-feed qfusion-hil-check qfusion-hil-echo
-  qfusion-hil-alloc-probe qfusion_hil_alloc_count)
+  qfusion-hil-raw-echo qfusion-hil-alloc-probe qfusion_hil_alloc_count)
 if(TARGET qfusion-replay)
   list(APPEND QFUSION_HIL_BINARIES qfusion-replay)
 endif()
