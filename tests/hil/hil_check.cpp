@@ -11,6 +11,8 @@
 //   qfusion-hil-check fused --config CFG --truth T --capture C   (fused output within its sigma)
 //   qfusion-hil-check alloc --file SNAPSHOTS --pid P [--allow NAME]  (no allocation in the steady state)
 //   qfusion-hil-check latency-ratio --measurements M [--max-p50 R] [--max-p99 R]
+//   qfusion-hil-check io-latency --config CFG --capture C --name NAME   (classical -> fused, by order)
+//   qfusion-hil-check ratio --measurements M --of KEY --over KEY --name NAME [--max R]
 #include <CLI/CLI.hpp>
 #include <cstdint>
 #include <string>
@@ -79,7 +81,21 @@ int main(int argc, char** argv) {
   lr->add_option("--echo", echo_name, "name of the echo's latency MEASURE lines")->capture_default_str();
   lr->add_option("--max-p50", max_p50)->capture_default_str();
   lr->add_option("--max-p99", max_p99)->capture_default_str();
+  auto* il = app.add_subcommand("io-latency", "classical -> fused latency in a capture (qfusiond or the raw echo)");
+  il->add_option("--config", cfg)->required();
+  il->add_option("--capture", capture)->required();
+  il->add_option("--name", name)->required();
+  std::string num, den;
+  double max_ratio = 0;
+  auto* ra = app.add_subcommand("ratio", "one MEASURE value over another, optionally bounded");
+  ra->add_option("--measurements", measurements)->required();
+  ra->add_option("--of", num)->required();
+  ra->add_option("--over", den)->required();
+  ra->add_option("--name", name)->required();
+  ra->add_option("--max", max_ratio, "assert ratio <= this (0: report only)");
   CLI11_PARSE(app, argc, argv);
+  if (*il) return io_latency(cfg, capture, name);
+  if (*ra) return ratio(measurements, num, den, name, max_ratio);
   if (*fu) return fused_check(cfg, truth, capture, max_mean_z2, max_abs_z, min_fused_compared);
   if (*al) return alloc_check(alloc_file, pid, allow);
   if (*lr) return latency_ratio(measurements, echo_name, max_p50, max_p99);

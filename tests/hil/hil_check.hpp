@@ -66,6 +66,9 @@ int stats_check(const std::string& path, const std::vector<std::string>& expects
 int health_check(const std::string& cfg_path, const std::string& cap_path, unsigned bit, int min_last_accepted);
 int latency(const std::string& cap_path, std::uint32_t req, std::uint32_t rep, const std::string& name);
 int latency_ratio(const std::string& path, const std::string& echo, double max_p50, double max_p99);
+int io_latency(const std::string& cfg_path, const std::string& cap_path, const std::string& name);
+int ratio(const std::string& path, const std::string& num, const std::string& den, const std::string& name,
+          double max);
 int same(const std::string& ids_csv, const std::string& a, const std::string& b);
 int fused_check(const std::string& cfg_path, const std::string& truth_path, const std::string& cap_path,
                 double max_mean_z2, double max_abs_z, double min_compared);
