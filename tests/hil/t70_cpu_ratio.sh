@@ -1,0 +1,91 @@
+# qfusiond's CPU and classical -> fused latency as ratios to a raw echo
+# doing the same I/O (qfusion-hil-raw-echo, tests/hil/hil_raw_echo.cpp: the
+# same socket, filter, trigger line, epoll wakeups and real-time set-up,
+# one write per frame qfusiond would send, none of its decoding, fusion or
+# helper threads), in this boot, on the same scenario: 200 Hz classical +
+# 1 Hz shots on vcan0 (hil.toml, 12 s) and 4 kHz over CAN FD on vcan1
+# (hil_fd.toml: 8-sample batch frames, output decimated to 200 Hz, 10 s).
+# Each of the four runs: candump, the process under test, the feeder;
+# CPU = utime + stime (/proc/PID/stat, all threads) from the feeder's start
+# to the capture going quiet, over the wall time of that span; latency by
+# qfusion-hil-check io-latency (nominal's pairing by order) on each capture.
+# Asserted: both processes answered every block and every shot (the same
+# output frame counts), CPU ratio <= 1.5 and p50 latency ratio <= 1.3 at
+# both rates, p99 latency ratio <= 3.0 (why: at the bound below).
+. "$HIL_DATA/lib.sh"
+T=$HIL_TMP
+rc=0
+M=$T/measure.txt
+: > "$M"
+HZ_TICKS=100   # USER_HZ: /proc/PID/stat's clock ticks, 100 on every Linux ABI
+
+# run_one NAME CONFIG TARGET [FEEDER ARGS...]: one run against TARGET
+# (qfusiond or raw-echo); MEASURE lines NAME_cpu_percent, NAME_latency_*.
+run_one() {
+  name=$1; cfg=$2; target=$3; shift 3
+  start_candump "$HIL_CAN_IF" "$T/$name.log"
+  if [ "$target" = qfusiond ]; then
+    start_qfusiond "$cfg" "$T/$name.stats"
+    PID=$QF_PID
+  else
+    before=$(can_receivers "$HIL_CAN_IF")
+    qfusion-hil-raw-echo --config "$cfg" 2> "$T/$name.err" &
+    PID=$!
+    bg_add $PID
+    wait_for more_receivers "$HIL_CAN_IF" "$before" || die "raw echo did not bind its CAN socket"
+    wait_for line_used_by "$SIM_CHIP" "$SIM_LINE" qfusion-hil-raw-echo || die "raw echo did not request the trigger line"
+  fi
+  c0=$(proc_cpu_ticks $PID)
+  w0=$(cut -d' ' -f1 /proc/uptime)
+  qfusion-sim-feed --config "$cfg" --gpio-pull "$SIM_PULL" --truth "$T/$name.truth" "$@" 2> "$T/$name.feed" \
+    || { cat "$T/$name.feed"; die "feeder failed ($name)"; }
+  wait_quiet "$T/$name.log" || echo "hil-test: capture still growing ($name)"
+  c1=$(proc_cpu_ticks $PID)
+  w1=$(cut -d' ' -f1 /proc/uptime)
+  stop $PID || die "$target exited with $? ($name)"
+  stop $CANDUMP_PID
+  [ "$target" = qfusiond ] && cp "$T/qfusiond.err" "$T/$name.err"
+  sed 's/^/  /' "$T/$name.err" | tail -n 3
+  awk -v c=$((c1 - c0)) -v a="$w0" -v b="$w1" -v hz=$HZ_TICKS -v n="$name" \
+    'BEGIN { printf "MEASURE %s_cpu_percent %.3f %% (%d ticks in %.2f s)\n", n, 100 * c / hz / (b - a), c, b - a }' \
+    | tee -a "$M"
+  qfusion-hil-check io-latency --config "$cfg" --capture "$T/$name.log" --name "${name}_latency" > "$T/$name.lat" || rc=1
+  cat "$T/$name.lat"
+  grep '^MEASURE' "$T/$name.lat" >> "$M"
+  echo "MEASURE ${name}_status_frames $(count_id "$T/$name.log" 210) frames" | tee -a "$M"
+}
+
+# compare RATE MAX_CPU MAX_P50 MAX_P99: the ratios of qfusiond's run over
+# the echo's at RATE; the output frame counts must match.
+compare() {
+  q=qfusiond_$1; e=raw_echo_$1
+  for k in latency_count status_frames; do
+    a=$(awk -v k="${q}_$k" '$2 == k {print $3}' "$M"); b=$(awk -v k="${e}_$k" '$2 == k {print $3}' "$M")
+    [ -n "$a" ] && [ "$a" = "$b" ] || { echo "hil-test: $k: qfusiond $a, raw echo $b (not the same I/O)"; rc=1; }
+  done
+  qfusion-hil-check ratio --measurements "$M" --of "${q}_cpu_percent" --over "${e}_cpu_percent" \
+    --name "cpu_ratio_qfusiond_over_raw_echo_$1" --max "$2" > "$T/r.txt" || rc=1
+  qfusion-hil-check ratio --measurements "$M" --of "${q}_latency_median" --over "${e}_latency_median" \
+    --name "latency_p50_ratio_qfusiond_over_raw_echo_$1" --max "$3" >> "$T/r.txt" || rc=1
+  qfusion-hil-check ratio --measurements "$M" --of "${q}_latency_p99" --over "${e}_latency_p99" \
+    --name "latency_p99_ratio_qfusiond_over_raw_echo_$1" --max "$4" >> "$T/r.txt" || rc=1
+  cat "$T/r.txt"
+  grep '^MEASURE' "$T/r.txt" >> "$M"
+}
+
+# 200 Hz classical + 1 Hz shots on vcan0 (as t20, shorter).
+run_one qfusiond_200Hz "$HIL_DATA/hil.toml" qfusiond --duration 12
+run_one raw_echo_200Hz "$HIL_DATA/hil.toml" raw-echo --duration 12
+
+# 4 kHz over CAN FD on vcan1 (as t60, shorter; --fifo: the feeder stamps its
+# batch frames at SCHED_FIFO 50, see t60).
+ip link show vcan1 >/dev/null 2>&1 || ip link add dev vcan1 type vcan || die "cannot create vcan1"
+ip link set vcan1 mtu 72 && ip link set up vcan1 || die "cannot set vcan1 to MTU 72"
+HIL_CAN_IF=vcan1; export HIL_CAN_IF
+run_one qfusiond_4kHz "$HIL_DATA/hil_fd.toml" qfusiond --duration 10 --fifo
+run_one raw_echo_4kHz "$HIL_DATA/hil_fd.toml" raw-echo --duration 10 --fifo
+
+compare 200Hz 1.5 1.3 3.0
+compare 4kHz 1.5 1.3 3.0
+cat "$M" >> /tmp/measure.txt
+exit $rc
