@@ -48,7 +48,7 @@ constexpr std::size_t kCanBatch = 256, kEdgeBatch = 64;  // LiveLoop's
 constexpr std::uint64_t kTagCan = 1, kTagGpio = 2, kTagSignal = 3;
 
 struct Counts {
-  std::uint64_t rx = 0, edges = 0, fused = 0, status = 0;
+  std::uint64_t wakeups = 0, rx = 0, edges = 0, fused = 0, status = 0;
 };
 
 // Samples a frame carries (0: not a classical frame).
@@ -133,6 +133,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "hil-raw-echo: epoll_wait: %s\n", std::strerror(errno));
       return 1;
     }
+    n.wakeups++;
     bool can_ready = false, gpio_ready = false;
     for (int i = 0; i < k; ++i) {
       if (evs[i].data.u64 == kTagCan) can_ready = true;
@@ -162,8 +163,9 @@ int main(int argc, char** argv) {
       if (m < kCanBatch) break;
     }
   }
-  std::fprintf(stderr, "hil-raw-echo: %llu frames in, %llu edges, %llu fused frames and %llu status sets out\n",
-               static_cast<unsigned long long>(n.rx), static_cast<unsigned long long>(n.edges),
+  std::fprintf(stderr,
+               "hil-raw-echo: %llu wakeups, %llu frames in, %llu edges, %llu fused frames and %llu status sets out\n",
+               static_cast<unsigned long long>(n.wakeups), static_cast<unsigned long long>(n.rx), static_cast<unsigned long long>(n.edges),
                static_cast<unsigned long long>(n.fused), static_cast<unsigned long long>(n.status));
   return 0;
 }

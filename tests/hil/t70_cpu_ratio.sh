@@ -11,13 +11,20 @@
 # qfusion-hil-check io-latency (nominal's pairing by order) on each capture.
 # Asserted: both processes answered every block and every shot (the same
 # output frame counts), CPU ratio <= 1.5 and p50 latency ratio <= 1.3 at
-# both rates, p99 latency ratio <= 3.0 (why: at the bound below).
+# both rates (the goals), p99 latency ratio <= 8 (at compare, below).
 . "$HIL_DATA/lib.sh"
 T=$HIL_TMP
 rc=0
 M=$T/measure.txt
 : > "$M"
 HZ_TICKS=100   # USER_HZ: /proc/PID/stat's clock ticks, 100 on every Linux ABI
+
+# thread_ns PID: "comm ns" per thread (/proc/PID/task/*/schedstat: run time in ns).
+thread_ns() {
+  for d in /proc/$1/task/*; do echo "$(cat "$d/comm") $(cut -d' ' -f1 "$d/schedstat")"; done
+}
+# user_sys PID: "utime stime" in ticks.
+user_sys() { awk '{print $14, $15}' "/proc/$1/stat"; }
 
 # run_one NAME CONFIG TARGET [FEEDER ARGS...]: one run against TARGET
 # (qfusiond or raw-echo); MEASURE lines NAME_cpu_percent, NAME_latency_*.
@@ -36,19 +43,31 @@ run_one() {
     wait_for line_used_by "$SIM_CHIP" "$SIM_LINE" qfusion-hil-raw-echo || die "raw echo did not request the trigger line"
   fi
   c0=$(proc_cpu_ticks $PID)
+  us0=$(user_sys $PID)
+  thread_ns $PID > "$T/$name.threads0"
   w0=$(cut -d' ' -f1 /proc/uptime)
   qfusion-sim-feed --config "$cfg" --gpio-pull "$SIM_PULL" --truth "$T/$name.truth" "$@" 2> "$T/$name.feed" \
     || { cat "$T/$name.feed"; die "feeder failed ($name)"; }
   wait_quiet "$T/$name.log" || echo "hil-test: capture still growing ($name)"
   c1=$(proc_cpu_ticks $PID)
+  us1=$(user_sys $PID)
+  thread_ns $PID > "$T/$name.threads1"
   w1=$(cut -d' ' -f1 /proc/uptime)
   stop $PID || die "$target exited with $? ($name)"
   stop $CANDUMP_PID
-  [ "$target" = qfusiond ] && cp "$T/qfusiond.err" "$T/$name.err"
+  if [ "$target" = qfusiond ]; then
+    cp "$T/qfusiond.err" "$T/$name.err"
+    grep -E '^(wakeups|can_rx_frames|can_tx_frames|socket_drops|gpio_events) ' "$T/$name.stats" | sed 's/^/  stats: /'
+  fi
   sed 's/^/  /' "$T/$name.err" | tail -n 3
   awk -v c=$((c1 - c0)) -v a="$w0" -v b="$w1" -v hz=$HZ_TICKS -v n="$name" \
     'BEGIN { printf "MEASURE %s_cpu_percent %.3f %% (%d ticks in %.2f s)\n", n, 100 * c / hz / (b - a), c, b - a }' \
     | tee -a "$M"
+  # Where it goes: user / system time, and per thread (schedstat, ns).
+  echo "$us0 $us1" | awk -v n="$name" '{printf "MEASURE %s_user_ticks %d\nMEASURE %s_system_ticks %d\n", n, $3 - $1, n, $4 - $2}' \
+    | tee -a "$M"
+  awk -v n="$name" 'NR == FNR {a[$1] = $2; next} {printf "MEASURE %s_thread_%s_ms %.1f ms\n", n, $1, ($2 - a[$1]) / 1e6}' \
+    "$T/$name.threads0" "$T/$name.threads1" | tee -a "$M"
   qfusion-hil-check io-latency --config "$cfg" --capture "$T/$name.log" --name "${name}_latency" > "$T/$name.lat" || rc=1
   cat "$T/$name.lat"
   grep '^MEASURE' "$T/$name.lat" >> "$M"
@@ -73,6 +92,9 @@ compare() {
   grep '^MEASURE' "$T/r.txt" >> "$M"
 }
 
+# The clock source (under TCG not always the TSC: then every clock_gettime
+# is a system call), for reading the system-time split.
+echo "clocksource: $(cat /sys/devices/system/clocksource/clocksource0/current_clocksource)"
 # 200 Hz classical + 1 Hz shots on vcan0 (as t20, shorter).
 run_one qfusiond_200Hz "$HIL_DATA/hil.toml" qfusiond --duration 12
 run_one raw_echo_200Hz "$HIL_DATA/hil.toml" raw-echo --duration 12
@@ -85,7 +107,13 @@ HIL_CAN_IF=vcan1; export HIL_CAN_IF
 run_one qfusiond_4kHz "$HIL_DATA/hil_fd.toml" qfusiond --duration 10 --fifo
 run_one raw_echo_4kHz "$HIL_DATA/hil_fd.toml" raw-echo --duration 10 --fifo
 
-compare 200Hz 1.5 1.3 3.0
-compare 4kHz 1.5 1.3 3.0
+# p99: the two runs of a rate are seconds apart, so host stalls under TCG
+# hit them unevenly: p99 ratios 0.32-1.31 seen here, and 0.35-5.1 for
+# qfusiond against the echo measured apart (t20 vs t10, docs); 8 is ~1.5x
+# the worst of those. It catches a stall on >= 1 % of the blocks longer
+# than 8x the echo's p99 (~3-5 ms at 200 Hz, ~20-35 ms at 4 kHz): 20 ms
+# every 50th frame gave 50 (200 Hz) and 8.9 (4 kHz).
+compare 200Hz 1.5 1.3 8.0
+compare 4kHz 1.5 1.3 8.0
 cat "$M" >> /tmp/measure.txt
 exit $rc
