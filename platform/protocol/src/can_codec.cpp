@@ -24,14 +24,26 @@ const char* to_string(Reject r) {
 
 // ---------------------------------------------------------------- CRC ----
 
-std::uint8_t crc8(const std::uint8_t* data, std::size_t n, std::uint8_t init) {
-  std::uint32_t crc = init;
-  for (std::size_t i = 0; i < n; ++i) {
-    crc ^= data[i];
-    for (int b = 0; b < 8; ++b) {
-      crc = (crc & 0x80u) != 0 ? ((crc << 1) ^ 0x1Du) & 0xFFu : (crc << 1) & 0xFFu;
+// Table-driven (one lookup per byte, not 8 shifts): the decoder checks every
+// input frame, at 4 kHz 500 batch frames of 48 bytes a second; the bitwise
+// loop was 56 % of qfusiond's simulated-backend CPU there (perf).
+namespace {
+struct Crc8Table {
+  std::uint8_t t[256];
+  constexpr Crc8Table() : t{} {
+    for (unsigned v = 0; v < 256; ++v) {
+      unsigned c = v;
+      for (int b = 0; b < 8; ++b) c = (c & 0x80u) != 0 ? ((c << 1) ^ 0x1Du) & 0xFFu : (c << 1) & 0xFFu;
+      t[v] = static_cast<std::uint8_t>(c);
     }
   }
+};
+constexpr Crc8Table kCrc8{};
+}  // namespace
+
+std::uint8_t crc8(const std::uint8_t* data, std::size_t n, std::uint8_t init) {
+  std::uint8_t crc = init;
+  for (std::size_t i = 0; i < n; ++i) crc = kCrc8.t[crc ^ data[i]];
   return static_cast<std::uint8_t>(crc ^ 0xFFu);
 }
 
