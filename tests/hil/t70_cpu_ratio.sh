@@ -108,9 +108,10 @@ run_one qfusiond_4kHz "$HIL_DATA/hil_fd.toml" qfusiond --duration 10 --fifo
 run_one raw_echo_4kHz "$HIL_DATA/hil_fd.toml" raw-echo --duration 10 --fifo
 
 # p99: the two runs of a rate are seconds apart, so host stalls under TCG
-# hit them unevenly: p99 ratios 0.32-1.31 seen here, and 0.35-5.1 for
+# hit them unevenly: p99 ratios 0.32-1.31 seen here at load 3-7 (4.6 and
+# 7.9 at load 9-10, where the other checks fail too), and 0.35-5.1 for
 # qfusiond against the echo measured apart (t20 vs t10, docs); 8 is ~1.5x
-# the worst of those. It catches a stall on >= 1 % of the blocks longer
+# the worst of the latter. It catches a stall on >= 1 % of the blocks longer
 # than 8x the echo's p99 (~3-5 ms at 200 Hz, ~20-35 ms at 4 kHz): 20 ms
 # every 50th frame gave 50 (200 Hz) and 8.9 (4 kHz).
 compare 200Hz 1.5 1.3 8.0
