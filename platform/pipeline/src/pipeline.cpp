@@ -14,8 +14,7 @@ Pipeline::Pipeline(const PipelineConfig& cfg, const hal::Clock& clock, Port& por
       engine_(cfg.engine, *this) {}
 
 void Pipeline::release(hal::TimeNs watermark) {
-  protocol::AssembledItem item;
-  while (asm_.pop(watermark, item)) handle(item);
+  while (asm_.pop(watermark, item_)) handle(item_);
 }
 
 void Pipeline::finish() {

@@ -100,7 +100,8 @@ bool EventAssembler::pop(hal::TimeNs watermark, AssembledItem& out) {
     heap_[m] = tmp;
     i = m;
   }
-  out = top.is_edge ? process_edge(top.edge) : process_frame(top.frame, top.t, top.src);
+  if (top.is_edge) out = process_edge(top.edge);
+  else process_frame(top.frame, top.t, top.src, out);
   return true;
 }
 
@@ -108,24 +109,33 @@ bool EventAssembler::pop_all(AssembledItem& out) { return pop(std::numeric_limit
 
 AssembledItem EventAssembler::process_frame(const CanFrame& f, hal::TimeNs t, hal::TimeSource src) {
   AssembledItem item{};
+  process_frame(f, t, src, item);
+  return item;
+}
+
+// In place, and only what a frame item uses: value-initialising the item and
+// a local event array per frame (~2.4 KB of zeroes) was most of this
+// function's cost at 4 kHz. Every field a fresh item would hold is set,
+// except more[] beyond event_count, which no reader touches (event_at).
+void EventAssembler::process_frame(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, AssembledItem& item) {
   item.kind = AssembledItem::Kind::Frame;
   item.t = quantise_can_time(t);
   item.src = src;
   item.frame = f;
+  item.edge = GpioEdge{};
+  item.verdict = EdgeVerdict::Ignored;
   // The counter is expanded near the latest trigger in the sensor's numbering.
   const std::uint32_t latest = (have_trigger_ ? last_seq_ : trig_.first_seq) + offset_;
-  hal::InputEvent ev[kMaxFrameEvents];
   int n = 0;
-  item.reject = decoder_.decode(f, item.t, src, latest, ev, n);
-  if (item.reject == Reject::None && ev[0].kind == hal::InputEvent::Kind::Readout && !resync_readout(ev[0].readout)) {
+  item.reject = decoder_.decode(f, item.t, src, latest, ev_, n);
+  if (item.reject == Reject::None && ev_[0].kind == hal::InputEvent::Kind::Readout && !resync_readout(ev_[0].readout)) {
     n = 0;  // withheld
   }
-  if (n > 0) item.event = ev[0];
-  for (int i = 1; i < n; ++i) item.more[i - 1] = ev[i];
+  item.event = n > 0 ? ev_[0] : hal::InputEvent{};
+  for (int i = 1; i < n; ++i) item.more[i - 1] = ev_[i];
   item.event_count = static_cast<std::uint8_t>(n);
   item.has_event = n > 0;
   ++frames_processed_;
-  return item;
 }
 
 bool EventAssembler::time_partner(hal::TimeNs t_rx, std::uint32_t& seq, hal::TimeNs& lag_out) const {

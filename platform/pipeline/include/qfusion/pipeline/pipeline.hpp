@@ -67,7 +67,8 @@ class Pipeline final : public hal::OutputSink {
 
   // Unbuffered input (a source already in time order: the simulated backend).
   void process_frame(const protocol::CanFrame& f, hal::TimeNs t, hal::TimeSource src) {
-    handle(asm_.process_frame(f, t, src));
+    asm_.process_frame(f, t, src, item_);
+    handle(item_);
   }
   void process_edge(const protocol::GpioEdge& e) { handle(asm_.process_edge(e)); }
 
@@ -96,6 +97,7 @@ class Pipeline final : public hal::OutputSink {
   Port& port_;
   Record* record_;
   protocol::EventAssembler asm_;
+  protocol::AssembledItem item_{};  // reused per item (not zeroed per frame)
   protocol::OutputStage out_;
   FusedDecimator dec_;
   core::Engine engine_;

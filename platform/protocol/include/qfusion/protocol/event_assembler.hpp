@@ -154,6 +154,9 @@ class EventAssembler {
 
   // Stage 2, for callers that already have the order.
   AssembledItem process_frame(const CanFrame& f, hal::TimeNs t, hal::TimeSource src);
+  // The same into an existing item (no per-frame zeroing; more[] past
+  // event_count keeps what it held).
+  void process_frame(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, AssembledItem& out);
   AssembledItem process_edge(const GpioEdge& e);
 
   const Decoder& decoder() const { return decoder_; }
@@ -191,6 +194,7 @@ class EventAssembler {
 
   FrameIds ids_;
   Decoder decoder_;
+  hal::InputEvent ev_[kMaxFrameEvents]{};  // decode scratch, reused per frame
   std::array<Slot, kCapacity> heap_{};  // binary min-heap on (t, rank, arrival)
   std::size_t count_ = 0;
   std::uint64_t arrival_ = 0;
