@@ -1,8 +1,8 @@
 # Unit tests of platform/linux that run on any Linux kernel (no CAN, no GPIO
 # needed): control-message parsing (also on a real UDP loopback socket with
 # SO_TIMESTAMPING / SO_RXQ_OVFL), CAN FD datagram parsing and the MTU rule,
-# clock mapping, the SPSC queue, bus
-# state. The kernel-stack tests are in tests/hil.
+# clock mapping, the SPSC queue, bus state, the helper threads idle (no
+# polling). The kernel-stack tests are in tests/hil.
 if(TARGET qfusion_linux)
   qfusion_add_test(linux_unit_tests
     SOURCES
@@ -13,6 +13,7 @@ if(TARGET qfusion_linux)
       ${CMAKE_CURRENT_LIST_DIR}/linux_devices_test.cpp
       ${CMAKE_CURRENT_LIST_DIR}/linux_can_fd_test.cpp
       ${CMAKE_CURRENT_LIST_DIR}/linux_batch_stamps_test.cpp
+      ${CMAKE_CURRENT_LIST_DIR}/linux_idle_threads_test.cpp
     LIBS qfusion::linux
     LABELS "platform;linux")
 endif()

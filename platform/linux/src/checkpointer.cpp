@@ -96,6 +96,14 @@ void Checkpointer::submit(const core::Engine& engine) {
   s.wall_ns = wall_now_ns();
   s.sequence = ++seq_;
   q_.push(s);
+  wake();
+}
+
+// The writer blocks on kick_ between snapshots (one per period) rather than
+// polling every few ms; with no waiter notify_one makes no system call.
+void Checkpointer::wake() {
+  kick_.fetch_add(1, std::memory_order_release);
+  kick_.notify_one();
 }
 
 void Checkpointer::finish(const core::Engine& engine) {
@@ -109,6 +117,7 @@ void Checkpointer::finish(const core::Engine& engine) {
 void Checkpointer::stop() {
   if (!started_) return;
   stop_.store(true, std::memory_order_release);
+  wake();
   th_.join();
   started_ = false;
 }
@@ -132,6 +141,7 @@ void Checkpointer::write(const core::EngineSnapshot& s) {
 void Checkpointer::run() {
   core::EngineSnapshot s, newest;
   for (;;) {
+    const std::uint32_t seen = kick_.load(std::memory_order_acquire);  // before the pops: no lost wakeup
     // Only the newest of what is queued matters: older ones are superseded.
     bool any = false;
     while (q_.pop(s)) {
@@ -148,7 +158,7 @@ void Checkpointer::run() {
       if (any) write(newest);
       break;
     }
-    if (!any) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    if (!any) kick_.wait(seen, std::memory_order_acquire);
   }
 }
 

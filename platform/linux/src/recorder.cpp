@@ -53,6 +53,7 @@ bool Recorder::start(const std::string& dir, const std::string& iface, bool reco
 void Recorder::stop() {
   if (started_) {
     stop_.store(true, std::memory_order_release);
+    wake();
     th_.join();
     started_ = false;
   }
@@ -102,6 +103,14 @@ void Recorder::text(const char* fmt, ...) {
     return;
   }
   q_.push(r);
+  wake();
+}
+
+// The consumer sleeps on kick_ only when nothing is recorded (below): with
+// no waiter notify_one is a user-space check, not a system call.
+void Recorder::wake() {
+  kick_.fetch_add(1, std::memory_order_release);
+  kick_.notify_one();
 }
 
 void Recorder::write_one(const LogRecord& r) {
@@ -126,6 +135,7 @@ void Recorder::write_one(const LogRecord& r) {
 void Recorder::run() {
   LogRecord r;
   for (;;) {
+    const std::uint32_t seen = kick_.load(std::memory_order_acquire);  // before the pops: no lost wakeup
     bool any = false;
     while (q_.pop(r)) {
       write_one(r);
@@ -138,7 +148,11 @@ void Recorder::run() {
     if (!any) {
       for (std::FILE* f : {can_, gpio_, out_})
         if (f) std::fflush(f);
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      // Recording: poll, so the frames of 20 ms are written in one go. Not
+      // recording: only log lines come, rarely; block until one (or stop)
+      // does instead of waking 50 times a second for nothing.
+      if (recording_) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      else kick_.wait(seen, std::memory_order_acquire);
     }
   }
   std::fflush(stderr);

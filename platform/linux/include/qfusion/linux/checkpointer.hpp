@@ -72,6 +72,7 @@ class Checkpointer {
  private:
   void submit(const core::Engine& engine);
   void run();
+  void wake();
   void write(const core::EngineSnapshot& s);
 
   CheckpointerConfig cfg_;
@@ -79,6 +80,7 @@ class Checkpointer {
   SpscQueue<core::EngineSnapshot, kQueue> q_;
   std::thread th_;
   std::atomic<bool> stop_{false};
+  std::atomic<std::uint32_t> kick_{0};  // bumped by submit() and stop(), waited on by the writer
   std::atomic<std::uint64_t> written_{0}, failed_{0};
   bool started_ = false;
   bool resumed_ = false;

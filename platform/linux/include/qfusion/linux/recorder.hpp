@@ -71,10 +71,12 @@ class Recorder final : public pipeline::Record {
  private:
   void run();
   void write_one(const LogRecord& r);
+  void wake();
 
   SpscQueue<LogRecord, kQueue> q_;
   std::thread th_;
   std::atomic<bool> stop_{false};
+  std::atomic<std::uint32_t> kick_{0};  // bumped by text() and stop(), waited on when not recording
   std::atomic<std::uint64_t> written_{0};
   bool started_ = false;
   bool recording_ = false;
