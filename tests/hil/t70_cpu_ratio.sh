@@ -3,9 +3,9 @@
 # same socket, filter, trigger line, epoll wakeups and real-time set-up,
 # one write per frame qfusiond would send, none of its decoding, fusion or
 # helper threads), in this boot, on the same scenario: 200 Hz classical +
-# 1 Hz shots on vcan0 (hil.toml, 12 s) and 4 kHz over CAN FD on vcan1
-# (hil_fd.toml: 8-sample batch frames, output decimated to 200 Hz, 10 s).
-# Each of the four runs: candump, the process under test, the feeder;
+# 1 Hz shots on vcan0 (hil.toml, 2 x 6 s) and 4 kHz over CAN FD on vcan1
+# (hil_fd.toml: 8-sample batch frames, output decimated to 200 Hz, 2 x 5 s).
+# Each of the eight runs: candump, the process under test, the feeder;
 # CPU = utime + stime (/proc/PID/stat, all threads) from the feeder's start
 # to the capture going quiet, over the wall time of that span; latency by
 # qfusion-hil-check io-latency (nominal's pairing by order) on each capture.
@@ -74,6 +74,31 @@ run_one() {
   echo "MEASURE ${name}_status_frames $(count_id "$T/$name.log" 210) frames" | tee -a "$M"
 }
 
+# combine NAME A B: NAME's MEASURE lines from runs A and B of one process:
+# CPU %, latency p50 and p99 each from the less disturbed of the two runs
+# (the smaller value), the counts summed. Under TCG a host stall disturbs a
+# run one way: the vCPU's lost time is charged to whatever task was running
+# (CPU up: 15 % for the echo against 6.9 % in its other run, same boot) and
+# the frames queued meanwhile are answered late (p50 3.9 ms against 221 us);
+# the batching it causes lowers CPU far less (2.1 % against 3.9 %, 1111
+# wakeups for 2506 frames). One such run per process is outvoted, whichever
+# process it hits.
+combine() {
+  awk -v n="$1" -v a="$2" -v b="$3" '
+    function lo(x, y) { return (y == "" || x < y) ? x : y }
+    $1 != "MEASURE" { next }
+    $2 == a "_cpu_percent" || $2 == b "_cpu_percent" { c = lo($3 + 0, c) }
+    $2 == a "_latency_median" || $2 == b "_latency_median" { p50 = lo($3 + 0, p50) }
+    $2 == a "_latency_p99" || $2 == b "_latency_p99" { p99 = lo($3 + 0, p99) }
+    $2 == a "_latency_count" || $2 == b "_latency_count" { k += $3 }
+    $2 == a "_status_frames" || $2 == b "_status_frames" { s += $3 }
+    END {
+      printf "MEASURE %s_cpu_percent %.3f %%\n", n, c
+      printf "MEASURE %s_latency_median %.1f us\nMEASURE %s_latency_p99 %.1f us\n", n, p50, n, p99
+      printf "MEASURE %s_latency_count %d\nMEASURE %s_status_frames %d frames\n", n, k, n, s
+    }' "$M" | tee -a "$M"
+}
+
 # compare RATE MAX_CPU MAX_P50 MAX_P99: the ratios of qfusiond's run over
 # the echo's at RATE; the output frame counts must match.
 compare() {
@@ -95,17 +120,28 @@ compare() {
 # The clock source (under TCG not always the TSC: then every clock_gettime
 # is a system call), for reading the system-time split.
 echo "clocksource: $(cat /sys/devices/system/clocksource/clocksource0/current_clocksource)"
+# Each rate in the order qfusiond, echo, echo, qfusiond (half-length runs):
+# host load drifts within a boot, and A-B-B-A hits both processes alike to
+# first order (A then B gave CPU ratios 1.12-1.92 for one build).
 # 200 Hz classical + 1 Hz shots on vcan0 (as t20, shorter).
-run_one qfusiond_200Hz "$HIL_DATA/hil.toml" qfusiond --duration 12
-run_one raw_echo_200Hz "$HIL_DATA/hil.toml" raw-echo --duration 12
+run_one qfusiond_200Hz_a "$HIL_DATA/hil.toml" qfusiond --duration 6
+run_one raw_echo_200Hz_a "$HIL_DATA/hil.toml" raw-echo --duration 6
+run_one raw_echo_200Hz_b "$HIL_DATA/hil.toml" raw-echo --duration 6
+run_one qfusiond_200Hz_b "$HIL_DATA/hil.toml" qfusiond --duration 6
+combine qfusiond_200Hz qfusiond_200Hz_a qfusiond_200Hz_b
+combine raw_echo_200Hz raw_echo_200Hz_a raw_echo_200Hz_b
 
 # 4 kHz over CAN FD on vcan1 (as t60, shorter; --fifo: the feeder stamps its
 # batch frames at SCHED_FIFO 50, see t60).
 ip link show vcan1 >/dev/null 2>&1 || ip link add dev vcan1 type vcan || die "cannot create vcan1"
 ip link set vcan1 mtu 72 && ip link set up vcan1 || die "cannot set vcan1 to MTU 72"
 HIL_CAN_IF=vcan1; export HIL_CAN_IF
-run_one qfusiond_4kHz "$HIL_DATA/hil_fd.toml" qfusiond --duration 10 --fifo
-run_one raw_echo_4kHz "$HIL_DATA/hil_fd.toml" raw-echo --duration 10 --fifo
+run_one qfusiond_4kHz_a "$HIL_DATA/hil_fd.toml" qfusiond --duration 5 --fifo
+run_one raw_echo_4kHz_a "$HIL_DATA/hil_fd.toml" raw-echo --duration 5 --fifo
+run_one raw_echo_4kHz_b "$HIL_DATA/hil_fd.toml" raw-echo --duration 5 --fifo
+run_one qfusiond_4kHz_b "$HIL_DATA/hil_fd.toml" qfusiond --duration 5 --fifo
+combine qfusiond_4kHz qfusiond_4kHz_a qfusiond_4kHz_b
+combine raw_echo_4kHz raw_echo_4kHz_a raw_echo_4kHz_b
 
 # p99: the two runs of a rate are seconds apart, so host stalls under TCG
 # hit them unevenly: p99 ratios 0.32-1.31 seen here at load 3-7 (4.6 and
