@@ -76,13 +76,14 @@ run_one() {
 
 # combine NAME A B: NAME's MEASURE lines from runs A and B of one process:
 # CPU %, latency p50 and p99 each from the less disturbed of the two runs
-# (the smaller value), the counts summed. Under TCG a host stall disturbs a
-# run one way: the vCPU's lost time is charged to whatever task was running
-# (CPU up: 15 % for the echo against 6.9 % in its other run, same boot) and
-# the frames queued meanwhile are answered late (p50 3.9 ms against 221 us);
-# the batching it causes lowers CPU far less (2.1 % against 3.9 %, 1111
-# wakeups for 2506 frames). One such run per process is outvoted, whichever
-# process it hits.
+# (the smaller value), the counts summed. Under TCG a host stall mostly
+# pushes a run up: the vCPU's lost time is charged to whatever task was
+# running (CPU 15 % for the echo against 6.9 % in its other run, same boot)
+# and the frames queued meanwhile are answered late (p50 3.9 ms against
+# 221 us); one such run per process is outvoted, whichever process it hits.
+# A long stall can also batch the frames and lower a run's CPU (2.1 %
+# against 3.9 %, 1111 wakeups for 2506 frames): the wakeup counts are
+# printed (stats, hil-raw-echo's line) to tell such a run apart.
 combine() {
   awk -v n="$1" -v a="$2" -v b="$3" '
     function lo(x, y) { return (y == "" || x < y) ? x : y }
