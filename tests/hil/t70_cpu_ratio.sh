@@ -144,9 +144,10 @@ run_one qfusiond_4kHz_b "$HIL_DATA/hil_fd.toml" qfusiond --duration 5 --fifo
 combine qfusiond_4kHz qfusiond_4kHz_a qfusiond_4kHz_b
 combine raw_echo_4kHz raw_echo_4kHz_a raw_echo_4kHz_b
 
-# p99: the two runs of a rate are seconds apart, so host stalls under TCG
-# hit them unevenly: p99 ratios 0.32-1.31 seen here at load 3-7 (4.6 and
-# 7.9 at load 9-10, where the other checks fail too), and 0.35-5.1 for
+# p99: the runs of a rate are seconds apart, so host stalls under TCG
+# hit them unevenly: p99 ratios 0.32-1.31 seen here at load 3-7 with one
+# run each (4.6 and 7.9 at load 9-10, where the other checks fail too),
+# 0.46-4.3 with A-B-B-A at load 5-10, and 0.35-5.1 for
 # qfusiond against the echo measured apart (t20 vs t10, docs); 8 is ~1.5x
 # the worst of the latter. It catches a stall on >= 1 % of the blocks longer
 # than 8x the echo's p99 (~3-5 ms at 200 Hz, ~20-35 ms at 4 kHz): 20 ms
