@@ -85,7 +85,7 @@ json.dump(d, open(sys.argv[1], "w"), indent=1)' "$j"
   cmake -DREF_REPLAY="$build/platform/app/qfusion-replay" -DREPLAY="$build/platform/app/qfusion-replay" \
         -DREF_RECORD="$build/platform/app/qfusion-sim-record" -DRECORD="$build/platform/app/qfusion-sim-record" \
         -DREF_SIM="$sim" -DSIM="$sim" -DEMULATOR= \
-        -DCONFIG="$ROOT/tests/cross/replay_config.toml" -DWORK="$work" \
+        -DCONFIG="$ROOT/tests/cross/replay_config.toml" -DFD_RECORDING="$ROOT/tests/cross/fd_recording" -DWORK="$work" \
         -P "$ROOT/tests/cross/replay_identical.cmake" >/dev/null
   mkdir -p "$out/replay"
   local f
