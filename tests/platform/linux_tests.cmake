@@ -1,9 +1,9 @@
 # Unit tests of platform/linux that run on any Linux kernel (no CAN, no GPIO
 # needed): control-message parsing (also on a real UDP loopback socket with
 # SO_TIMESTAMPING / SO_RXQ_OVFL), CAN FD datagram parsing and the MTU rule,
-# clock mapping, the SPSC queue, bus
-# state, batched receive and receive-buffer sizing, sized threads, the
-# latency histogram. The kernel-stack tests are in tests/hil.
+# clock mapping, the SPSC queue, bus state, batched receive and
+# receive-buffer sizing, sized threads, the latency histogram, the helper
+# threads idle (no polling). The kernel-stack tests are in tests/hil.
 if(TARGET qfusion_linux)
   qfusion_add_test(linux_unit_tests
     SOURCES
@@ -16,6 +16,7 @@ if(TARGET qfusion_linux)
       ${CMAKE_CURRENT_LIST_DIR}/linux_batch_stamps_test.cpp
       ${CMAKE_CURRENT_LIST_DIR}/linux_rx_batch_test.cpp
       ${CMAKE_CURRENT_LIST_DIR}/linux_footprint_test.cpp
+      ${CMAKE_CURRENT_LIST_DIR}/linux_idle_threads_test.cpp
     LIBS qfusion::linux
     LABELS "platform;linux")
 endif()

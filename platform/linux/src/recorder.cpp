@@ -55,6 +55,7 @@ bool Recorder::start(const std::string& dir, const std::string& iface, bool reco
 void Recorder::stop() {
   if (started_) {
     stop_.store(true, std::memory_order_release);
+    wake();
     th_.join();
     started_ = false;
   }
@@ -103,6 +104,14 @@ void Recorder::text(const char* fmt, ...) {
     return;
   }
   text_q_.push(r);
+  wake();
+}
+
+// The consumer sleeps on kick_ only when nothing is recorded (below): with
+// no waiter notify_one is a user-space check, not a system call.
+void Recorder::wake() {
+  kick_.fetch_add(1, std::memory_order_release);
+  kick_.notify_one();
 }
 
 void Recorder::write_one(const LogRecord& r) {
@@ -140,6 +149,7 @@ bool Recorder::write_pending() {
 
 void Recorder::run() {
   for (;;) {
+    const std::uint32_t seen = kick_.load(std::memory_order_acquire);  // before the pops: no lost wakeup
     const bool any = write_pending();
     if (stop_.load(std::memory_order_acquire)) {
       write_pending();
@@ -148,7 +158,11 @@ void Recorder::run() {
     if (!any) {
       for (std::FILE* f : {can_, gpio_, out_})
         if (f) std::fflush(f);
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      // Recording: poll, so the frames of 20 ms are written in one go. Not
+      // recording: only log lines come, rarely; block until one (or stop)
+      // does instead of waking 50 times a second for nothing.
+      if (recording_) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      else kick_.wait(seen, std::memory_order_acquire);
     }
   }
   std::fflush(stderr);

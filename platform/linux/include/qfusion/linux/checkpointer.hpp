@@ -76,6 +76,7 @@ class Checkpointer {
  private:
   void submit(const core::Engine& engine);
   void run();
+  void wake();
   void write(const core::EngineSnapshot& s);
 
   CheckpointerConfig cfg_;
@@ -83,6 +84,7 @@ class Checkpointer {
   SpscQueue<core::EngineSnapshot, kQueue> q_;
   SizedThread th_;
   std::atomic<bool> stop_{false};
+  std::atomic<std::uint32_t> kick_{0};  // bumped by submit() and stop(), waited on by the writer
   std::atomic<std::uint64_t> written_{0}, failed_{0};
   bool started_ = false;
   bool resumed_ = false;
