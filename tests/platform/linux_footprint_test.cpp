@@ -1,6 +1,7 @@
 // The fixed-memory parts of the daemon's footprint: the sized helper
 // threads and the latency histogram (docs/linux-backend.md, "Footprint").
 #include <pthread.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <catch2/catch.hpp>
@@ -36,12 +37,18 @@ TEST_CASE("sized thread: runs with the stack size and name it was given") {
   std::string err;
   REQUIRE(t.start(64 * 1024, "qf-test", observe, &seen, err));
   t.join();
-  CHECK(t.stack_bytes() == 64 * 1024);
-  CHECK(seen.stack == 64 * 1024);  // not the 8 MiB default a std::thread gets
+  // The size asked for, raised to the platform's minimum and rounded up to
+  // a page: 64 KiB on x86-64 (minimum 16 KiB), 128 KiB on aarch64, whose
+  // glibc minimum is 128 KiB (pages of up to 64 KiB).
+  const auto page = static_cast<std::size_t>(sysconf(_SC_PAGESIZE));
+  const auto min = static_cast<std::size_t>(sysconf(_SC_THREAD_STACK_MIN));
+  const auto expected = [&](std::size_t r) { return (std::max(r, min) + page - 1) / page * page; };
+  CHECK(t.stack_bytes() == expected(64 * 1024));
+  CHECK(seen.stack == t.stack_bytes());          // the thread runs on it
+  CHECK(seen.stack <= 256 * 1024);               // not the 8 MiB default a std::thread gets
   CHECK(std::string(seen.name) == "qf-test");
-  // Below the platform minimum: raised to it, page-rounded.
-  CHECK(thread_stack_size(1) >= 16384);
-  CHECK(thread_stack_size(64 * 1024 + 1) == 64 * 1024 + 4096);
+  CHECK(thread_stack_size(1) == expected(1));    // below the minimum: raised to it
+  CHECK(thread_stack_size(64 * 1024 + 1) == expected(64 * 1024 + 1));  // page-rounded
 }
 
 TEST_CASE("latency histogram: every value lies in its bucket, buckets within 1/64 of their value") {
