@@ -23,6 +23,7 @@ set(QFUSION_CORE_SOURCES
   src/engine.cpp
   src/engine_update.cpp
   src/engine_output.cpp
+  src/engine_classical.cpp
   src/engine_checkpoint.cpp
   src/engine_prior.cpp
   src/checkpoint.cpp

@@ -21,7 +21,7 @@ for a in "$@"; do
   if [[ "$a" == --strict ]]; then strict=(--strict); else args+=("$a"); fi
 done
 
-bash scripts/bootstrap.sh
+bash scripts/bootstrap.sh bench
 cmake --preset bench
 cmake --build --preset bench
 

@@ -20,7 +20,7 @@ while [[ $# -gt 0 ]]; do
   esac
 done
 if [[ -z "$BUILD" ]]; then
-  bash scripts/bootstrap.sh
+  bash scripts/bootstrap.sh bench
   cmake --preset bench >/dev/null
   BUILD=build/bench
 fi

@@ -4,33 +4,53 @@
 # ones that are missing. Idempotent: on a machine that
 # has everything it only checks, and never touches the network.
 #
-#   scripts/bootstrap.sh            install what is missing
-#   scripts/bootstrap.sh --check    only report; exit 1 if something is missing
+#   scripts/bootstrap.sh [SET...]          install what is missing (default: all)
+#   scripts/bootstrap.sh --check [SET...]  only report; exit 1 if something is missing
+#   scripts/bootstrap.sh --list [SET...]   print the set's packages, one per line
+# SET: run, results, bench, test (= all); see below.
 set -euo pipefail
 
-PACKAGES=(
+# The packages by purpose. A set names what one job needs on a bare Debian 12
+# machine; `all` (the default) is every set, what scripts/test.sh needs.
+#   run      configure the host preset and build qfusion-sim (scripts/run.sh)
+#   results  run + the Python plotting stack (scripts/make_results.sh)
+#   bench    run + Google Benchmark, callgrind, GNU time (scripts/bench*.sh)
+#   test     everything below: the whole test run (scripts/test.sh)
+SET_RUN=(
   build-essential      # g++ 12, make, libc headers
   cmake                # 3.25
   ninja-build
-  clang                # clang 14, for the 'clang' preset
+  pkg-config           # find_package(PkgConfig) in platform/linux
   libeigen3-dev        # core/
-  catch2               # tests/ (Catch2 2.13)
-  libcli11-dev         # sim/ command line
+  catch2               # tests/ (Catch2 2.13): the host preset configures them
+  libcli11-dev         # sim/ and platform/app command lines
   libtomlplusplus-dev  # configuration files
-  libbenchmark-dev     # tests/bench (Google Benchmark)
-  valgrind             # scripts/bench_instructions.sh (callgrind instruction counts)
+  libgpiod-dev         # platform/linux: libgpiod 1.6 v1 C API (pkg-config libgpiod)
+  libcap-dev           # platform/linux: least privilege (libcap 2.66)
+)
+SET_PYTHON=(
   python3              # scripts/bench_table.py, sim plots
   python3-numpy
   python3-matplotlib
-  python3-canmatrix    # tests/platform/dbc_canmatrix.py: a second reader of the DBC
+)
+SET_BENCH_TOOLS=(
+  libbenchmark-dev     # tests/bench (Google Benchmark)
+  valgrind             # scripts/bench_instructions.sh (callgrind instruction counts)
   time                 # /usr/bin/time: peak RSS in tests/platform/replay_memory_test.py, scripts/bench_montecarlo.sh
-  # platform/linux (the qfusiond Linux backend)
-  libgpiod-dev         # libgpiod 1.6 v1 C API (pkg-config libgpiod)
-  pkg-config           # find_package(PkgConfig) in platform/linux
+)
+SET_TEST_TOOLS=(
+  clang                # clang 14, for the 'clang' preset
+  libclang-rt-14-dev   # libFuzzer runtime for clang 14 (-fsanitize=fuzzer): the fuzz preset
+  python3-canmatrix    # tests/platform/dbc_canmatrix.py: a second reader of the DBC
+  can-utils            # candump / log2asc: tests/platform, and inside the HIL VM
+  # Packaging (cpack -G DEB, tests/package)
+  dpkg-dev             # dpkg-architecture, dpkg-shlibdeps for cpack
+  systemd              # systemd-analyze verify, systemd-sysusers (nothing is started)
+)
+SET_HIL=(
   # HIL tests (tests/hil, scripts/hil): Debian 12's own kernel under QEMU/TCG
   qemu-system-x86      # qemu-system-x86_64
   busybox-static       # the initramfs userland
-  can-utils            # candump / cansend inside the VM
   gpiod                # gpiodetect / gpioinfo inside the VM
   cpio                 # packs the initramfs
   kmod                 # depmod for the guest modules
@@ -39,35 +59,62 @@ PACKAGES=(
   libelf1              # out-of-tree gpio-sim / irq-sim build (with gcc-12, make)
   gcc-12
   make
-  # qfusiond's least-privilege code (pkg-config libcap); the fuzz preset
-  libcap-dev           # libcap 2.66 (host)
-  libclang-rt-14-dev   # libFuzzer runtime for clang 14 (-fsanitize=fuzzer)
+)
+SET_CROSS=(
   # Cross builds (presets aarch64, armhf; toolchains/) and their tests
   crossbuild-essential-arm64   # aarch64-linux-gnu-g++ 12
   crossbuild-essential-armhf   # arm-linux-gnueabihf-g++ 12
   qemu-user                    # qemu-aarch64 / qemu-arm: CMAKE_CROSSCOMPILING_EMULATOR
-  # Packaging (cpack -G DEB, tests/package)
-  dpkg-dev             # dpkg-architecture, dpkg-shlibdeps for cpack
-  systemd              # systemd-analyze verify, systemd-sysusers (nothing is started)
 )
-
 # Target libraries of the cross builds, from Debian multiarch (the
 # architectures are added with dpkg --add-architecture first). libc6 and
 # libstdc++6 of the target also give qemu-user the matching dynamic loader.
-FOREIGN_ARCHES=(arm64 armhf)
+CROSS_ARCHES=(arm64 armhf)
 FOREIGN_PACKAGES=(libc6 libstdc++6 libgpiod-dev libcap-dev libtomlplusplus-dev)
+
+usage() {
+  echo "usage: $0 [--check] [--list] [run|results|bench|test|all]..." >&2
+  exit 2
+}
+
+check_only=0
+list_only=0
+sets=()
+for a in "$@"; do
+  case "$a" in
+    --check) check_only=1 ;;
+    --list) list_only=1 ;;
+    run|results|bench|test|all) sets+=("$a") ;;
+    *) usage ;;
+  esac
+done
+[[ ${#sets[@]} -gt 0 ]] || sets=(all)
+
+PACKAGES=()
+FOREIGN_ARCHES=()
+for set in "${sets[@]}"; do
+  case "$set" in
+    run) PACKAGES+=("${SET_RUN[@]}") ;;
+    results) PACKAGES+=("${SET_RUN[@]}" "${SET_PYTHON[@]}") ;;
+    bench) PACKAGES+=("${SET_RUN[@]}" "${SET_PYTHON[@]}" "${SET_BENCH_TOOLS[@]}") ;;
+    test|all)
+      PACKAGES+=("${SET_RUN[@]}" "${SET_PYTHON[@]}" "${SET_BENCH_TOOLS[@]}" "${SET_TEST_TOOLS[@]}" \
+                 "${SET_HIL[@]}" "${SET_CROSS[@]}")
+      FOREIGN_ARCHES=("${CROSS_ARCHES[@]}") ;;
+  esac
+done
 for arch in "${FOREIGN_ARCHES[@]}"; do
   for pkg in "${FOREIGN_PACKAGES[@]}"; do
     PACKAGES+=("$pkg:$arch")
   done
 done
+# Each package once, in the order first named.
+mapfile -t PACKAGES < <(printf '%s\n' "${PACKAGES[@]}" | awk '!seen[$0]++')
 
-check_only=0
-case "${1:-}" in
-  --check) check_only=1 ;;
-  "") ;;
-  *) echo "usage: $0 [--check]" >&2; exit 2 ;;
-esac
+if [[ $list_only -eq 1 ]]; then
+  printf '%s\n' "${PACKAGES[@]}"
+  exit 0
+fi
 
 log() { echo "bootstrap: $*" >&2; }
 

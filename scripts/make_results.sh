@@ -56,7 +56,7 @@ FIGS="$RES/figures"
 
 step "dependencies (scripts/bootstrap.sh) and build"
 if [[ -z "$build_dir" ]]; then
-  bash scripts/bootstrap.sh >&2 || { echo "make_results: scripts/bootstrap.sh failed" >&2; exit 1; }
+  bash scripts/bootstrap.sh results >&2 || { echo "make_results: scripts/bootstrap.sh failed" >&2; exit 1; }
   { cmake --preset host && cmake --build --preset host --target qfusion-sim; } >&2 ||
     { echo "make_results: building qfusion-sim (preset host) failed" >&2; exit 1; }
   build_dir="$ROOT/build/host"

@@ -11,7 +11,7 @@ set -euo pipefail
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-bash scripts/bootstrap.sh >&2 || {
+bash scripts/bootstrap.sh run >&2 || {
   echo "run.sh: scripts/bootstrap.sh could not install the build dependencies" >&2
   exit 1
 }

@@ -72,7 +72,7 @@ fail_step() {
 }
 
 echo "==== [$(now)] bootstrap ===="
-if ! bash "$ROOT/scripts/bootstrap.sh"; then
+if ! bash "$ROOT/scripts/bootstrap.sh" test; then
   echo "test.sh: FAILED: scripts/bootstrap.sh could not install the build dependencies" >&2
   summary+=("bootstrap: FAILED")
   total_failed=$((total_failed + 1))

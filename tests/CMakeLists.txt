@@ -68,6 +68,15 @@ if(Python3_Interpreter_FOUND)
   add_test(NAME scripts_bench_table
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_bench_table.py)
   set_tests_properties(scripts_bench_table PROPERTIES LABELS "harness")
+  # scripts/bootstrap.sh's sets: the main job's `run` set covers what this
+  # build's configure found (a native build: the cross presets' compilers
+  # are the test set's).
+  if(NOT CMAKE_CROSSCOMPILING)
+    add_test(NAME scripts_bootstrap_sets
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_bootstrap_sets.py
+                     ${CMAKE_SOURCE_DIR}/scripts/bootstrap.sh ${CMAKE_BINARY_DIR}/CMakeCache.txt)
+    set_tests_properties(scripts_bootstrap_sets PROPERTIES LABELS "harness")
+  endif()
 endif()
 
 # The window prediction's limit (scripts/window_limit.py, docs/method.md):

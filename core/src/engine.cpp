@@ -1,6 +1,7 @@
 // The engine as an orchestrator: each input runs through its steps, each
 // step's algorithm lives in its own part (engine.hpp lists them). Output
-// publishing is in engine_output.cpp, checkpoints in engine_checkpoint.cpp.
+// publishing is in engine_output.cpp, the per-sample path in
+// engine_classical.cpp, checkpoints in engine_checkpoint.cpp.
 #include "qfusion/core/engine.hpp"
 
 #include "qfusion/core/dmath.hpp"
@@ -83,112 +84,6 @@ WindowOrder window_order(const EngineConfig& cfg) {
   // noise on every shot (docs/method.md).
   if (cfg.mode != Mode::QFusion) return WindowOrder::Linear;
   return cfg.classical.rate_hz * cfg.atom.half_interrogation_s >= 1.0 ? WindowOrder::Cubic : WindowOrder::Linear;
-}
-
-void Engine::on_event(const hal::InputEvent& ev) {
-  switch (ev.kind) {
-    case hal::InputEvent::Kind::Classical: on_classical(ev.classical); break;
-    case hal::InputEvent::Kind::Trigger: on_trigger(ev.trigger); break;
-    case hal::InputEvent::Kind::Readout: on_readout(ev.readout); break;
-  }
-}
-
-// ---------------------------------------------------------------- classical
-
-void Engine::on_classical(const hal::ClassicalSample& s) {
-  if (!configured_) {
-    ++counters_.events_unconfigured;
-    return;
-  }
-  ++counters_.classical_received;
-  if (!time_in_range(s.t) || (have_classical_ && s.t <= last_classical_t_)) {
-    ++counters_.classical_dropped_time;  // no valid place in time: drop
-    return;
-  }
-  std::uint16_t flags = check_stream(s);
-  // The stamps' jitter enters qfusion's prior only (paper mode: eq 3.3's raw a_c).
-  if (qfusion_mode_ && have_classical_ && flags == 0) classical_jitter_.add(s.t - last_classical_t_);
-  bool valid = true;
-  const double accel = condition_classical(s, flags, valid);
-  have_classical_ = true;
-  last_classical_t_ = s.t;
-  last_classical_seq_ = s.seq;
-  last_classical_accel_ = accel;
-  BufferedSample& b = ring_.push_slot();
-  b.t = s.t;
-  b.accel = accel;
-  b.valid = valid;
-  if (smooth_window_) {
-    smoother_.forward(b);
-    if (learn_dynamics_) dynamics_.add(b);
-  } else {
-    b.fwd_epoch = 0;
-    b.fwd_n = 0;
-    b.fwd_a = 0.0;
-    b.fwd_j = 0.0;
-    b.fwd_nis = 0.0;
-  }
-  // A shot whose window this sample closes is resolved first, so this output
-  // already carries the new bias.
-  if (shots_.pending_count() > 0) service_pending(s.t);
-  publish_fused(s, accel, flags);
-}
-
-std::uint16_t Engine::check_stream(const hal::ClassicalSample& s) {
-  std::uint16_t flags = 0;
-  if (!have_classical_) return flags;
-  const std::uint32_t missed = s.seq - last_classical_seq_ - 1u;  // wraps like the counter
-  if (missed != 0u && missed < 0x80000000u) {
-    counters_.classical_seq_gaps += missed;
-    flags |= hal::fused_flags::kClassicalGap;
-  }
-  if (s.t - last_classical_t_ > max_gap_ns_) {
-    ++counters_.classical_time_gaps;
-    flags |= hal::fused_flags::kClassicalGap;
-  }
-  return flags;
-}
-
-double Engine::condition_classical(const hal::ClassicalSample& s, std::uint16_t& flags, bool& valid) {
-  double accel = s.accel;
-  const ClassicalVerdict verdict = checks_.check(s, have_classical_, last_classical_accel_);
-  switch (verdict) {
-    case ClassicalVerdict::NonFinite:
-    case ClassicalVerdict::OutOfRange:
-      ++(verdict == ClassicalVerdict::NonFinite ? counters_.classical_held_nonfinite
-                                                : counters_.classical_held_range);
-      accel = last_classical_accel_;
-      valid = false;
-      flags |= hal::fused_flags::kHeld;
-      break;
-    case ClassicalVerdict::Clean: ++counters_.classical_accepted; break;
-    case ClassicalVerdict::Step:
-      ++counters_.classical_accepted;
-      ++counters_.classical_steps;
-      flags |= hal::fused_flags::kClassicalSuspect;
-      // A level change faster than the platform can move is the sensor's:
-      // it moves the bias by the step, known to about the initial sigma.
-      if (cfg_.mode == Mode::QFusion) reacquire(accel - last_classical_accel_, s.t);
-      break;
-    case ClassicalVerdict::Spike:
-      ++counters_.classical_held_spike;
-      accel = last_classical_accel_;
-      valid = false;
-      flags |= hal::fused_flags::kHeld | hal::fused_flags::kClassicalSuspect;
-      break;
-    case ClassicalVerdict::Stuck:
-      ++counters_.classical_held_stuck;  // the value is the last one anyway
-      valid = false;                     // but it may not resolve a fringe
-      flags |= hal::fused_flags::kClassicalSuspect;
-      break;
-  }
-  if (s.status & hal::classical_status::kSaturated) {
-    ++counters_.classical_saturated;
-    valid = false;  // a clipped reading must not resolve a fringe
-    flags |= hal::fused_flags::kClassicalSaturated;
-  }
-  checks_.settle(s, valid, verdict == ClassicalVerdict::Spike);
-  return accel;
 }
 
 void Engine::reacquire(double shift, TimeNs t) {

@@ -17,8 +17,18 @@
 #   HIL_TIMEOUT        whole-VM timeout in s (default 600)
 #   HIL_TESTS          space-separated subset of tests/hil/t*.sh names
 #   HIL_ACCEL          QEMU accelerator (default tcg; "kvm" if you have it)
+#   HIL_ICOUNT         QEMU -icount (default shift=1,sleep=off: the guest's
+#                      clock counts instructions, 2 ns each, and skips idle
+#                      time; "off": the host's real time). With it the host's
+#                      load cannot move the guest's timing: a host stall
+#                      stops the guest's clock too, where under real time it
+#                      delayed the simulated sensors' edges and frames by up
+#                      to 100+ ms (ambiguous shots at 4 kHz, a readout before
+#                      its edge); the CPU and latency the tests measure are
+#                      the guest's instructions, the same on every run.
 #   HIL_APPEND         extra kernel command line (e.g. hil.dmesg)
 set -uo pipefail
+export HIL_ICOUNT=${HIL_ICOUNT-shift=1,sleep=off}
 HERE=$(cd "$(dirname "$0")" && pwd)
 ROOT=$(cd "$HERE/../.." && pwd)
 BUILD=$(cd "${1:-$ROOT/build/host}" && pwd) || { echo "hil/run: no build dir ${1:-build/host}" >&2; exit 1; }

@@ -7,13 +7,16 @@
 #   PVH when there is one, else the bzImage) with INITRAMFS, the serial
 #   console on stdout, no network, no reboot, and isa-debug-exit at 0xf4
 #   (qemu's status = (code << 1) | 1). HIL_ACCEL picks the accelerator
-#   (default tcg).
+#   (default tcg); HIL_ICOUNT, if set and not "off", QEMU's -icount
+#   (scripts/hil/run.sh sets it).
 hil_qemu_cmd() {
   local entry=$1 initrd=$2 append=$3 kernel
   shift 3
   kernel=$entry/vmlinux
   [[ -e "$kernel" ]] || kernel=$entry/vmlinuz
-  HIL_QEMU=(qemu-system-x86_64 -accel "${HIL_ACCEL:-tcg}" -m 512 -smp 1 -nographic -no-reboot -nic none
+  local icount=()
+  [[ -n "${HIL_ICOUNT:-}" && "$HIL_ICOUNT" != off && "${HIL_ACCEL:-tcg}" == tcg ]] && icount=(-icount "$HIL_ICOUNT")
+  HIL_QEMU=(qemu-system-x86_64 -accel "${HIL_ACCEL:-tcg}" "${icount[@]}" -m 512 -smp 1 -nographic -no-reboot -nic none
             -kernel "$kernel" -initrd "$initrd"
             -append "console=ttyS0 quiet panic=-1 $append"
             -device isa-debug-exit,iobase=0xf4,iosize=0x04 "$@")

@@ -14,3 +14,9 @@ target_link_libraries(qfusion-bench PRIVATE
 # steady where wall time drifts with the machine's load.
 add_executable(qfusion-engine-instructions bench_support.cpp engine_instructions.cpp)
 target_link_libraries(qfusion-engine-instructions PRIVATE qfusion::core benchmark::benchmark qfusion::warnings)
+
+# The same for qfusiond's whole user-space path per classical sample (decode,
+# assembler, engine, decimation, encoder) over a recording.
+add_executable(qfusion-pipeline-instructions pipeline_instructions.cpp)
+target_link_libraries(qfusion-pipeline-instructions PRIVATE
+  qfusion::pipeline qfusion::protocol qfusion::daemon_config qfusion::warnings)

@@ -12,14 +12,18 @@
 CFG=$HIL_DATA/hil_faults.toml
 T=$HIL_TMP
 # After the warm-up (2 shots, ~2.5 s = sample 500): every fault falls in the
-# counted steady state. Shots run 0..19, samples 0..3999.
+# counted steady state. Shots run 0..19, samples 0..3999. The burst starts
+# mid-cycle (sample 2300 = 11.5 s): the feeder is busy sending it for
+# 80-150 ms of guest time, and an edge due meanwhile (sample 2200 is 1.3 ms
+# before shot 11's) would go out late, just before its own readout, and
+# count as a readout without its trigger.
 FAULTS="--fault bad-crc@800 --fault bad-crc@1300 --fault bad-crc@3100
         --fault wrong-dlc@1000 --fault wrong-dlc@2900
         --fault unknown-id@1100 --fault unknown-id@1500 --fault unknown-id@2700 --fault unknown-id@3300
         --fault counter-gap@1700 --fault counter-gap@3000
         --fault missing-trigger@6 --fault orphan-readout@9
         --fault double-trigger@12 --fault double-trigger@15
-        --fault burst@2200:3000"
+        --fault burst@2300:3000"
 # vcan hands every frame to the CPU's input backlog; when the burst at
 # SCHED_FIFO 80 outruns the softirq (deferred to ksoftirqd on a busy CPU),
 # what overflows the backlog (net.core.netdev_max_backlog) is lost before any

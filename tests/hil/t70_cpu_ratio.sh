@@ -6,8 +6,10 @@
 # 1 Hz shots on vcan0 (hil.toml, 2 x 6 s) and 4 kHz over CAN FD on vcan1
 # (hil_fd.toml: 8-sample batch frames, output decimated to 200 Hz, 2 x 5 s).
 # Each of the eight runs: candump, the process under test, the feeder;
-# CPU = utime + stime (/proc/PID/stat, all threads) from the feeder's start
-# to the capture going quiet, over the wall time of that span; latency by
+# CPU = the run time of all its threads (/proc/PID/task/*/schedstat) from
+# the feeder's start to the capture going quiet, over the guest time of that
+# span (the guest's clock counts instructions, scripts/hil/run.sh: the same
+# work gives the same CPU whatever the host's load); latency by
 # qfusion-hil-check io-latency (nominal's pairing by order) on each capture.
 # Asserted: both processes answered every block and every shot (the same
 # output frame counts), CPU ratio <= 1.5 and p50 latency ratio <= 1.3 at
@@ -60,9 +62,13 @@ run_one() {
     grep -E '^(wakeups|can_rx_frames|can_tx_frames|socket_drops|gpio_events) ' "$T/$name.stats" | sed 's/^/  stats: /'
   fi
   sed 's/^/  /' "$T/$name.err" | tail -n 3
-  awk -v c=$((c1 - c0)) -v a="$w0" -v b="$w1" -v hz=$HZ_TICKS -v n="$name" \
-    'BEGIN { printf "MEASURE %s_cpu_percent %.3f %% (%d ticks in %.2f s)\n", n, 100 * c / hz / (b - a), c, b - a }' \
-    | tee -a "$M"
+  # CPU: the threads' run time (schedstat, ns; a thread started meanwhile
+  # counts from 0) over the span -- the clock ticks (10 ms) are too coarse
+  # for the ~50-100 ms a run takes in the instruction-counted guest.
+  awk -v a="$w0" -v b="$w1" -v n="$name" -v c=$((c1 - c0)) -v hz=$HZ_TICKS \
+    'NR == FNR {t0[$1] = $2; next} {ns += $2 - t0[$1]}
+     END { printf "MEASURE %s_cpu_percent %.3f %% (%.1f ms run time in %.2f s; %d ticks)\n", n, 100 * ns / 1e9 / (b - a), ns / 1e6, b - a, c / 1 }' \
+    "$T/$name.threads0" "$T/$name.threads1" | tee -a "$M"
   # Where it goes: user / system time, and per thread (schedstat, ns).
   echo "$us0 $us1" | awk -v n="$name" '{printf "MEASURE %s_user_ticks %d\nMEASURE %s_system_ticks %d\n", n, $3 - $1, n, $4 - $2}' \
     | tee -a "$M"

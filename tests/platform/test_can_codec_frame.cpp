@@ -12,6 +12,38 @@ using namespace qfusion::protocol;
 using namespace qfusion::protocol::codec_test;
 namespace hal = qfusion::hal;
 
+namespace {
+// The definition, one bit at a time (polynomial 0x1D, MSB first, xor-out
+// 0xFF): what the sliced table lookups must equal.
+std::uint8_t crc8_bitwise(const std::uint8_t* d, std::size_t n, std::uint8_t init) {
+  unsigned c = init;
+  for (std::size_t i = 0; i < n; ++i) {
+    c ^= d[i];
+    for (int b = 0; b < 8; ++b) c = (c & 0x80u) != 0 ? ((c << 1) ^ 0x1Du) & 0xFFu : (c << 1) & 0xFFu;
+  }
+  return static_cast<std::uint8_t>(c ^ 0xFFu);
+}
+}  // namespace
+
+// Every length 0..72 (below, at and past each 8-byte step, FD's 64 bytes
+// and more), every start value, pseudo-random bytes (a fixed LCG).
+TEST_CASE("CRC-8 eight bytes per step equals the bitwise definition at every length and init") {
+  std::uint8_t buf[72];
+  std::uint32_t x = 12345u;
+  int mismatches = 0;
+  for (int round = 0; round < 8; ++round) {
+    for (auto& b : buf) {
+      x = x * 1664525u + 1013904223u;
+      b = static_cast<std::uint8_t>(x >> 24);
+    }
+    for (std::size_t n = 0; n <= sizeof buf; ++n)
+      for (unsigned init = 0; init < 256; ++init)
+        if (crc8(buf, n, static_cast<std::uint8_t>(init)) != crc8_bitwise(buf, n, static_cast<std::uint8_t>(init)))
+          ++mismatches;
+  }
+  CHECK(mismatches == 0);
+}
+
 TEST_CASE("CRC-8 SAE J1850 known answers") {
   const std::uint8_t check[] = {'1', '2', '3', '4', '5', '6', '7', '8', '9'};
   CHECK(crc8(check, 9, 0xFF) == 0x4B);  // the catalogue check value of CRC-8/SAE-J1850

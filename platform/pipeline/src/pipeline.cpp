@@ -35,12 +35,16 @@ void Pipeline::send(const protocol::CanFrame& f) {
   if (record_ != nullptr) record_->output(clock_.now(), f);
 }
 
+// Every engine output passes here; one in `decimation` completes a block.
+// The send path is kept out of line so the common case saves no registers.
 void Pipeline::on_fused(const hal::FusedOutput& out) {
-  hal::FusedOutput d;
-  if (!dec_.push(out, d)) return;
-  send(out_.fused(d));
+  if (dec_.push(out, decimated_)) send_fused();
+}
+
+void Pipeline::send_fused() {
+  send(out_.fused(decimated_));
   fused_sent_++;
-  port_.fused_sent(d);
+  port_.fused_sent(decimated_);
 }
 
 void Pipeline::on_shot(const hal::ShotStatus& st) {

@@ -24,26 +24,39 @@ const char* to_string(Reject r) {
 
 // ---------------------------------------------------------------- CRC ----
 
-// Table-driven (one lookup per byte, not 8 shifts): the decoder checks every
-// input frame, at 4 kHz 500 batch frames of 48 bytes a second; the bitwise
-// loop was 56 % of qfusiond's simulated-backend CPU there (perf).
+// Table-driven, eight bytes per step ("slicing by 8"): the decoder checks
+// every input frame, at 4 kHz 500 batch frames of 48 bytes a second (the
+// bitwise loop was 56 % of qfusiond's simulated-backend CPU there; one lookup
+// per byte still 6 instructions a byte, 38 per classical sample). The CRC is
+// linear over GF(2): after the byte d0 the state is T[c ^ d0], and after
+// eight bytes it is T8[c ^ d0] ^ T7[d1] ^ ... ^ T1[d7], with Tk the table
+// applied k times -- eight independent lookups instead of a chain of eight.
 namespace {
-struct Crc8Table {
-  std::uint8_t t[256];
-  constexpr Crc8Table() : t{} {
+struct Crc8Tables {
+  std::uint8_t t[8][256];  // t[k - 1] = T applied k times
+  constexpr Crc8Tables() : t{} {
     for (unsigned v = 0; v < 256; ++v) {
       unsigned c = v;
       for (int b = 0; b < 8; ++b) c = (c & 0x80u) != 0 ? ((c << 1) ^ 0x1Du) & 0xFFu : (c << 1) & 0xFFu;
-      t[v] = static_cast<std::uint8_t>(c);
+      t[0][v] = static_cast<std::uint8_t>(c);
     }
+    for (int k = 1; k < 8; ++k)
+      for (unsigned v = 0; v < 256; ++v) t[k][v] = t[0][t[k - 1][v]];
   }
 };
-constexpr Crc8Table kCrc8{};
+constexpr Crc8Tables kCrc8{};
 }  // namespace
 
 std::uint8_t crc8(const std::uint8_t* data, std::size_t n, std::uint8_t init) {
-  std::uint8_t crc = init;
-  for (std::size_t i = 0; i < n; ++i) crc = kCrc8.t[crc ^ data[i]];
+  const auto& t = kCrc8.t;
+  unsigned crc = init;
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const std::uint8_t* d = data + i;
+    crc = static_cast<unsigned>(t[7][crc ^ d[0]] ^ t[6][d[1]] ^ t[5][d[2]] ^ t[4][d[3]] ^ t[3][d[4]] ^
+                                t[2][d[5]] ^ t[1][d[6]] ^ t[0][d[7]]);
+  }
+  for (; i < n; ++i) crc = t[0][crc ^ data[i]];
   return static_cast<std::uint8_t>(crc ^ 0xFFu);
 }
 

@@ -111,8 +111,10 @@ bool classical_record_ok(std::int32_t raw, std::uint8_t status) {
 
 void classical_event(hal::InputEvent& out, hal::TimeNs t, hal::TimeSource src, std::int32_t raw, std::uint8_t status,
                      std::uint32_t seq) {
-  out = hal::InputEvent{};
+  // The classical member only (a batch decodes up to 11 of these per frame):
+  // the trigger and readout members of a classical event are never read.
   out.kind = hal::InputEvent::Kind::Classical;
+  out.classical = hal::ClassicalSample{};
   out.classical.t = t;
   out.classical.accel = raw == kNa32 ? std::numeric_limits<double>::quiet_NaN() : static_cast<double>(raw) / 1e6;
   out.classical.seq = seq;

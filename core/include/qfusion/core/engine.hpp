@@ -101,6 +101,7 @@ class Engine {
 
   // Classical sample, in order (engine.cpp): stream continuity, the checks
   // (classical_checks.hpp) and their reaction, then the output.
+  void classical_step(const hal::ClassicalSample& s);  // on_classical's body (engine_classical.cpp)
   std::uint16_t check_stream(const hal::ClassicalSample& s);
   double condition_classical(const hal::ClassicalSample& s, std::uint16_t& flags, bool& valid);
   // Output correction (paper eq 3.5 with the scale factor, engine_output.cpp):
@@ -135,7 +136,7 @@ class Engine {
   void save_smoother(SmootherSnapshot& w) const;
   void restore_smoother(const SmootherSnapshot& w);
   // The bias the acceleration output applies: the filter's, or with
-  // filter.output_bias_tau_s > 0 its first-order blend (engine_output.cpp).
+  // filter.output_bias_tau_s > 0 its first-order blend (engine_classical.cpp).
   double output_bias(hal::TimeNs t);
 
   EngineConfig cfg_;

@@ -92,6 +92,7 @@ class Pipeline final : public hal::OutputSink {
  private:
   void handle(const protocol::AssembledItem& item);
   void send(const protocol::CanFrame& f);
+  [[gnu::noinline]] void send_fused();
 
   const hal::Clock& clock_;
   Port& port_;
@@ -100,6 +101,7 @@ class Pipeline final : public hal::OutputSink {
   protocol::AssembledItem item_{};  // reused per item (not zeroed per frame)
   protocol::OutputStage out_;
   FusedDecimator dec_;
+  hal::FusedOutput decimated_{};  // the block's output (not zeroed per sample)
   core::Engine engine_;
   hal::TimeNs processing_t_ = -1;
   std::uint64_t fused_sent_ = 0;
