@@ -49,6 +49,8 @@ PACKAGES=(
   # Packaging (cpack -G DEB, tests/package)
   dpkg-dev             # dpkg-architecture, dpkg-shlibdeps for cpack
   systemd              # systemd-analyze verify, systemd-sysusers (nothing is started)
+  libncurses-dev       # qfusion-monitor's terminal view (platform/monitor)
+  tmux                 # tests/platform/monitor_tmux_test.sh, tests/hil/t80_monitor.sh: the monitor in a real terminal
 )
 
 # Target libraries of the cross builds, from Debian multiarch (the

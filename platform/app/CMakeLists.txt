@@ -21,3 +21,10 @@ endif()
 
 # --- qfusion-replay and qfusion-sim-record (protocol side) -----------------
 include(${CMAKE_CURRENT_SOURCE_DIR}/protocol_tools.cmake OPTIONAL)
+
+# --- qfusion-monitor (terminal view of the output frames; needs ncurses) ----
+if(TARGET qfusion_monitor_view)
+  add_executable(qfusion-monitor qfusion_monitor.cpp)
+  target_link_libraries(qfusion-monitor PRIVATE qfusion::monitor qfusion::monitor_view qfusion_app_config CLI11::CLI11
+                        qfusion::warnings)
+endif()
