@@ -48,18 +48,26 @@ void MonitorModel::on_fused(const protocol::CanFrame& f, std::int64_t t_ns) {
 
 void MonitorModel::on_status(const protocol::CanFrame& f, std::int64_t t_ns) {
   ++state_.counts.status_frames;
-  if (!classic_frame_ok(f)) ++state_.counts.bad_status;
   const bool ok = classic_frame_ok(f);
+  if (!ok) ++state_.counts.bad_status;
   const int mux = f.data[0] & 0x03;
   protocol::StatusReadback st{};
   const std::uint64_t broken_before = assembler_.broken_sets();
   const bool complete = assembler_.push(f, st);
   const std::uint64_t broken_now = assembler_.broken_sets();
-  // Partial sets before the first m0 are where the monitor joined the bus.
-  if (seen_m0_) state_.counts.broken_sets += broken_now - broken_before;
+  // One count per broken set, however many of its frames the assembler
+  // refuses after the break; partial sets before the first m0 are where the
+  // monitor joined the bus, not errors.
   if (ok && mux == 0) seen_m0_ = true;
+  bool broken = broken_now != broken_before;
   // An m3 that completed a set in order whose contents decode_status refused.
-  if (seen_m0_ && ok && mux == 3 && !complete && broken_now == broken_before) ++state_.counts.broken_sets;
+  if (ok && mux == 3 && !complete && !broken) broken = true;
+  if (broken && seen_m0_ && !in_broken_set_) {
+    ++state_.counts.broken_sets;
+    in_broken_set_ = true;
+  }
+  // A new m0 after a break: the break was counted against the set before it.
+  if (ok && mux == 0) in_broken_set_ = false;
   if (!complete) {
     if (ok) seen(t_ns);
     return;

@@ -73,6 +73,7 @@ class MonitorModel {
   std::int64_t stale_after_ns_;
   protocol::StatusAssembler assembler_;
   bool seen_m0_ = false;           // a set started: partial sets before it are the join, not errors
+  bool in_broken_set_ = false;     // the current set is already counted broken
   MonitorState state_{};
 };
 
