@@ -49,7 +49,7 @@ if [[ -n "${QFUSION_HIL_BINS:-}" ]]; then
   IFS=: read -r -a BINS <<< "$QFUSION_HIL_BINS"
 else
   for b in qfusiond qfusion-sim-feed qfusion-replay qfusion-hil-check qfusion-hil-echo qfusion-hil-raw-echo qfusion-hil-alloc-probe \
-           libqfusion_hil_alloc_count.so; do
+           libqfusion_hil_alloc_count.so qfusion-monitor; do
     p=$(find "$BUILD" -type f -name "$b" -perm -u+x 2>/dev/null | head -n1)
     [[ -n "$p" ]] && BINS+=("$p")
   done

@@ -26,6 +26,9 @@ set(QFUSION_HIL_BINARIES qfusiond qfusion-sim-feed qfusion-hil-check qfusion-hil
 if(TARGET qfusion-replay)
   list(APPEND QFUSION_HIL_BINARIES qfusion-replay)
 endif()
+if(TARGET qfusion-monitor)  # t80_monitor.sh
+  list(APPEND QFUSION_HIL_BINARIES qfusion-monitor)
+endif()
 set(_hil_bins "")
 foreach(b IN LISTS QFUSION_HIL_BINARIES)
   list(APPEND _hil_bins "$<TARGET_FILE:${b}>")
