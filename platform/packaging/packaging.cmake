@@ -13,7 +13,7 @@ include(GNUInstallDirs)
 set(_pkg ${PROJECT_SOURCE_DIR}/platform/packaging)
 
 # Programs (targets of other directories: install(TARGETS) allows that).
-set(_programs qfusion-replay qfusion-sim qfusion-sim-record)
+set(_programs qfusion-replay qfusion-sim qfusion-sim-record qfusion-monitor)  # monitor: where ncurses is found
 if(TARGET qfusiond)
   list(PREPEND _programs qfusiond)
 endif()
@@ -64,6 +64,9 @@ endif()
 # packaged programs belongs to a package named here.
 set(CPACK_DEBIAN_PACKAGE_DEPENDS
     "libc6 (>= 2.34), libstdc++6 (>= 12), libgcc-s1 (>= 3.0), libgpiod2 (>= 1.6), libcap2 (>= 1:2.44), libtomlplusplus3 (>= 3.3.0)")
+if(TARGET qfusion-monitor)
+  string(APPEND CPACK_DEBIAN_PACKAGE_DEPENDS ", libncursesw6 (>= 6.4), libtinfo6 (>= 6.4)")
+endif()
 if(QFUSION_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # The asan preset's programs link GCC's shared sanitizer runtimes (a
   # package for debugging, not for boards).

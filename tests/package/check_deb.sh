@@ -103,7 +103,7 @@ ok "${#expected[@]} expected files present with their modes"
 bad_owner=$(dpkg-deb -c "$deb" | awk '$2 != "root/root"' || true)
 [[ -z "$bad_owner" ]] || fail "entries not owned by root/root: $bad_owner"
 # /usr/bin holds exactly the packaged programs (no test binaries leaked in).
-extra=$(cd "$root/usr/bin" && ls | grep -vxE 'qfusiond|qfusion-replay|qfusion-sim|qfusion-sim-record' || true)
+extra=$(cd "$root/usr/bin" && ls | grep -vxE 'qfusiond|qfusion-replay|qfusion-sim|qfusion-sim-record|qfusion-monitor' || true)
 [[ -z "$extra" ]] || fail "unexpected programs in /usr/bin: $extra"
 
 # --- maintainer scripts -------------------------------------------------------
