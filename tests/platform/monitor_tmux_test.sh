@@ -36,7 +36,7 @@ SOCK=qfusion-monitor-test-$$
 T="tmux -L $SOCK"
 trap '$T kill-server 2>/dev/null' EXIT
 $T -f /dev/null new-session -d -s mon -x 120 -y 40 \
-  "stty -g > '$W/stty.before'; '$MON' --config '$CFG' --candump '$W/out.log' --speed 4; echo monitor-exit=\$?; stty -g > '$W/stty.after'; sleep 60" \
+  "cd '$W' && stty -g > stty.before; '$MON' --config '$CFG' --candump out.log --speed 4; echo monitor-exit=\$?; stty -g > stty.after; sleep 60" \
   || fail "tmux new-session"
 screen() { $T capture-pane -p -t mon > "$W/screen.txt"; }
 wait_screen() {  # wait_screen REGEX [TRIES of 0.2 s]
