@@ -61,6 +61,7 @@ void install_signals() {
   sa.sa_flags = 0;  // no SA_RESTART: poll returns EINTR and the loop sees g_stop
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGHUP, &sa, nullptr);  // the terminal closed: exit the same way (--dump still written)
 }
 
 }  // namespace
@@ -179,6 +180,8 @@ int main(int argc, char** argv) {
     if (duration_s > 0) wake = std::min(wake, start + static_cast<std::int64_t>(duration_s * 1e9));
     const std::int64_t ms = std::max<std::int64_t>(0, (wake - now + 999'999) / 1'000'000);
     if (::poll(fds, n, static_cast<int>(ms)) < 0 && errno != EINTR) break;
+    // The terminal went away: stop rather than spin on a hung-up stdin.
+    if (!no_ui && (fds[0].revents & (POLLHUP | POLLERR | POLLNVAL)) != 0) break;
     if (!no_ui) {
       for (int k = view.key(); k != -1; k = view.key()) {
         if (k == 'q' || k == 'Q') quit = true;
