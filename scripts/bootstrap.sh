@@ -46,6 +46,8 @@ SET_TEST_TOOLS=(
   # Packaging (cpack -G DEB, tests/package)
   dpkg-dev             # dpkg-architecture, dpkg-shlibdeps for cpack
   systemd              # systemd-analyze verify, systemd-sysusers (nothing is started)
+  libncurses-dev       # qfusion-monitor's terminal view (platform/monitor; built only where found)
+  tmux                 # tests/platform/monitor_tmux_test.sh: the monitor in a real terminal
 )
 SET_HIL=(
   # HIL tests (tests/hil, scripts/hil): Debian 12's own kernel under QEMU/TCG
