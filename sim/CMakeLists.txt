@@ -64,5 +64,7 @@ target_link_libraries(qfusion_sim_studies PUBLIC qfusion::sim_model qfusion::smo
 
 find_package(CLI11 CONFIG REQUIRED)
 add_executable(qfusion-sim app/main.cpp app/report.cpp app/csv_writer.cpp
-  app/cmd_draws.cpp app/cmd_allan.cpp app/cmd_montecarlo.cpp app/cmd_faults.cpp)
-target_link_libraries(qfusion-sim PRIVATE qfusion::sim_studies qfusion::smoother CLI11::CLI11 qfusion::warnings)
+  app/cmd_draws.cpp app/cmd_allan.cpp app/cmd_montecarlo.cpp app/cmd_faults.cpp
+  app/scenario_file.cpp)  # --config: qfusiond's TOML parser (platform/config)
+target_link_libraries(qfusion-sim PRIVATE qfusion::sim_studies qfusion::smoother qfusion::daemon_sim CLI11::CLI11
+  qfusion::warnings)

@@ -8,6 +8,8 @@ add_library(qfusion_daemon_config STATIC
   src/gpio_section.cpp
   src/runtime_sections.cpp  # loop, realtime, paths, recording
   src/sim_section.cpp
+  src/datasheet_units.cpp   # datasheet terms -> model parameters (pure functions)
+  src/datasheet_terms.cpp   # the datasheet-unit keys of a parameter, one at most
 )
 add_library(qfusion::daemon_config ALIAS qfusion_daemon_config)
 target_include_directories(qfusion_daemon_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,6 +1,8 @@
 // qfusion-sim montecarlo --study NAME [--runs N] [--duration S] [--seed N]
 //   [--threads N] [--bin S] [--cases a,b] [--out PREFIX] [--keep-runs]
 //   [--classical-rate HZ] [--no-predict] [--smooth] [--progress] [--quiet]
+// qfusion-sim montecarlo --config FILE [...]: one case, the scenario file's
+//   (scenario_file.hpp); --seed, --duration, --classical-rate given win over it.
 //
 // Runs a named study (docs/montecarlo-schema.md) on a thread pool, writes
 // PREFIX.json and PREFIX.csv (and PREFIX.runs.csv with --keep-runs), and
@@ -19,6 +21,7 @@
 #include <vector>
 
 #include "csv_writer.hpp"
+#include "scenario_file.hpp"
 #include "qfusion/sim/montecarlo.hpp"
 
 namespace qfusion::sim::app {
@@ -42,6 +45,8 @@ struct McArgs {
   bool no_window_smoother = false;
   bool progress = false;
   bool quiet = false;
+  std::string config;              // a scenario file: the study is its one case
+  ScenarioOverrides given;         // --seed, --duration given (with --config)
 };
 
 long peak_rss_kb() {
@@ -148,11 +153,21 @@ void print_table(std::FILE* out, const StudyResult& r) {
 
 int run_montecarlo(const McArgs& a) {
   StudyConfig st;
-  try {
-    st = make_study(a.study, a.seed, a.runs, a.duration);
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "qfusion-sim montecarlo: %s\n", e.what());
-    return 2;
+  std::string err;
+  if (!a.config.empty()) {
+    ScenarioOverrides o = a.given;
+    if (a.classical_rate > 0.0) o.classical_rate_hz = a.classical_rate;  // both sensors, same density
+    if (!scenario_study(a.config, o, a.runs, st, err)) {
+      std::fprintf(stderr, "qfusion-sim montecarlo: %s:\n%s\n", a.config.c_str(), err.c_str());
+      return 2;
+    }
+  } else {
+    try {
+      st = make_study(a.study, a.seed, a.runs, a.duration);
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "qfusion-sim montecarlo: %s\n", e.what());
+      return 2;
+    }
   }
   st.bin_s = a.bin;
   if (!a.cases.empty()) {
@@ -175,7 +190,7 @@ int run_montecarlo(const McArgs& a) {
     }
     st.cases = keep;
   }
-  if (a.classical_rate > 0.0) {
+  if (a.classical_rate > 0.0 && a.config.empty()) {
     try {
       set_classical_rate(st, a.classical_rate);
     } catch (const std::invalid_argument& e) {
@@ -291,7 +306,15 @@ MontecarloCommand add_montecarlo_command(CLI::App& app) {
               "Also smooth every run afterwards (fixed-interval RTS) and report the smoothed errors and sigmas");
   c->add_flag("--progress", a->progress, "Show the progress bar even when stderr is not a terminal");
   c->add_flag("--quiet", a->quiet, "Print nothing on success");
-  return MontecarloCommand{c, [a] { return run_montecarlo(*a); }};
+  c->add_option("--config", a->config,
+                "Scenario file (docs/scenarios.md): the study is its one case \"scenario\" [default runs: 200]; "
+                "--seed, --duration, --classical-rate given explicitly win over the file")
+      ->excludes(c->get_option("--study"));
+  return MontecarloCommand{c, [a, c] {
+    if (c->get_option("--seed")->count() > 0) a->given.seed = a->seed;
+    if (c->get_option("--duration")->count() > 0) a->given.duration_s = a->duration;
+    return run_montecarlo(*a);
+  }};
 }
 
 }  // namespace qfusion::sim::app

@@ -2,7 +2,9 @@
 //
 //   qfusion-sim run [options]   one scenario through core::Engine, side by side
 //                               with a classical-only navigation, scored
-//                               against the truth (docs/simulation.md).
+//                               against the truth (docs/simulation.md); the
+//                               scenario from flags or a file (--config,
+//                               scenario_file.hpp, docs/scenarios.md).
 //   qfusion-sim draws [options] the Figs 3/4 single-shot draw study (cmd_draws.cpp).
 //   qfusion-sim allan [options] the static Allan deviation study (cmd_allan.cpp).
 //   qfusion-sim faults [options] the fault campaign (cmd_faults.cpp, docs/faults.md).
@@ -31,6 +33,7 @@
 #include "qfusion/sim/scenario.hpp"
 #include "qfusion/smoother/smoothed_csv.hpp"
 #include "report.hpp"
+#include "scenario_file.hpp"
 
 namespace {
 
@@ -62,6 +65,9 @@ struct RunArgs {
   std::string smooth;  // the smoothed time series (rts_smoother.hpp)
   bool quiet = false;
   bool progress = false;
+  std::string config;  // a scenario file; the flags given explicitly win
+  bool print_config = false;
+  sim::app::ScenarioOverrides given;  // the flags given, for --config
 };
 
 // A single updating progress line on stderr, shown only once the run has
@@ -133,8 +139,8 @@ int usage_error(const std::string& what) {
   return kExitUsage;
 }
 
-int cmd_run(const RunArgs& a) {
-  sim::ScenarioConfig sc{};
+// The scenario and the engine from the flags alone.
+int flags_scenario(const RunArgs& a, sim::ScenarioConfig& sc, core::EngineConfig& ec) {
   sc.seed = a.seed;
   sc.run_index = a.run_index;
   sc.duration_s = a.duration;
@@ -159,11 +165,35 @@ int cmd_run(const RunArgs& a) {
   if (!a.dual.empty()) base.dual = sim::app::enum_of<core::DualCombine>(a.dual);
   if (a.estimate_scale_factor) base.filter.estimate_scale_factor = *a.estimate_scale_factor;
   if (a.output_bias_tau_s >= 0.0) base.filter.output_bias_tau_s = a.output_bias_tau_s;
-  const core::EngineConfig ec = sim::engine_config(sc, base);
+  ec = sim::engine_config(sc, base);
   const core::ConfigError ce = core::validate(ec);
   if (!ce.ok) {
     return usage_error(std::string("invalid engine configuration: ") + ce.field + " must be " + ce.rule +
                        " (got " + fmt_value(ce.value) + ")");
+  }
+  return 0;
+}
+
+int cmd_run(const RunArgs& a) {
+  sim::ScenarioConfig sc{};
+  core::EngineConfig ec{};
+  std::unique_ptr<sim::Scenario> profiled;  // a file's sled or vibration truth
+  if (a.config.empty()) {
+    if (a.print_config) return usage_error("--print-config needs --config FILE");
+    if (const int rc = flags_scenario(a, sc, ec); rc != 0) return rc;
+  } else {
+    sim::app::ScenarioFile f;
+    std::string err;
+    if (!sim::app::load_scenario(a.config, a.given, f, err)) return usage_error(a.config + ":\n" + err);
+    if (a.print_config) {
+      sim::app::print_scenario(stdout, f);
+      return 0;
+    }
+    sc = f.scenario_case.scenario;
+    ec = f.scenario_case.engine;
+    if (f.scenario_case.profile != sim::ProfileKind::GaussMarkov) {
+      profiled = sim::make_scenario(f.scenario_case, sc.run_index);
+    }
   }
 
   std::unique_ptr<sim::app::CsvObserver> csv;
@@ -195,7 +225,7 @@ int cmd_run(const RunArgs& a) {
   sim::RunOptions opt{};
   opt.observer = &obs;
   opt.filter_observer = recorder.get();
-  const sim::RunResult r = sim::run_scenario(sc, ec, opt);
+  const sim::RunResult r = profiled ? sim::run_scenario(*profiled, ec, opt) : sim::run_scenario(sc, ec, opt);
   progress.finish();
   if (csv) csv->flush();
   if (!r.engine_configured) {
@@ -286,6 +316,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   run->add_flag("--quiet", a.quiet, "Print nothing on success (errors still go to stderr; --progress still shows)");
   run->add_flag("--progress", a.progress, "Show progress on stderr even when it is not a terminal");
+  run->add_option("--config", a.config,
+                  "Scenario file (qfusiond's TOML: [engine] sensors, [sim] run, truth and true errors; "
+                  "docs/scenarios.md); flags given explicitly on the command line win over the file");
+  run->add_flag("--print-config", a.print_config,
+                "With --config: print the resolved scenario in datasheet and model units and exit");
 
   const sim::app::Subcommand draws = sim::app::add_draws_command(app);
   const sim::app::Subcommand allan = sim::app::add_allan_command(app);
@@ -301,6 +336,22 @@ int main(int argc, char** argv) {
   try {
     if (run->parsed()) {
       if (estimate_sf_opt->count() > 0) a.estimate_scale_factor = estimate_sf;  // the last one given
+      a.given.estimate_scale_factor = a.estimate_scale_factor;
+      auto given = [run](const char* flag) { return run->get_option(flag)->count() > 0; };
+      if (given("--mode")) a.given.mode = a.mode;
+      if (given("--noise")) a.given.noise = a.noise;
+      if (given("--sigma")) a.given.sigma = a.sigma;
+      if (given("--dual")) a.given.dual = a.dual;
+      if (given("--seed")) a.given.seed = a.seed;
+      if (given("--run-index")) a.given.run_index = a.run_index;
+      if (given("--duration")) a.given.duration_s = a.duration;
+      if (given("--channels")) a.given.channels = a.channels;
+      if (given("--scale-factor-ppm")) a.given.scale_factor_ppm = a.scale_factor_ppm;
+      if (given("--output-bias-tau")) a.given.output_bias_tau_s = a.output_bias_tau_s;
+      if (given("--sigma-a")) a.given.sigma_a = a.sigma_a;
+      if (given("--corner-hz")) a.given.corner_hz = a.corner_hz;
+      if (given("--detection-sigma")) a.given.detection_sigma = a.detection_sigma;
+      if (given("--classical-rate")) a.given.classical_rate_hz = a.classical_rate;
       return cmd_run(a);
     }
     if (draws.cmd->parsed()) return draws.run();

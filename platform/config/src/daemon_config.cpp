@@ -56,7 +56,7 @@ ConfigResult parse_config(std::string_view text, DaemonConfig& out, std::string_
   const bool min_cycle_given = root["gpio"]["min_cycle_s"].node() != nullptr;
   {
     Reader e = top.sub("engine");
-    read_engine(e, c.engine);
+    read_engine(e, c.engine, c.datasheet);
   }
   const int b = top.choice("backend", {kBackendNames[0].name, kBackendNames[1].name, "auto"},
                            "\"linux\", \"sim\" or \"auto\" (linux when can.interface is set, else sim)");

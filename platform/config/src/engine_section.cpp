@@ -1,9 +1,10 @@
 // [engine]: the core::EngineConfig keys; core::validate checks the ranges.
+#include "qfusion/config/datasheet_units.hpp"
 #include "sections.hpp"
 
 namespace qfusion::config::detail {
 
-void read_engine(Reader& r, core::EngineConfig& e) {
+void read_engine(Reader& r, core::EngineConfig& e, std::vector<DatasheetValue>& log) {
   // preset first: the other keys override it.
   const int preset = r.choice("preset", {"qfusion", "paper"}, "\"qfusion\" (defaults) or \"paper\" (paper_config())");
   if (preset == 1) e = core::paper_config();
@@ -49,6 +50,22 @@ void read_engine(Reader& r, core::EngineConfig& e) {
     if (const auto c = q.name<core::SigmaChoice>("sigma_choice")) e.quantum.sigma_choice = *c;
     q.number("paper_sigma", e.quantum.paper_sigma, -kInf, kInf, "a finite number [m/s^2]");
     q.number("detection_sigma", e.quantum.detection_sigma, -kInf, kInf, "a finite number");
+    // The atom sensitivity sets paper_sigma (the accel model's sigma_q); per
+    // sqrt(Hz) it is converted with sim.shot_period_s (read_sim).
+    const bool choice_given = q.has("sigma_choice");
+    if (read_alternatives(q, "paper_sigma", "the per-shot sigma of the accel model",
+                          {{"sensitivity_m_s2_per_shot", "m/s^2 per shot", [](double v) { return v; }},
+                           {"sensitivity_m_s2_per_rthz", "m/s^2/sqrt(Hz)", [](double v) { return v; }},
+                           {"sensitivity_ug_per_rthz", "ug/sqrt(Hz)", [](double v) { return units::ug_to_m_s2(v); }}},
+                          e.quantum.paper_sigma, log)) {
+      if (e.quantum.model != core::QuantumNoise::Acceleration) {
+        q.error("model", "the atom sensitivity keys are the \"accel\" model's sigma_q: set model = \"accel\"");
+      } else if (choice_given && e.quantum.sigma_choice != core::SigmaChoice::Paper) {
+        q.error("sigma_choice", "the atom sensitivity keys set sigma_q: sigma_choice must be \"paper\" or not given");
+      }
+      e.quantum.sigma_choice = core::SigmaChoice::Paper;
+    }
+    refuse_unitless(q, "sensitivity", "sensitivity_m_s2_per_shot, sensitivity_m_s2_per_rthz or sensitivity_ug_per_rthz");
     q.finish();
   }
   {
@@ -67,6 +84,7 @@ void read_engine(Reader& r, core::EngineConfig& e) {
     c.number("smoother_span_s", e.classical.smoother_span_s, -kInf, kInf, "a finite number [s]");
     c.number("dynamics_q", e.classical.dynamics_q, -kInf, kInf, "a finite number [(m/s^3)^2/s]");
     c.number("max_jump", e.classical.max_jump, -kInf, kInf, "a finite number [m/s^2]");
+    read_classical_noise(c, e.classical.rate_hz, e.classical.white_sigma, log);
     c.integer("stuck_samples", e.classical.stuck_samples, -1000000000, 1000000000, "an integer");
     c.finish();
   }
@@ -75,6 +93,7 @@ void read_engine(Reader& r, core::EngineConfig& e) {
     f.number("const_bias_sigma0", e.filter.const_bias_sigma0, -kInf, kInf, "a finite number [m/s^2]");
     f.number("gm_sigma", e.filter.gm_sigma, -kInf, kInf, "a finite number [m/s^2]");
     f.number("gm_tau_s", e.filter.gm_tau_s, -kInf, kInf, "a finite number [s]");
+    read_gm_bias(f, e.filter.gm_sigma, e.filter.gm_tau_s, log);
     f.boolean("estimate_scale_factor", e.filter.estimate_scale_factor);
     f.number("scale_factor_sigma0", e.filter.scale_factor_sigma0, -kInf, kInf, "a finite number");
     f.number("innovation_gate_sigma", e.filter.innovation_gate_sigma, -kInf, kInf, "a finite number");

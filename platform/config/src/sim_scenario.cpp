@@ -9,14 +9,15 @@ bool scenario_config(const DaemonConfig& c, sim::ScenarioConfig& s, std::string&
   s.seed = c.sim.seed;
   s.run_index = c.sim.run_index;
   s.duration_s = c.sim.duration_s;
-  s.truth.sigma_a = c.sim.truth_sigma_a;
+  s.truth.sigma_a = c.sim.truth == SimSettings::Truth::Static ? 0.0 : c.sim.truth_sigma_a;
   s.truth.corner_hz = c.sim.truth_corner_hz;
   s.classical.rate_hz = c.engine.classical.rate_hz;
-  s.classical.white_sigma = c.engine.classical.white_sigma;
+  // The true sensor: [sim]'s values where given, else what the filter assumes.
+  s.classical.white_sigma = c.sim.white_sigma >= 0.0 ? c.sim.white_sigma : c.engine.classical.white_sigma;
   s.classical.range = c.engine.classical.range;
   s.classical.const_bias = c.sim.const_bias;
-  s.classical.gm_sigma = c.engine.filter.gm_sigma;
-  s.classical.gm_tau_s = c.engine.filter.gm_tau_s;
+  s.classical.gm_sigma = c.sim.gm_sigma >= 0.0 ? c.sim.gm_sigma : c.engine.filter.gm_sigma;
+  s.classical.gm_tau_s = c.sim.gm_tau_s >= 0.0 ? c.sim.gm_tau_s : c.engine.filter.gm_tau_s;
   s.classical.scale_factor = c.sim.scale_factor;
   s.atom.atom = c.engine.atom;
   s.atom.noise = c.engine.quantum;

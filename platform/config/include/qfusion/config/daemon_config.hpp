@@ -118,6 +118,23 @@ struct SimSettings {
   double truth_corner_hz = 0.1;   // Hz
   double const_bias = 1e-3;       // classical constant bias [m/s^2]
   double scale_factor = 0.0;      // classical scale-factor error
+  // The truth profile (qfusion-sim; qfusiond's backend runs gm, or static).
+  enum class Truth : std::uint8_t { GaussMarkov, Sled, Vibration, Static };
+  Truth truth = Truth::GaussMarkov;
+  // The true sensor's errors where they differ from the filter's model
+  // ([engine]); < 0: the engine's value (the sensor is what the filter assumes).
+  double white_sigma = -1.0;      // per sample [m/s^2]
+  double gm_sigma = -1.0;         // [m/s^2]
+  double gm_tau_s = -1.0;         // [s]
+};
+
+// A sensor parameter given in datasheet units: the key and value as written,
+// the model parameter it set (echoed by qfusion-sim run --print-config).
+struct DatasheetValue {
+  std::string model_key;  // e.g. "engine.classical.white_sigma"
+  std::string key;        // e.g. "engine.classical.noise_density_ug_per_rthz"
+  double value = 0.0;     // as written
+  std::string unit;       // e.g. "ug/sqrt(Hz)"
 };
 
 struct DaemonConfig {
@@ -131,6 +148,7 @@ struct DaemonConfig {
   PathSettings paths{};
   RecordingSettings recording{};
   SimSettings sim{};
+  std::vector<DatasheetValue> datasheet;  // in the order read
 
   // The assembler's trigger rule from [gpio].
   protocol::TriggerConfig trigger() const;
