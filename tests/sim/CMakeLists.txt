@@ -87,3 +87,12 @@ if(TARGET qfusion-sim AND TARGET qfusion-replay AND TARGET qfusion-sim-record AN
                    ${CMAKE_SOURCE_DIR}/tests/cross/replay_config.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_smooth)
   set_tests_properties(sim_cli_smooth PROPERTIES LABELS "sim;unit" TIMEOUT 60)
 endif()
+
+# qfusion-sim run / montecarlo --config: the example scenario files
+# (sim/scenarios), file against flags, --print-config, refusals.
+if(TARGET qfusion-sim AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME sim_cli_scenario
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_scenario_test.sh $<TARGET_FILE:qfusion-sim>
+                   ${PROJECT_SOURCE_DIR}/sim/scenarios ${CMAKE_CURRENT_BINARY_DIR}/cli_scenario)
+  set_tests_properties(sim_cli_scenario PROPERTIES LABELS "sim;unit" TIMEOUT 120)
+endif()
