@@ -8,6 +8,8 @@
 #include "enum_options.hpp"
 #include "qfusion/config/datasheet_units.hpp"
 #include "qfusion/config/sim_scenario.hpp"
+#include "qfusion/core/atom_model.hpp"
+#include "qfusion/core/fringe_resolver.hpp"
 
 namespace qfusion::sim::app {
 
@@ -153,8 +155,16 @@ void print_scenario(std::FILE* out, const ScenarioFile& f) {
   std::fprintf(out, "%-34s %-58s %s\n", "engine.quantum.model", "-", core::to_string(e.quantum.model));
   std::fprintf(out, "%-34s %-58s %s\n", "engine.quantum.sigma_choice", "-", core::to_string(e.quantum.sigma_choice));
   row(out, f, "engine.quantum.paper_sigma", e.quantum.paper_sigma, "m/s^2 per shot",
-      fmt("= %.6g ug per shot, %.6g ug/sqrt(Hz)", u::m_s2_to_ug(e.quantum.paper_sigma),
+      fmt("= %.6g ug/sqrt(Hz) (used with sigma_choice = paper)",
           u::m_s2_to_ug(e.quantum.paper_sigma * std::sqrt(s.atom.shot_period_s))));
+  {
+    // The accel model's sigma_q as used: the formula's or paper_sigma.
+    const core::AtomModel m(e.atom.wavelength_m, e.atom.half_interrogation_s, e.atom.phi0_rad[0], e.atom.contrast,
+                            e.atom.offset);
+    const double sq = core::paper_sigma_q(m, e.quantum, e.atom.atoms_nominal);
+    row(out, f, "sigma_q (accel model, as used)", sq, "m/s^2 per shot",
+        fmt("= %.6g ug/sqrt(Hz) (1-s Allan deviation)", u::m_s2_to_ug(sq * std::sqrt(s.atom.shot_period_s))));
+  }
   row(out, f, "engine.quantum.detection_sigma", e.quantum.detection_sigma, "(of S/N)");
   std::fprintf(out, "# classical sensor: the filter's model\n");
   row(out, f, "engine.classical.rate_hz", e.classical.rate_hz, "Hz");
