@@ -48,14 +48,23 @@ const char* truth_name(config::SimSettings::Truth t) {
 }  // namespace
 
 bool load_scenario(const std::string& path, const ScenarioOverrides& o, ScenarioFile& out, std::string& error) {
-  out = ScenarioFile{};
-  out.path = path;
-  const config::ConfigResult r = config::load_config_file(path, out.config);
+  config::DaemonConfig c;
+  const config::ConfigResult r = config::load_config_file(path, c);
   if (!r.ok) {
     error = r.message();
     if (!error.empty() && error.back() == '\n') error.pop_back();
     return false;
   }
+  out.path = path;
+  return scenario_from_config(c, o, out, error);
+}
+
+bool scenario_from_config(const config::DaemonConfig& parsed, const ScenarioOverrides& o, ScenarioFile& out,
+                          std::string& error) {
+  const std::string path = out.path;
+  out = ScenarioFile{};
+  out.path = path;
+  out.config = parsed;
   config::DaemonConfig& c = out.config;
   apply(o, c);
   ScenarioConfig truth{};

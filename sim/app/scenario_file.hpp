@@ -39,6 +39,9 @@ struct ScenarioFile {
 
 // False with the parser's messages (one per line) or the scenario's refusal in `error`.
 bool load_scenario(const std::string& path, const ScenarioOverrides& o, ScenarioFile& out, std::string& error);
+// The same from a configuration already parsed (parse_config); out.path names it.
+bool scenario_from_config(const config::DaemonConfig& c, const ScenarioOverrides& o, ScenarioFile& out,
+                          std::string& error);
 
 // The Monte Carlo study of a scenario file: one case named "scenario".
 // runs 0: 200.
