@@ -68,7 +68,9 @@ bool scenario_from_config(const config::DaemonConfig& parsed, const ScenarioOver
   config::DaemonConfig& c = out.config;
   apply(o, c);
   ScenarioConfig truth{};
-  if (!config::scenario_config(c, truth, error)) return false;
+  config::DaemonConfig base = c;  // the sled and vibration truths add to the gm one (make_scenario)
+  if (base.sim.truth != config::SimSettings::Truth::Static) base.sim.truth = config::SimSettings::Truth::GaussMarkov;
+  if (!config::scenario_config(base, truth, error)) return false;
   // The filter's model: the same sensors with the [engine] noise and bias
   // (the truth's [sim] values may differ from them).
   ScenarioConfig model = truth;

@@ -115,9 +115,15 @@ truth = "vibration"
   CHECK(c.datasheet[1].value == 25.0);
   CHECK(c.datasheet[1].unit == "ug/sqrt(Hz)");
 
-  // The true sensor takes [sim]'s values, the filter keeps [engine]'s.
+  // qfusiond's tools run the gm and static truths only: a vibration truth is refused.
   sim::ScenarioConfig s;
   std::string err;
+  CHECK_FALSE(scenario_config(c, s, err));
+  CHECK(err ==
+        "sim.truth = \"vibration\": this tool runs the \"gm\" or \"static\" truth (sled and vibration: "
+        "qfusion-sim run / montecarlo --config)");
+  // The true sensor takes [sim]'s values, the filter keeps [engine]'s.
+  c.sim.truth = SimSettings::Truth::GaussMarkov;
   REQUIRE(scenario_config(c, s, err));
   CHECK(s.classical.white_sigma == c.sim.white_sigma);
   CHECK(s.classical.gm_sigma == c.sim.gm_sigma);

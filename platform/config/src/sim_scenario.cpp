@@ -6,6 +6,13 @@ namespace qfusion::config {
 
 bool scenario_config(const DaemonConfig& c, sim::ScenarioConfig& s, std::string& error) {
   s = sim::ScenarioConfig{};
+  if (c.sim.truth == SimSettings::Truth::Sled || c.sim.truth == SimSettings::Truth::Vibration) {
+    // sim::ScenarioConfig is the Gauss-Markov truth's (static: sigma_a = 0).
+    error = std::string("sim.truth = \"") + (c.sim.truth == SimSettings::Truth::Sled ? "sled" : "vibration") +
+            "\": this tool runs the \"gm\" or \"static\" truth (sled and vibration: qfusion-sim run / montecarlo "
+            "--config)";
+    return false;
+  }
   s.seed = c.sim.seed;
   s.run_index = c.sim.run_index;
   s.duration_s = c.sim.duration_s;

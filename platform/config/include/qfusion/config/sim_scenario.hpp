@@ -10,7 +10,9 @@
 
 namespace qfusion::config {
 
-// False (with the scenario field and rule in `error`) if sim::validate refuses it.
+// False (with the scenario field and rule in `error`) if sim::validate refuses
+// it, or for a sled or vibration truth (sim.truth), which ScenarioConfig
+// cannot hold: qfusion-sim builds those itself (sim/app/scenario_file.cpp).
 bool scenario_config(const DaemonConfig& c, sim::ScenarioConfig& out, std::string& error);
 
 }  // namespace qfusion::config
