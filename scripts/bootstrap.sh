@@ -23,6 +23,7 @@ PACKAGES=(
   python3-numpy
   python3-matplotlib
   python3-canmatrix    # tests/platform/dbc_canmatrix.py: a second reader of the DBC
+  slurm-wlm munge      # tests/sim/slurm_test.sh: a single-node Slurm on localhost runs a sharded sweep (scripts/slurm)
   time                 # /usr/bin/time: peak RSS in tests/platform/replay_memory_test.py, scripts/bench_montecarlo.sh
   # platform/linux (the qfusiond Linux backend)
   libgpiod-dev         # libgpiod 1.6 v1 C API (pkg-config libgpiod)

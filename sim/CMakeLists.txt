@@ -58,11 +58,17 @@ add_library(qfusion_sim_studies STATIC
   src/studies/study_table.cpp
   src/studies/montecarlo_io.cpp
   src/studies/faults_campaign.cpp
+  src/studies/sweep.cpp
+  src/studies/shard_file.cpp
 )
 add_library(qfusion::sim_studies ALIAS qfusion_sim_studies)
 target_link_libraries(qfusion_sim_studies PUBLIC qfusion::sim_model qfusion::smoother PRIVATE qfusion::warnings)
 
 find_package(CLI11 CONFIG REQUIRED)
 add_executable(qfusion-sim app/main.cpp app/report.cpp app/csv_writer.cpp
-  app/cmd_draws.cpp app/cmd_allan.cpp app/cmd_montecarlo.cpp app/cmd_faults.cpp)
+  app/cmd_draws.cpp app/cmd_allan.cpp app/cmd_montecarlo.cpp app/cmd_faults.cpp
+  app/cmd_sweep.cpp app/cmd_merge.cpp app/sweep_scenario.cpp)
 target_link_libraries(qfusion-sim PRIVATE qfusion::sim_studies qfusion::smoother CLI11::CLI11 qfusion::warnings)
+# sweep: scenario files through qfusiond's TOML parser (one set of names).
+find_package(tomlplusplus REQUIRED)
+target_link_libraries(qfusion-sim PRIVATE qfusion::daemon_sim tomlplusplus::tomlplusplus)

@@ -22,6 +22,7 @@
 
 #include "cmd_faults.hpp"
 #include "cmd_montecarlo.hpp"
+#include "cmd_sweep.hpp"
 #include "cmd_results.hpp"
 #include "csv_writer.hpp"
 #include "enum_options.hpp"
@@ -291,6 +292,8 @@ int main(int argc, char** argv) {
   const sim::app::Subcommand allan = sim::app::add_allan_command(app);
   const sim::app::MontecarloCommand montecarlo = sim::app::add_montecarlo_command(app);
   const sim::app::Subcommand faults = sim::app::add_faults_command(app);
+  const sim::app::Subcommand sweep = sim::app::add_sweep_command(app);
+  const sim::app::Subcommand merge = sim::app::add_merge_command(app);
 
   try {
     app.parse(argc, argv);
@@ -307,6 +310,8 @@ int main(int argc, char** argv) {
     if (allan.cmd->parsed()) return allan.run();
     if (montecarlo.cmd->parsed()) return montecarlo.run();
     if (faults.cmd->parsed()) return faults.run();
+    if (sweep.cmd->parsed()) return sweep.run();
+    if (merge.cmd->parsed()) return merge.run();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "qfusion-sim: %s\n", e.what());
     return kExitRuntime;

@@ -87,3 +87,13 @@ if(TARGET qfusion-sim AND TARGET qfusion-replay AND TARGET qfusion-sim-record AN
                    ${CMAKE_SOURCE_DIR}/tests/cross/replay_config.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_smooth)
   set_tests_properties(sim_cli_smooth PROPERTIES LABELS "sim;unit" TIMEOUT 60)
 endif()
+
+# qfusion-sim sweep, --shard and merge: byte-identical merges and the refusals
+# (tests/sim/cli_sweep_test.sh); the same through a single-node Slurm
+# (tests/sim/slurm_test.sh, label slurm).
+if(TARGET qfusion-sim AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME sim_cli_sweep
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_sweep_test.sh $<TARGET_FILE:qfusion-sim>
+                   ${CMAKE_CURRENT_SOURCE_DIR}/sweep_scenario.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_sweep)
+  set_tests_properties(sim_cli_sweep PROPERTIES LABELS "sim;unit" TIMEOUT 120)
+endif()
