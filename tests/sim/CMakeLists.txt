@@ -97,3 +97,11 @@ if(TARGET qfusion-sim AND NOT CMAKE_CROSSCOMPILING)
                    ${CMAKE_CURRENT_SOURCE_DIR}/sweep_scenario.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_sweep)
   set_tests_properties(sim_cli_sweep PROPERTIES LABELS "sim;unit" TIMEOUT 120)
 endif()
+if(TARGET qfusion-sim AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME sim_slurm_sweep
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh $<TARGET_FILE:qfusion-sim>
+                   ${CMAKE_CURRENT_SOURCE_DIR}/sweep_scenario.toml ${CMAKE_SOURCE_DIR}/scripts/slurm
+                   ${CMAKE_CURRENT_BINARY_DIR}/slurm_sweep)
+  # 77: slurm-wlm or munge missing outside CI (under CI=true the test fails instead).
+  set_tests_properties(sim_slurm_sweep PROPERTIES LABELS "sim;slurm" TIMEOUT 90 SKIP_RETURN_CODE 77)
+endif()
