@@ -38,7 +38,7 @@ now_ms() { echo $(( $(date +%s%N) / 1000000 )); }
 secs() { printf '%d.%d' $(( $1 / 1000 )) $(( ($1 % 1000) / 100 )); }  # ms -> s.d
 T0=$(now_ms)
 step_no=0
-steps_total=17
+steps_total=18
 step_t0=$T0
 step() {
   local now
@@ -142,6 +142,12 @@ tradeoff_runs=200
 [[ $quick -eq 1 ]] && tradeoff_runs=20
 $PY scripts/allan_tradeoff.py --sim "$SIM" --runs "$tradeoff_runs" --json "$RES/allan_tradeoff.json" \
   --fig "$FIGS/allan_tradeoff.png"
+
+step "sweep example: qfusion-sim sweep, T x classical white noise (3 x 3 points, 10 runs of 600 s), scripts/plot_sweep.py"
+"$SIM" sweep --quiet --config scripts/sweep_example.toml --vary engine.atom.half_interrogation_s=2.5e-4,5e-4,1e-3 \
+  --vary engine.classical.white_sigma=7e-4,1.4e-3,2.8e-3 --runs 10 --at 60,600 \
+  --json "$RES/sweep_example.json" --csv "$RES/sweep_example.csv"
+$PY scripts/plot_sweep.py "$RES/sweep_example.json" "$FIGS/sweep_example.png"
 
 step "figures: scripts/plot_results.py"
 $PY scripts/plot_results.py --results "$RES" --out "$FIGS"
