@@ -106,6 +106,14 @@ int run_sweep(const SweepArgs& a) {
     }
     plan.keys.push_back(key);
   }
+  // A grid far past any cluster's budget is a typo; it also keeps the
+  // point count and shard_range's products in range on 32-bit size_t.
+  constexpr std::uint64_t kMaxPoints = 100000;
+  std::uint64_t grid = 1;
+  for (const SweepKey& key : plan.keys) {
+    grid *= key.values.size();
+    if (grid > kMaxPoints) return usage("the grid has more than 100000 points");
+  }
   std::vector<std::string> overrides;
   if (a.duration > 0.0) {
     std::string d = "sim.duration_s=";
@@ -121,12 +129,15 @@ int run_sweep(const SweepArgs& a) {
   plan.at_s = a.at;
   if (plan.at_s.empty()) plan.at_s = {plan.duration_s / 4.0, plan.duration_s / 2.0, plan.duration_s};
 
-  // Every point is checked before any runs (in every shard alike).
+  // Every point is checked before any runs (in every shard alike); the
+  // shard's own are kept.
   const std::size_t points = plan.points();
-  std::vector<CaseConfig> cases(points);
+  const ShardRange range = shard_range(points, k, n);
+  std::vector<CaseConfig> cases;
   for (std::size_t p = 0; p < points; ++p) {
-    if (!scen.make_case(plan, p, cases[p], err)) return usage(err);
-    const double dur = cases[p].scenario.duration_s;
+    CaseConfig c;
+    if (!scen.make_case(plan, p, c, err)) return usage(err);
+    const double dur = c.scenario.duration_s;
     if (!(plan.bin_s >= 1e-3 && plan.bin_s <= dur)) return usage("--bin must be in [0.001 s, duration]");
     for (double t : plan.at_s) {
       const double bins = static_cast<double>(static_cast<std::uint64_t>(dur / plan.bin_s + 1e-9));
@@ -135,12 +146,12 @@ int run_sweep(const SweepArgs& a) {
         std::string ts, ds;
         append_number(ts, t);
         append_number(ds, dur);
-        return usage(cat({"--at ", ts, " s is not within the duration (", ds, " s) of point ", cases[p].label}));
+        return usage(cat({"--at ", ts, " s is not within the duration (", ds, " s) of point ", c.label}));
       }
     }
+    if (p >= range.first && p < range.last) cases.push_back(std::move(c));
   }
 
-  const ShardRange range = shard_range(points, k, n);
   const std::uint64_t total = (range.last - range.first) * plan.runs;
   ProgressLine bar(a.progress || (!a.quiet && isatty(STDERR_FILENO) != 0), "qfusion-sim sweep", "runs");
   std::vector<PointResult> results;
@@ -152,11 +163,11 @@ int run_sweep(const SweepArgs& a) {
     opt.checkpoints_s = plan.at_s;
     const std::uint64_t offset = (p - range.first) * plan.runs;
     opt.on_progress = [&bar, offset, total](std::uint64_t d, std::uint64_t) { bar.update(offset + d, total); };
-    const CampaignResult r = run_campaign(cases[static_cast<std::size_t>(p)], opt);
+    const CampaignResult r = run_campaign(cases[static_cast<std::size_t>(p - range.first)], opt);
     if (r.engine_refused > 0) {
       bar.finish();
       std::fprintf(stderr, "qfusion-sim sweep: point %s: the engine refused its configuration\n",
-                   cases[static_cast<std::size_t>(p)].label.c_str());
+                   cases[static_cast<std::size_t>(p - range.first)].label.c_str());
       return 2;
     }
     results.push_back(point_result(plan, p, r));

@@ -3,7 +3,8 @@
 # of N = 1, 2, 3, 4, 5, 7 (unequal blocks, and for 7 > 6 points an empty
 # one) merge, in any order, into the JSON and CSV of the unsharded sweep;
 # refusals (missing, duplicate, foreign or truncated shard, K out of range,
-# a key the parser does not know or a value out of its range) exit 2 with
+# a key the parser does not know or a value out of its range, a grid past
+# 10^5 points) exit 2 with
 # their message.
 #   cli_sweep_test.sh QFUSION_SIM SCENARIO.toml WORKDIR
 set -u
@@ -68,6 +69,10 @@ expect_refusal "unknown key" "--vary engine.atom.bogus=1: unknown key 'engine.at
 expect_refusal "value out of range" 'engine.atom.half_interrogation_s=20: engine.atom.half_interrogation_s = 20: must be > 0 and <= 10 s' \
   "$SIM" sweep --config scenario.toml --vary engine.atom.half_interrogation_s=1e-3,20 --json x.json
 expect_refusal "--at past the end" '--at 30 s is not within the duration' "$SIM" sweep "${GRID[@]}" --at 30 --json x.json
+v50=$(seq -s, 1 50)
+# (its first point is invalid too: without the size check that is refused instead, at once)
+expect_refusal "grid too large" 'the grid has more than 100000 points' \
+  "$SIM" sweep --config scenario.toml --vary sim.duration_s=-1,$v50 --vary sim.run_index=$v50 --vary sim.pacing=$v50 --json x.json
 [ -e x.json ] && { echo "FAIL: a refused sweep wrote x.json"; fail=1; }
 
 [ $fail = 0 ] && echo "sweep, shards and merge: OK"
