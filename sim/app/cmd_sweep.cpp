@@ -143,10 +143,12 @@ int run_sweep(const SweepArgs& a) {
       const double bins = static_cast<double>(static_cast<std::uint64_t>(dur / plan.bin_s + 1e-9));
       const double kb = t / plan.bin_s;
       if (!(kb >= 0.5 && kb < bins + 0.5)) {
-        std::string ts, ds;
+        std::string ts, ds, bs;
         append_number(ts, t);
         append_number(ds, dur);
-        return usage(cat({"--at ", ts, " s is not within the duration (", ds, " s) of point ", c.label}));
+        append_number(bs, plan.bin_s);
+        return usage(cat({"--at ", ts, " s is not within the duration (", ds, " s, first bin end ", bs,
+                          " s) of point ", c.label}));
       }
     }
     if (p >= range.first && p < range.last) cases.push_back(std::move(c));
