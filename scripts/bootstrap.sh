@@ -48,6 +48,8 @@ SET_TEST_TOOLS=(
   systemd              # systemd-analyze verify, systemd-sysusers (nothing is started)
   libncurses-dev       # qfusion-monitor's terminal view (platform/monitor; built only where found)
   tmux                 # tests/platform/monitor_tmux_test.sh: the monitor in a real terminal
+  slurm-wlm            # tests/sim/slurm_test.sh: a single-node Slurm on localhost runs a sharded sweep (scripts/slurm)
+  munge                # Slurm's authentication, started by the same test
 )
 SET_HIL=(
   # HIL tests (tests/hil, scripts/hil): Debian 12's own kernel under QEMU/TCG

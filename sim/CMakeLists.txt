@@ -58,6 +58,8 @@ add_library(qfusion_sim_studies STATIC
   src/studies/study_table.cpp
   src/studies/montecarlo_io.cpp
   src/studies/faults_campaign.cpp
+  src/studies/sweep.cpp
+  src/studies/shard_file.cpp
 )
 add_library(qfusion::sim_studies ALIAS qfusion_sim_studies)
 target_link_libraries(qfusion_sim_studies PUBLIC qfusion::sim_model qfusion::smoother PRIVATE qfusion::warnings)
@@ -65,6 +67,10 @@ target_link_libraries(qfusion_sim_studies PUBLIC qfusion::sim_model qfusion::smo
 find_package(CLI11 CONFIG REQUIRED)
 add_executable(qfusion-sim app/main.cpp app/report.cpp app/csv_writer.cpp
   app/cmd_draws.cpp app/cmd_allan.cpp app/cmd_montecarlo.cpp app/cmd_faults.cpp
-  app/scenario_file.cpp)  # --config: qfusiond's TOML parser (platform/config)
+  app/scenario_file.cpp        # --config: qfusiond's TOML parser (platform/config)
+  app/cmd_sweep.cpp app/cmd_merge.cpp app/sweep_scenario.cpp)
 target_link_libraries(qfusion-sim PRIVATE qfusion::sim_studies qfusion::smoother qfusion::daemon_sim CLI11::CLI11
   qfusion::warnings)
+# sweep: sets keys in the scenario's TOML table (toml++) before the parser reads it.
+find_package(tomlplusplus REQUIRED)
+target_link_libraries(qfusion-sim PRIVATE tomlplusplus::tomlplusplus)
