@@ -29,6 +29,7 @@
 
 #include "load_config.hpp"
 #include "replay_expect.hpp"
+#include "replay_plot.hpp"
 #include "qfusion/config/daemon_config.hpp"
 #include "qfusion/core/counters.hpp"
 #include "qfusion/pipeline/replay_decimation.hpp"
@@ -62,9 +63,17 @@ class CsvSink final : public hal::OutputSink {
                shots_);
     return true;
   }
-  ~CsvSink() override {
-    if (fused_ != nullptr) std::fclose(fused_);
-    if (shots_ != nullptr) std::fclose(shots_);
+  ~CsvSink() override { close(); }
+  // False if a write or the close failed (a full disk).
+  bool close() {
+    bool ok = true;
+    for (std::FILE** f : {&fused_, &shots_}) {
+      if (*f == nullptr) continue;
+      ok = !std::ferror(*f) && ok;
+      ok = std::fclose(*f) == 0 && ok;
+      *f = nullptr;
+    }
+    return ok;
   }
   void on_fused(const hal::FusedOutput& o) override {
     std::fprintf(fused_, "%" PRId64 ",%u,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%d,%u\n", o.t, o.seq, o.accel,
@@ -113,7 +122,7 @@ std::string frame_text(const protocol::CanFrame& f) {
 
 int main(int argc, char** argv) {
   CLI::App app{"qfusion-replay: replay a recorded qfusiond session through the fusion engine"};
-  std::string config_path, candump_path, gpio_path, out_path, csv_path, expect_path, iface, smooth_path;
+  std::string config_path, candump_path, gpio_path, out_path, csv_path, expect_path, iface, smooth_path, plot_path;
   bool strict = false, quiet = false, in_memory = false;
   app.add_option("--config", config_path, "qfusiond configuration (TOML): engine, frame ids, trigger rule")
       ->required()
@@ -130,6 +139,9 @@ int main(int argc, char** argv) {
                  "Compare the output frames, in order, with this candump log (e.g. the live run's out.log); "
                  "stamps are ignored")
       ->check(CLI::ExistingFile);
+  app.add_option("--plot", plot_path,
+                 "Draw the session (fused acceleration and sigma, bias, decisions, fringe) into this PNG "
+                 "(scripts/plot_session.py, python3-matplotlib; from --csv, or temporary CSVs)");
   app.add_option("--iface", iface, "Interface name written in --out-candump [default: can.interface]");
   app.add_flag("--strict", strict, "Fail (exit 1) if a log line cannot be parsed");
   app.add_flag("-q,--quiet", quiet, "Print only errors");
@@ -194,6 +206,15 @@ int main(int argc, char** argv) {
   if (!out_path.empty() && !out.open("", "", out_path, iface, err)) {
     std::fprintf(stderr, "qfusion-replay: %s\n", err.c_str());
     return 2;
+  }
+  // --plot without --csv: the CSVs go to a temporary directory, removed after.
+  app::TempDir plot_tmp;
+  if (!plot_path.empty() && csv_path.empty()) {
+    if (!plot_tmp.make("qfusion-replay", err)) {
+      std::fprintf(stderr, "qfusion-replay: --plot: %s\n", err.c_str());
+      return 2;
+    }
+    csv_path = plot_tmp.path() + "/session.csv";
   }
   CsvSink csv;
   if (!csv_path.empty() && !csv.open(csv_path, err)) {
@@ -319,6 +340,17 @@ int main(int argc, char** argv) {
                 " with recorded health)\n",
                 decimation.fused_frames(), cfg.output.decimation, rp.status_sets(), rp.health_records_used());
     std::printf("bias %.9g m/s^2, scale factor %.9g\n", rp.engine().filter().bias(), rp.engine().filter().scale_factor());
+  }
+  if (!csv_path.empty() && !csv.close()) {
+    std::fprintf(stderr, "qfusion-replay: write error in %s\n", csv_path.c_str());
+    return 2;
+  }
+  if (!plot_path.empty() && accepted > 0) {
+    if (!app::draw_session(csv_path, plot_path, quiet, err)) {
+      std::fprintf(stderr, "qfusion-replay: %s\n", err.c_str());
+      return 1;
+    }
+    if (!quiet) std::printf("plot: %s\n", plot_path.c_str());
   }
   if (accepted == 0) return kExitNothingReplayed;
   return status;

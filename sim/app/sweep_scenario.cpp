@@ -7,6 +7,7 @@
 
 #include "qfusion/config/daemon_config.hpp"
 #include "qfusion/config/sim_scenario.hpp"
+#include "scenario_file.hpp"
 
 namespace qfusion::sim::app {
 
@@ -79,10 +80,12 @@ bool to_case(const toml::table& t, const std::string& source, CaseConfig& out, s
     error = without_lines(r.message());
     return false;
   }
-  out = CaseConfig{};
-  if (!config::scenario_config(cfg, out.scenario, error)) return false;
-  out.engine = cfg.engine;  // as qfusiond runs it: the file's engine, unchanged
-  out.profile = ProfileKind::GaussMarkov;
+  // The same case as `run` / `montecarlo --config` make of that file (its
+  // truth profile, true sensor errors and the filter's model).
+  ScenarioFile sf;
+  sf.path = source;
+  if (!scenario_from_config(cfg, ScenarioOverrides{}, sf, error)) return false;
+  out = sf.scenario_case;
   return true;
 }
 

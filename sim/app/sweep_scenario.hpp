@@ -1,6 +1,7 @@
 // The grid points of a sweep as simulator cases: the scenario file (TOML,
 // qfusiond's parser and names) with the swept keys set, read through
-// config::parse_config and config::scenario_config like any scenario file.
+// config::parse_config and made a case as `run --config` makes it
+// (scenario_file.hpp: the truth profile, true errors, the filter's model).
 #pragma once
 
 #include <memory>

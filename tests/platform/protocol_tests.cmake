@@ -96,6 +96,14 @@ if(TARGET qfusion-sim-record AND TARGET qfusion-replay)
                      --config ${PROJECT_SOURCE_DIR}/platform/examples/qfusiond.toml
                      --work ${CMAKE_CURRENT_BINARY_DIR}/replay_memory --sanitized ${_qf_sanitized})
     set_tests_properties(platform_replay_memory PROPERTIES LABELS "platform;integration" TIMEOUT 180)
+    # The session plot (qfusion-replay --plot, scripts/plot_session.py).
+    add_test(NAME platform_replay_plot
+             COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/replay_plot_test.py
+                     --replay $<TARGET_FILE:qfusion-replay> --record $<TARGET_FILE:qfusion-sim-record>
+                     --config ${PROJECT_SOURCE_DIR}/platform/examples/qfusiond.toml
+                     --script ${PROJECT_SOURCE_DIR}/scripts/plot_session.py
+                     --work ${CMAKE_CURRENT_BINARY_DIR}/replay_plot)
+    set_tests_properties(platform_replay_plot PROPERTIES LABELS "platform;integration" TIMEOUT 120)
   endif()
 endif()
 

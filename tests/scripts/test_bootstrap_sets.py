@@ -20,6 +20,12 @@ import sys
 
 failures = []
 
+# Found by the configure but optional (the build goes on without them): they
+# belong to the test set, not to the main job's. Each with where it is optional.
+OPTIONAL = {
+    "libncurses-dev": "qfusion-monitor, built only where ncurses is found (platform/monitor/CMakeLists.txt)",
+}
+
 
 def fail(msg):
     failures.append(msg)
@@ -99,6 +105,7 @@ def main():
     # 1. The host build's findings are covered by the run set.
     covered = closure(run_set)
     paths = found_paths(cache)
+    optional_found = set()
     if len(paths) < 6:
         fail("%s: only %d found packages/tools (expected the compiler, ninja, cmake and >= 3 packages)"
              % (cache, len(paths)))
@@ -106,6 +113,9 @@ def main():
         pkg = owner(path)
         if pkg is None:
             fail("%s = %s: no Debian package owns it" % (key, path))
+        elif pkg not in covered and pkg in OPTIONAL:
+            print("ok   %s: %s is optional: %s" % (key, pkg, OPTIONAL[pkg]))
+            optional_found.add(pkg)
         elif pkg not in covered:
             fail("%s = %s: package %s is not in the run set %s nor a dependency of it" % (key, path, pkg, run_set))
         else:
@@ -126,6 +136,9 @@ def main():
         missing = [p for p in s if p not in test_set]
         if missing:
             fail("set %s has packages the test set lacks: %s" % (name, missing))
+    for p in optional_found:
+        if p not in test_set:
+            fail("optional %s is not in the test set either" % p)
     rc, _, _ = listing(bootstrap, "no-such-set")
     if rc != 2:
         fail("an unknown set gave exit %d, expected 2" % rc)
