@@ -169,6 +169,7 @@ bool Engine::restore(const EngineSnapshot& s) {
   have_trigger_ = s.have_trigger != 0;
   last_trigger_t_ = s.last_trigger_t_ns;
   nav_.set_state(s.nav_started != 0, s.nav_t_ns, s.nav_a, s.nav_v, s.nav_p);
+  nav_sigma_.set_unknown();  // not in a checkpoint (docs/checkpoints.md): not available on the wire
   // Exactly as taken: the tracker (resume() restarted its time base) and
   // the estimate in use, which can be older than the tracker's state.
   if (track_fringe_) {

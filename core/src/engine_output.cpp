@@ -46,6 +46,7 @@ void Engine::publish_fused(const hal::ClassicalSample& s, double accel, std::uin
   if (filter_started_ && s.t > filter_t_) {
     bias_var += out_bias_var_rate_ * static_cast<double>(s.t - filter_t_) * 1e-9;
   }
+  const double nav_bias_var = bias_var;  // the navigation integrates the filter's bias
   // Qfusion mode only: the paper's eq 3.5 applies b as it is.
   if (cfg_.mode == Mode::QFusion && cfg_.filter.output_bias_tau_s > 0.0) {
     const double b = output_bias(s.t);
@@ -64,7 +65,19 @@ void Engine::publish_fused(const hal::ClassicalSample& s, double accel, std::uin
   out.scale_factor = out_scale_;
   // The navigation integrates the filter's bias: a step in b is a kink in
   // velocity, not noise there, and a lagged bias would integrate into it.
+  const bool nav_was_started = nav_.started();
+  const hal::TimeNs nav_t0 = nav_.last_t();
   nav_.step(s.t, a_filter);
+  if (nav_was_started) {
+    const double g2 = out_inv_gain_ * out_inv_gain_;
+    nav_sigma_.step(static_cast<double>(s.t - nav_t0) * 1e-9, dm::sqrt(nav_bias_var * g2), classical_var_ * g2);
+  }
+  if (nav_reset_pending_) {
+    nav_.reset_position();
+    nav_sigma_.reset_position();
+    nav_reset_pending_ = false;
+    ++nav_resets_;
+  }
   out.velocity = nav_.velocity();
   out.position = nav_.position();
   out.fringe = last_fringe_;

@@ -33,6 +33,7 @@
 #include "qfusion/core/counters.hpp"
 #include "qfusion/pipeline/replay_decimation.hpp"
 #include "qfusion/protocol/candump.hpp"
+#include "qfusion/protocol/nav_codec.hpp"
 #include "qfusion/protocol/recording.hpp"
 #include "qfusion/protocol/recording_stream.hpp"
 #include "qfusion/protocol/replay.hpp"
@@ -219,7 +220,8 @@ int main(int argc, char** argv) {
         out.output(t, f);
         if (!expect_path.empty()) expect.on_frame(f);
       },
-      csv_path.empty() && smooth_path.empty() ? nullptr : &tee);
+      csv_path.empty() && smooth_path.empty() ? nullptr : &tee,
+      protocol::nav_every(cfg.engine.classical.rate_hz, cfg.output.navigation_rate_hz));
   if (!rp.engine().configured()) {
     std::fprintf(stderr, "qfusion-replay: the engine refuses the configuration\n");
     return 2;
@@ -318,6 +320,12 @@ int main(int argc, char** argv) {
     std::printf("outputs: fused %" PRIu64 " frames (decimation %d), status %" PRIu64 " sets (%" PRIu64
                 " with recorded health)\n",
                 decimation.fused_frames(), cfg.output.decimation, rp.status_sets(), rp.health_records_used());
+    if (decimation.nav_output().every() > 0) {
+      std::printf("navigation: %" PRIu64 " sets (every %u samples), %" PRIu64 " saturations, %" PRIu64
+                  " origin resets applied\n",
+                  decimation.nav_output().sets(), decimation.nav_output().every(),
+                  decimation.nav_output().saturations().total(), rp.engine().nav_resets());
+    }
     std::printf("bias %.9g m/s^2, scale factor %.9g\n", rp.engine().filter().bias(), rp.engine().filter().scale_factor());
   }
   if (accepted == 0) return kExitNothingReplayed;

@@ -45,6 +45,7 @@
 #include "qfusion/linux/live_loop.hpp"
 #include "qfusion/linux/path_policy.hpp"
 #include "qfusion/linux/privileges.hpp"
+#include "qfusion/protocol/nav_codec.hpp"
 #include "qfusion/simulated/sim_backend.hpp"
 
 #ifndef QFUSION_VERSION
@@ -66,6 +67,7 @@ lb::LiveConfig live_config(const config::DaemonConfig& c) {
   l.use_hw_stamps = c.can.hw_timestamps;
   l.can.fd = c.can.fd;
   l.decimation = static_cast<std::uint32_t>(c.output.decimation);
+  l.nav_every = protocol::nav_every(c.engine.classical.rate_hz, c.output.navigation_rate_hz);
   l.ids = c.can.ids;
   l.readout_channels = c.engine.atom.channels;
   l.gpio_enabled = c.gpio.enabled;

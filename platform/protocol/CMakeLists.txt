@@ -4,6 +4,7 @@ add_library(qfusion_protocol STATIC
   src/can_codec.cpp    # reject reasons, CRC
   src/can_encode.cpp
   src/can_decode.cpp
+  src/nav_codec.cpp
   src/candump.cpp
   src/gpio_log.cpp
   src/event_assembler.cpp

@@ -18,6 +18,7 @@ qfusion_add_test(qfusion_core_tests
     test_engine_rate.cpp
     test_bias_filter.cpp
     test_nav1d.cpp
+    test_nav_reset.cpp
     test_config.cpp
     test_classical_checks.cpp
     test_shot_matcher.cpp

@@ -8,7 +8,7 @@ endif()
 find_package(CLI11 CONFIG REQUIRED)
 add_executable(qfusion-hil-check hil_check.cpp hil_check_report.cpp hil_check_inputs.cpp
   hil_check_nominal.cpp hil_check_stats.cpp hil_check_health.cpp hil_check_latency.cpp
-  hil_check_same.cpp hil_check_fused.cpp hil_check_alloc.cpp hil_check_ratio.cpp)
+  hil_check_same.cpp hil_check_fused.cpp hil_check_alloc.cpp hil_check_ratio.cpp hil_check_nav.cpp)
 target_link_libraries(qfusion-hil-check PRIVATE qfusion::daemon_config qfusion::protocol CLI11::CLI11 qfusion::warnings)
 add_executable(qfusion-hil-echo hil_echo.cpp)
 target_link_libraries(qfusion-hil-echo PRIVATE qfusion::linux qfusion::warnings)

@@ -9,6 +9,7 @@
 //   qfusion-hil-check latency --capture C --request ID --reply ID --name NAME
 //   qfusion-hil-check same --ids ID,ID A.log B.log   (same id#data sequence)
 //   qfusion-hil-check fused --config CFG --truth T --capture C   (fused output within its sigma)
+//   qfusion-hil-check nav --config CFG --truth T --capture C     (navigation frames within their sigma)
 //   qfusion-hil-check alloc --file SNAPSHOTS --pid P [--allow NAME]  (no allocation in the steady state)
 //   qfusion-hil-check latency-ratio --measurements M [--max-p50 R] [--max-p99 R]
 //   qfusion-hil-check io-latency --config CFG --capture C --name NAME   (classical -> fused, by order)
@@ -66,6 +67,13 @@ int main(int argc, char** argv) {
   fu->add_option("--max-mean-z2", max_mean_z2)->capture_default_str();
   fu->add_option("--max-abs-z", max_abs_z)->capture_default_str();
   fu->add_option("--min-compared", min_fused_compared, "share of the fused frames compared")->capture_default_str();
+  double nav_max_z = 4.0, nav_min_compared = 0.5;
+  auto* nv = app.add_subcommand("nav", "navigation frames against the truth, bounded by their own sigma");
+  nv->add_option("--config", cfg)->required();
+  nv->add_option("--truth", truth)->required();
+  nv->add_option("--capture", capture)->required();
+  nv->add_option("--max-z", nav_max_z)->capture_default_str();
+  nv->add_option("--min-compared", nav_min_compared, "share of the sets compared")->capture_default_str();
   std::string alloc_file;
   long pid = 0;
   std::vector<std::string> allow;
@@ -96,6 +104,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (*il) return io_latency(cfg, capture, name);
   if (*ra) return ratio(measurements, num, den, name, max_ratio);
+  if (*nv) return nav_check(cfg, truth, capture, nav_max_z, nav_min_compared);
   if (*fu) return fused_check(cfg, truth, capture, max_mean_z2, max_abs_z, min_fused_compared);
   if (*al) return alloc_check(alloc_file, pid, allow);
   if (*lr) return latency_ratio(measurements, echo_name, max_p50, max_p99);

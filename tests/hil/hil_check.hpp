@@ -72,6 +72,8 @@ int ratio(const std::string& path, const std::string& num, const std::string& de
 int same(const std::string& ids_csv, const std::string& a, const std::string& b);
 int fused_check(const std::string& cfg_path, const std::string& truth_path, const std::string& cap_path,
                 double max_mean_z2, double max_abs_z, double min_compared);
+int nav_check(const std::string& cfg_path, const std::string& truth_path, const std::string& cap_path, double max_z,
+              double min_compared);
 int alloc_check(const std::string& path, long pid, const std::vector<std::string>& allow);
 
 }  // namespace qfusion::hilcheck

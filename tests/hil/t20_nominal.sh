@@ -8,8 +8,10 @@
 # preloaded allocation counter that no thread of qfusiond allocates once
 # warmed up.
 . "$HIL_DATA/lib.sh"
-CFG=$HIL_DATA/hil.toml
 T=$HIL_TMP
+# hil.toml with the navigation sets on (checked below; t70's CPU ratios keep hil.toml as it is).
+CFG=$T/hil_nav.toml
+{ cat "$HIL_DATA/hil.toml"; printf '\n[output]\nnavigation_rate_hz = 10.0\n'; } > "$CFG"
 rc=0
 # The counter itself first: every allocation entry point must be seen.
 LD_PRELOAD=$ALLOC_SO qfusion-hil-alloc-probe || rc=1
@@ -57,6 +59,10 @@ qfusion-hil-check nominal --config "$CFG" --truth "$T/truth.txt" --capture "$T/c
   --stats "$T/stats.txt" > "$T/nominal.txt" || rc=1
 cat "$T/nominal.txt"
 grep '^MEASURE' "$T/nominal.txt" >> /tmp/measure.txt
+# The navigation sets ([output] navigation_rate_hz = 10) against the truth.
+qfusion-hil-check nav --config "$CFG" --truth "$T/truth.txt" --capture "$T/capture.log" > "$T/nav.txt" || rc=1
+cat "$T/nav.txt"
+grep '^MEASURE' "$T/nav.txt" >> /tmp/measure.txt
 # Loop and recorder alike: nothing allocates after warm-up (no checkpoint
 # writer in this run: t30 has one).
 qfusion-hil-check alloc --file "$T/alloc.txt" --pid $QF_PID > "$T/alloc_check.txt" || rc=1
@@ -85,8 +91,8 @@ if command -v qfusion-replay >/dev/null; then
   qfusion-replay --config "$CFG" --candump "$T/rec/can.log" --gpio "$T/rec/gpio.log" --out-candump "$T/replay.log" \
     --expect "$T/rec/out.log" \
     > "$T/replay.txt" 2>&1 || { cat "$T/replay.txt"; rc=1; }
-  qfusion-hil-check same --ids 0x200,0x210 "$T/capture.log" "$T/replay.log" || rc=1
-  qfusion-hil-check same --ids 0x200,0x210 "$T/rec/out.log" "$T/replay.log" || rc=1
+  qfusion-hil-check same --ids 0x200,0x210,0x220 "$T/capture.log" "$T/replay.log" || rc=1
+  qfusion-hil-check same --ids 0x200,0x210,0x220 "$T/rec/out.log" "$T/replay.log" || rc=1
 else
   echo "hil-test: qfusion-replay not built"; rc=1
 fi

@@ -1,7 +1,7 @@
 # Protocol tests (wire codec, candump / edge logs, assembler, replay).
 qfusion_add_test(platform_protocol_tests
   SOURCES test_can_codec_frame.cpp test_can_codec_classical.cpp test_can_codec_batch.cpp test_can_codec_readout.cpp
-          test_can_codec_rejects.cpp test_can_codec_readback.cpp test_logs.cpp test_candump_fd.cpp test_assembler.cpp test_assembler_batch.cpp test_fuzz_regressions.cpp
+          test_can_codec_rejects.cpp test_can_codec_readback.cpp test_nav_codec.cpp test_logs.cpp test_candump_fd.cpp test_assembler.cpp test_assembler_batch.cpp test_fuzz_regressions.cpp
   LIBS qfusion::protocol
   LABELS platform unit)
 

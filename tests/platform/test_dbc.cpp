@@ -199,11 +199,12 @@ TEST_CASE("DBC structure") {
   CHECK(d.errors.empty());
   const FrameIds ids{};
   for (std::uint32_t id :
-       {ids.classical, ids.classical_batch, ids.readout[0], ids.readout[1], ids.fused, ids.status}) {
+       {ids.classical, ids.classical_batch, ids.readout[0], ids.readout[1], ids.fused, ids.status, ids.navigation,
+        ids.nav_reset}) {
     INFO("id " << id);
     REQUIRE(d.messages.count(id) == 1);
   }
-  CHECK(d.messages.size() == 6);
+  CHECK(d.messages.size() == 8);
   for (const auto& [id, m] : d.messages) {
     INFO(m.name);
     // The batch message is the 8-sample layout (48 bytes); the others classic, 8 bytes.

@@ -48,11 +48,13 @@ void read_can(Reader& r, CanSettings& c, std::vector<std::string>& errors) {
   r.boolean("kernel_filter", c.kernel_filter);
   r.boolean("hw_timestamps", c.hw_timestamps);
   r.boolean("fd", c.fd);
+  r.boolean("nav_reset_enabled", c.ids.nav_reset_enabled);
   r.integer("rx_burst_frames", c.rx_burst_frames, 0, CanSettings::kMaxRxBurstFrames,
             "0 (the kernel's default receive buffer) .. 1048576 frames");
   Reader ids = r.sub("ids");
   ids.boolean("extended", c.extended_ids);
   protocol::FrameIds f{};
+  f.nav_reset_enabled = c.ids.nav_reset_enabled;
   read_id(ids, "classical", f.classical, c.extended_ids, errors);
   read_id(ids, "classical_batch", f.classical_batch, c.extended_ids, errors);
   if (const toml::node* n = ids.get("readout")) {
@@ -80,15 +82,18 @@ void read_can(Reader& r, CanSettings& c, std::vector<std::string>& errors) {
   }
   read_id(ids, "fused", f.fused, c.extended_ids, errors);
   read_id(ids, "status", f.status, c.extended_ids, errors);
+  read_id(ids, "navigation", f.navigation, c.extended_ids, errors);
+  read_id(ids, "nav_reset", f.nav_reset, c.extended_ids, errors);
   ids.finish();
   const bool two = f.readout[1] != f.readout[0];
-  const std::uint32_t all[] = {f.classical, f.classical_batch, f.readout[0], f.fused, f.status, f.readout[1]};
-  const int n = two ? 6 : 5;
+  const std::uint32_t all[] = {f.classical, f.classical_batch, f.readout[0], f.fused,
+                               f.status,    f.navigation,      f.nav_reset,  f.readout[1]};
+  const int n = two ? 8 : 7;
   bool dup = false;
   for (int i = 0; i < n && !dup; ++i) {
     for (int j = i + 1; j < n && !dup; ++j) dup = all[i] == all[j];
   }
-  if (dup) errors.push_back("can.ids: the ids must all be different (classical, classical_batch, readout, fused, status)");
+  if (dup) errors.push_back("can.ids: the ids must all be different (classical, classical_batch, readout, fused, status, navigation, nav_reset)");
   if (c.extended_ids) {
     f.classical |= protocol::kCanEffFlag;
     f.classical_batch |= protocol::kCanEffFlag;
@@ -96,6 +101,8 @@ void read_can(Reader& r, CanSettings& c, std::vector<std::string>& errors) {
     f.readout[1] |= protocol::kCanEffFlag;
     f.fused |= protocol::kCanEffFlag;
     f.status |= protocol::kCanEffFlag;
+    f.navigation |= protocol::kCanEffFlag;
+    f.nav_reset |= protocol::kCanEffFlag;
   }
   c.ids = f;
   r.finish();

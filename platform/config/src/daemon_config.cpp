@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "qfusion/protocol/nav_codec.hpp"
 #include "sections.hpp"
 
 namespace qfusion::config {
@@ -90,6 +91,12 @@ ConfigResult parse_config(std::string_view text, DaemonConfig& out, std::string_
   if (c.engine.atom.channels == 2 && root["can"]["ids"]["readout"].as_array() != nullptr &&
       root["can"]["ids"]["readout"].as_array()->size() < 2) {
     errors.push_back("can.ids.readout: engine.atom.channels = 2 needs two readout ids");
+  }
+  if (c.output.navigation_rate_hz > 0.0 &&
+      protocol::nav_every(c.engine.classical.rate_hz, c.output.navigation_rate_hz) == 0) {
+    errors.push_back("output.navigation_rate_hz = " + fmt_num(c.output.navigation_rate_hz) +
+                     ": must be engine.classical.rate_hz (" + fmt_num(c.engine.classical.rate_hz) +
+                     ") divided by a whole number");
   }
   if (c.backend == Backend::Linux && c.recording.enabled && c.recording.dir.empty()) {
     errors.push_back("recording.dir: must be set when recording.enabled = true");

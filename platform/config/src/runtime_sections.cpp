@@ -40,6 +40,8 @@ void read_runtime(Reader& top, DaemonConfig& c) {
     Reader r = top.sub("output");
     r.integer("decimation", c.output.decimation, 1, OutputSettings::kMaxDecimation,
               "1 (a fused frame per classical sample) .. 1000 (one per 1000 samples)");
+    r.number("navigation_rate_hz", c.output.navigation_rate_hz, 0.0, 1e6,
+             "0 (no navigation frames) .. 1e6 Hz, the classical rate divided by a whole number");
     r.finish();
   }
 }

@@ -53,8 +53,7 @@ LiveLoop::~LiveLoop() {
 }
 
 bool LiveLoop::setup(std::string& error) {
-  pipeline::PipelineConfig pc{cfg_.ids, cfg_.trigger, engine_cfg_};
-  pc.decimation = cfg_.decimation;
+  const pipeline::PipelineConfig pc{cfg_.ids, cfg_.trigger, engine_cfg_, cfg_.decimation, cfg_.nav_every};
   pipe_ = std::make_unique<pipeline::Pipeline>(pc, mono_, *this, &rec_);
   rx_ = std::make_unique<CanRx[]>(kCanBatch);
 
@@ -64,6 +63,7 @@ bool LiveLoop::setup(std::string& error) {
     cc.rx_ids.push_back(cfg_.ids.classical);
     if (cc.fd) cc.rx_ids.push_back(cfg_.ids.classical_batch);  // FD batch frames
     for (int ch = 0; ch < cfg_.readout_channels && ch < 2; ++ch) cc.rx_ids.push_back(cfg_.ids.readout[ch]);
+    if (cfg_.ids.nav_reset_enabled) cc.rx_ids.push_back(cfg_.ids.nav_reset);
   }
   cc.accept_all = !cfg_.kernel_filter;  // the decoder then sees (and counts) unknown ids
   if (!can_.open(cc, error)) return false;
@@ -386,7 +386,8 @@ std::string LiveLoop::stats_text() const {
   o << "batch_stamp_frames " << batch_stamps_.frames() << "\nbatch_stamp_adjusted " << batch_stamps_.adjusted()
     << "\nbatch_stamp_anchors " << batch_stamps_.anchors() << "\nbatch_stamp_max_shift_us "
     << static_cast<double>(batch_stamps_.max_shift_ns()) * 1e-3 << "\n";
-  o << "fused_sent " << pipe_->fused_sent() << "\nstatus_sets_sent " << pipe_->status_sets_sent() << "\n";
+  o << "fused_sent " << pipe_->fused_sent() << "\nstatus_sets_sent " << pipe_->status_sets_sent() << "\n"
+    << pipeline::nav_stats_text(pipe_->nav_output(), dc, pipe_->engine().nav_resets());
   o << "bias " << pipe_->engine().filter().bias() << "\n";
   o << "log_dropped " << rec_.dropped() << "\nlog_written " << rec_.written() << "\n";
   const LatencyStats l = classical_latency();

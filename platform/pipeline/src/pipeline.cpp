@@ -11,6 +11,7 @@ Pipeline::Pipeline(const PipelineConfig& cfg, const hal::Clock& clock, Port& por
       asm_(cfg.ids, cfg.trigger, protocol::classical_period_ns(cfg.engine.classical.rate_hz)),
       out_(cfg.ids),
       dec_(cfg.decimation),
+      nav_(cfg.ids, cfg.nav_every),
       engine_(cfg.engine, *this) {}
 
 void Pipeline::release(hal::TimeNs watermark) {
@@ -24,6 +25,8 @@ void Pipeline::finish() {
 
 void Pipeline::handle(const protocol::AssembledItem& item) {
   if (record_ != nullptr) record_->item(item);
+  // An accepted navigation reset: applied at the next sample the engine processes.
+  if (item.nav_reset) engine_.request_nav_reset();
   if (!item.has_event) return;
   processing_t_ = item.t;
   item.for_each_event([this](const hal::InputEvent& ev) { engine_.on_event(ev); });  // a batch frame: n samples
@@ -37,10 +40,15 @@ void Pipeline::send(const protocol::CanFrame& f) {
 
 void Pipeline::on_fused(const hal::FusedOutput& out) {
   hal::FusedOutput d;
-  if (!dec_.push(out, d)) return;
-  send(out_.fused(d));
-  fused_sent_++;
-  port_.fused_sent(d);
+  if (dec_.push(out, d)) {
+    send(out_.fused(d));
+    fused_sent_++;
+    port_.fused_sent(d);
+  }
+  protocol::CanFrame nav[protocol::kNavFrames];
+  if (nav_.push(out, engine_, nav)) {
+    for (const auto& f : nav) send(f);
+  }
 }
 
 void Pipeline::on_shot(const hal::ShotStatus& st) {

@@ -39,12 +39,16 @@ void Decoder::reset() {
   stale_run_ = 0;
   have_readout_[0] = have_readout_[1] = false;
   last_readout_seq_[0] = last_readout_seq_[1] = 0;
+  nav_reset_ = false;
+  have_nav_reset_ = false;
+  last_nav_reset_counter_ = 0;
 }
 
 Reject Decoder::decode(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, std::uint32_t latest_trigger_seq,
                        hal::InputEvent (&out)[kMaxFrameEvents], int& count) {
   ++counters_.frames;
   count = 0;
+  nav_reset_ = false;
   Reject r = Reject::UnknownId;
   if (f.id == ids_.classical) {
     r = decode_classical(f, t, src, out[0]);
@@ -57,6 +61,15 @@ Reject Decoder::decode(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, st
   } else if (f.id == ids_.readout[1]) {
     r = decode_readout(f, 1, t, latest_trigger_seq, out[0]);
     if (r == Reject::None) count = 1;
+  } else if (f.id == ids_.nav_reset) {
+    if (ids_.nav_reset_enabled) {
+      r = decode_nav_reset(f);
+      nav_reset_ = r == Reject::None;
+      if (nav_reset_) ++counters_.nav_reset_accepted;
+      else ++counters_.nav_reset_refused[static_cast<int>(r)];
+    } else {
+      ++counters_.nav_reset_disabled;
+    }
   }
   if (r == Reject::None) {
     ++counters_.accepted;

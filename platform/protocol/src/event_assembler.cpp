@@ -128,7 +128,9 @@ void EventAssembler::process_frame(const CanFrame& f, hal::TimeNs t, hal::TimeSo
   const std::uint32_t latest = (have_trigger_ ? last_seq_ : trig_.first_seq) + offset_;
   int n = 0;
   item.reject = decoder_.decode(f, item.t, src, latest, ev_, n);
-  if (item.reject == Reject::None && ev_[0].kind == hal::InputEvent::Kind::Readout && !resync_readout(ev_[0].readout)) {
+  item.nav_reset = decoder_.nav_reset();
+  if (item.reject == Reject::None && n > 0 && ev_[0].kind == hal::InputEvent::Kind::Readout &&
+      !resync_readout(ev_[0].readout)) {
     n = 0;  // withheld
   }
   item.event = n > 0 ? ev_[0] : hal::InputEvent{};

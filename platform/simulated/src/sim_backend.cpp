@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "qfusion/config/sim_scenario.hpp"
+#include "qfusion/protocol/nav_codec.hpp"
 #include "qfusion/protocol/wire_feed.hpp"
 #include "qfusion/sim/scenario.hpp"
 
@@ -42,6 +43,7 @@ bool mkdir_p(const std::string& d, std::string& err) {
 pipeline::PipelineConfig pipeline_config(const config::DaemonConfig& c) {
   pipeline::PipelineConfig p{c.can.ids, c.trigger(), c.engine};
   p.decimation = static_cast<std::uint32_t>(c.output.decimation);
+  p.nav_every = protocol::nav_every(c.engine.classical.rate_hz, c.output.navigation_rate_hz);
   return p;
 }
 

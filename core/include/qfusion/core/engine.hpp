@@ -27,6 +27,7 @@
 #include "qfusion/core/fringe_resolver.hpp"
 #include "qfusion/core/fringe_tracker.hpp"
 #include "qfusion/core/nav1d.hpp"
+#include "qfusion/core/nav_sigma.hpp"
 #include "qfusion/core/phase_diversity.hpp"
 #include "qfusion/core/prior_error.hpp"
 #include "qfusion/core/shot_matcher.hpp"
@@ -63,6 +64,14 @@ class Engine {
   const EngineCounters& counters() const { return counters_; }
   const BiasFilter& filter() const { return filter_; }
   const Nav1D& nav() const { return nav_; }
+  // The navigation's 1-sigma (nav_sigma.hpp), as of the last fused output.
+  const NavSigma& nav_sigma() const { return nav_sigma_; }
+  // Resets the navigation origin: at the next classical sample the engine
+  // processes (after its integration step) the position and its sigma become
+  // 0; velocity and its sigma stay. Several requests before that sample are
+  // one reset. Not in checkpoints (nor the count).
+  void request_nav_reset() { nav_reset_pending_ = true; }
+  std::uint64_t nav_resets() const { return nav_resets_; }  // resets applied
   const AtomModel& atom_model(int channel) const { return models_[channel]; }
   const FringeResolver& resolver(int channel) const { return resolvers_[channel]; }
 
@@ -149,6 +158,9 @@ class Engine {
   PhaseDiversity phase_diversity_{};
   BiasFilter filter_{};
   Nav1D nav_{};
+  NavSigma nav_sigma_{};
+  bool nav_reset_pending_ = false;
+  std::uint64_t nav_resets_ = 0;
   ClassicalRing ring_{};
   WindowSmoother smoother_{};
   DynamicsEstimate dynamics_{};

@@ -22,6 +22,9 @@ class Nav1D {
     a_ = accel;
   }
 
+  // A new origin: the position becomes 0, the rest of the state stays.
+  void reset_position() { p_ = 0.0; }
+
   double velocity() const { return v_; }
   double position() const { return p_; }
   bool started() const { return started_; }

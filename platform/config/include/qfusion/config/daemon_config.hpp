@@ -60,6 +60,9 @@ struct OutputSettings {
   // of their fused accelerations (pipeline::FusedDecimator); 1: every sample.
   int decimation = 1;
   static constexpr int kMaxDecimation = 1000;
+  // One navigation set (protocol/nav_codec.hpp) per classical_rate /
+  // navigation_rate_hz samples (a whole number); 0: no navigation frames.
+  double navigation_rate_hz = 0.0;
 };
 
 struct GpioSettings {

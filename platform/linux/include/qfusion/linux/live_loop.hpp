@@ -30,6 +30,7 @@
 #include "qfusion/linux/latency_histogram.hpp"
 #include "qfusion/linux/recorder.hpp"
 #include "qfusion/linux/rt_setup.hpp"
+#include "qfusion/pipeline/nav_stats.hpp"
 #include "qfusion/pipeline/pipeline.hpp"
 #include "qfusion/protocol/can_codec.hpp"
 #include "qfusion/protocol/event_assembler.hpp"
@@ -55,6 +56,7 @@ struct LiveConfig {
   bool record_outputs = true;       // also DIR/out.log (transmitted frames)
   bool print_shots = false;         // one text line per shot status
   std::uint32_t decimation = 1;     // [output] decimation (pipeline::FusedDecimator)
+  std::uint32_t nav_every = 0;      // [output] navigation_rate_hz as samples per set (pipeline::NavOutput)
 };
 
 struct LatencyStats {

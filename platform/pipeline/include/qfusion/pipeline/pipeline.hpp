@@ -12,6 +12,7 @@
 #include "qfusion/core/engine.hpp"
 #include "qfusion/hal/interfaces.hpp"
 #include "qfusion/pipeline/fused_decimator.hpp"
+#include "qfusion/pipeline/nav_output.hpp"
 #include "qfusion/protocol/event_assembler.hpp"
 #include "qfusion/protocol/output_stage.hpp"
 
@@ -46,6 +47,7 @@ struct PipelineConfig {
   protocol::TriggerConfig trigger{};
   core::EngineConfig engine{};
   std::uint32_t decimation = 1;  // one fused frame per this many engine outputs (FusedDecimator)
+  std::uint32_t nav_every = 0;   // one navigation set per this many engine outputs (NavOutput); 0: none
 };
 
 class Pipeline final : public hal::OutputSink {
@@ -84,6 +86,7 @@ class Pipeline final : public hal::OutputSink {
   std::uint64_t fused_sent() const { return fused_sent_; }
   std::uint32_t decimation() const { return dec_.factor(); }
   std::uint64_t status_sets_sent() const { return status_sets_sent_; }
+  const NavOutput& nav_output() const { return nav_; }
 
   // hal::OutputSink (the engine's outputs)
   void on_fused(const hal::FusedOutput& out) override;
@@ -100,6 +103,7 @@ class Pipeline final : public hal::OutputSink {
   protocol::AssembledItem item_{};  // reused per item (not zeroed per frame)
   protocol::OutputStage out_;
   FusedDecimator dec_;
+  NavOutput nav_;
   core::Engine engine_;
   hal::TimeNs processing_t_ = -1;
   std::uint64_t fused_sent_ = 0;

@@ -15,6 +15,7 @@
 
 #include "qfusion/hal/interfaces.hpp"
 #include "qfusion/pipeline/fused_decimator.hpp"
+#include "qfusion/pipeline/nav_output.hpp"
 #include "qfusion/protocol/can_codec.hpp"
 #include "qfusion/protocol/replay.hpp"
 
@@ -25,11 +26,12 @@ class ReplayDecimation final : public hal::OutputSink {
   // Installs itself as rp's frame and output sink; frames go to fn, the
   // engine's outputs (every one, before decimation) to user when not null.
   ReplayDecimation(protocol::Replayer& rp, const protocol::FrameIds& ids, std::uint32_t decimation,
-                   protocol::Replayer::FrameFn fn, hal::OutputSink* user);
+                   protocol::Replayer::FrameFn fn, hal::OutputSink* user, std::uint32_t nav_every = 0);
   ReplayDecimation(const ReplayDecimation&) = delete;  // rp holds a pointer to this
   ReplayDecimation& operator=(const ReplayDecimation&) = delete;
 
   std::uint64_t fused_frames() const { return fused_; }  // fused frames sent (after decimation)
+  const NavOutput& nav_output() const { return nav_; }
 
   void on_fused(const hal::FusedOutput& o) override;
   void on_shot(const hal::ShotStatus& st) override;
@@ -37,6 +39,8 @@ class ReplayDecimation final : public hal::OutputSink {
  private:
   protocol::Encoder enc_;
   FusedDecimator dec_;
+  NavOutput nav_;
+  const core::Engine& engine_;
   protocol::Replayer::FrameFn fn_;
   hal::OutputSink* user_;
   std::uint32_t fused_id_;

@@ -157,6 +157,9 @@ struct FrameIds {
   std::uint32_t readout[2] = {0x110, 0x111};
   std::uint32_t fused = 0x200;
   std::uint32_t status = 0x210;
+  std::uint32_t navigation = 0x220;  // output, nav_codec.hpp
+  std::uint32_t nav_reset = 0x120;   // input command, nav_codec.hpp
+  bool nav_reset_enabled = false;    // false: nav_reset frames are unknown ids (counted as refused)
 };
 
 // Why a received frame was not turned into an event. None = accepted.
@@ -201,6 +204,12 @@ struct DecodeCounters {
   std::uint64_t not_available = 0;           // accepted samples / readouts carrying a "not available" value
   std::uint64_t batch_frames = 0;            // accepted classical batch frames (also in accepted)
   std::uint64_t batch_samples = 0;           // samples they carried
+  // Navigation origin reset commands (nav_codec.hpp): accepted, refused by
+  // reason (also in rejected[]), and frames on the id while it is disabled
+  // (rejected[] counts those as UnknownId).
+  std::uint64_t nav_reset_accepted = 0;
+  std::uint64_t nav_reset_refused[kRejectCount] = {};
+  std::uint64_t nav_reset_disabled = 0;
 
   std::uint64_t rejected_total() const {
     std::uint64_t s = 0;
@@ -251,6 +260,8 @@ class Decoder {
 
   const DecodeCounters& counters() const { return counters_; }
   const FrameIds& ids() const { return ids_; }
+  // True when the last decode() accepted a navigation reset command (no event).
+  bool nav_reset() const { return nav_reset_; }
   void reset();
 
  private:
@@ -263,7 +274,12 @@ class Decoder {
   Reject decode_readout(const CanFrame& f, int channel, hal::TimeNs t, std::uint32_t latest_trigger_seq,
                         hal::InputEvent& out);
 
+  Reject decode_nav_reset(const CanFrame& f);
+
   FrameIds ids_;
+  bool nav_reset_ = false;
+  bool have_nav_reset_ = false;
+  std::uint8_t last_nav_reset_counter_ = 0;
   std::int64_t period_ns_ = kDefaultClassicalPeriodNs;
   DecodeCounters counters_{};
   bool have_classical_ = false;

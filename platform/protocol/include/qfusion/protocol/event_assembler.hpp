@@ -117,6 +117,7 @@ struct AssembledItem {
   EdgeVerdict verdict = EdgeVerdict::Ignored; // Kind::Edge
   Reject reject = Reject::None;               // Kind::Frame: decode result
   bool has_event = false;                     // feed event_at(0 .. event_count - 1) to the engine
+  bool nav_reset = false;                     // Kind::Frame: an accepted navigation reset (no event)
   hal::InputEvent event{};                    // the first (usually only) event
   std::uint8_t event_count = 0;               // 0, 1, or the n samples of a batch frame
   hal::InputEvent more[kMaxFrameEvents - 1]{};  // events 1 .. event_count - 1 (batch frames)
