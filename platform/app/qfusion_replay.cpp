@@ -24,6 +24,7 @@
 
 #include <cinttypes>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -210,6 +211,21 @@ int main(int argc, char** argv) {
   }
   TeeSink tee(csv_path.empty() ? nullptr : &csv, smooth_path.empty() ? nullptr : &recorder);
 
+  // With navigation frames on, --csv also writes FILE.nav.csv: every
+  // navigation set as the codec decodes it from the frames sent.
+  const std::uint32_t nav_every = protocol::nav_every(cfg.engine.classical.rate_hz, cfg.output.navigation_rate_hz);
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> nav_file(nullptr, &std::fclose);
+  std::FILE* nav_csv = nullptr;
+  if (!csv_path.empty() && nav_every > 0) {
+    nav_file.reset(std::fopen((csv_path + ".nav.csv").c_str(), "w"));
+    nav_csv = nav_file.get();
+    if (nav_csv == nullptr) {
+      std::fprintf(stderr, "qfusion-replay: cannot create %s.nav.csv\n", csv_path.c_str());
+      return 2;
+    }
+    std::fputs("sample_counter,counter,velocity,velocity_sigma,position,position_sigma,resets,flags\n", nav_csv);
+  }
+  protocol::NavAssembler nav_asm(cfg.can.ids);
   protocol::Replayer rp(cfg.engine, cfg.can.ids, cfg.trigger());
   if (!smooth_path.empty()) rp.engine().set_filter_observer(&recorder);
   // The daemon's [output] decimation, as qfusiond applies it (every engine
@@ -219,9 +235,14 @@ int main(int argc, char** argv) {
       [&](hal::TimeNs t, const protocol::CanFrame& f) {
         out.output(t, f);
         if (!expect_path.empty()) expect.on_frame(f);
+        protocol::NavReadback nb;
+        if (nav_csv != nullptr && f.id == cfg.can.ids.navigation && nav_asm.push(f, nb)) {
+          std::fprintf(nav_csv, "%u,%u,%.17g,%.17g,%.17g,%.17g,%u,%u\n", nb.state.seq, nb.counter, nb.state.velocity,
+                       nb.state.velocity_sigma, nb.state.position, nb.state.position_sigma,
+                       static_cast<unsigned>(nb.state.resets), nb.flags);
+        }
       },
-      csv_path.empty() && smooth_path.empty() ? nullptr : &tee,
-      protocol::nav_every(cfg.engine.classical.rate_hz, cfg.output.navigation_rate_hz));
+      csv_path.empty() && smooth_path.empty() ? nullptr : &tee, nav_every);
   if (!rp.engine().configured()) {
     std::fprintf(stderr, "qfusion-replay: the engine refuses the configuration\n");
     return 2;

@@ -52,6 +52,16 @@ if(TARGET qfusion-sim-record AND TARGET qfusion-replay)
              COMMAND sh -c "echo 'no python3 found at configure time'; [ \"$CI\" = true ] && exit 1; exit 77")
   endif()
   set_tests_properties(platform_dbc_canmatrix PROPERTIES LABELS "platform;dbc" SKIP_RETURN_CODE 77)
+  if(_qf_dbc_python)
+    # The navigation frames and the reset command (docs/navigation-frames.md).
+    add_test(NAME platform_dbc_canmatrix_nav
+             COMMAND ${_qf_dbc_python} ${CMAKE_CURRENT_SOURCE_DIR}/dbc_canmatrix_nav.py
+                     --dbc ${PROJECT_SOURCE_DIR}/platform/dbc/qfusion.dbc
+                     --sim-record $<TARGET_FILE:qfusion-sim-record> --replay $<TARGET_FILE:qfusion-replay>
+                     --config ${PROJECT_SOURCE_DIR}/platform/examples/qfusiond.toml
+                     "--emulator=${_qf_emu}")
+    set_tests_properties(platform_dbc_canmatrix_nav PROPERTIES LABELS "platform;dbc" SKIP_RETURN_CODE 77)
+  endif()
 endif()
 
 # The host tools end to end: a simulated recording replays bit-identically.
