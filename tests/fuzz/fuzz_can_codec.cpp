@@ -13,8 +13,10 @@
 // selector 0 picks the batch id instead of the classical one, bit 7 sets BRS,
 // bit 3 reseals the last byte (DLC 1..64) and bit 5 frames a batch (n from
 // the length, reserved bytes and padding 0, the counter running on).
-// Every frame goes through the stateful Decoder, decode_fused and the
-// StatusAssembler; every four consecutive frames through decode_status.
+// Every frame goes through the stateful Decoder, decode_fused, the
+// StatusAssembler and the NavAssembler (nav_codec.hpp); every four
+// consecutive frames through decode_status. The navigation reset command is
+// enabled (its id reached through the raw id).
 //
 // Promises checked (can_codec.hpp):
 //   * a frame is accepted only with the input id, DLC 8, classic format and
@@ -26,13 +28,18 @@
 //   * round trip: for an accepted input frame, Encoder(decoded event) gives
 //     back the same frame bit for bit; for fused and status frames, the
 //     re-encoded frame equals the received one in every meaningful bit;
+//   * a navigation reset is accepted only on its id, DLC 8, classic, valid
+//     CRC, command 1, reserved bytes 0, with no event; a navigation set only
+//     with its values in their documented ranges;
 //   * counters: frames = accepted + rejected.
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
 
 #include "fuzz_check.hpp"
 #include "qfusion/protocol/can_codec.hpp"
+#include "qfusion/protocol/nav_codec.hpp"
 
 namespace {
 
@@ -82,6 +89,7 @@ void check_batch_round_trip(const FrameIds& ids, const CanFrame& f, const hal::I
 
 FrameIds make_ids(bool extended) {
   FrameIds ids{};
+  ids.nav_reset_enabled = true;
   if (extended) {
     ids.classical = 0x18FF0100u | protocol::kCanEffFlag;
     ids.readout[0] = 0x18FF0110u | protocol::kCanEffFlag;
@@ -89,6 +97,8 @@ FrameIds make_ids(bool extended) {
     ids.fused = 0x18FF0200u | protocol::kCanEffFlag;
     ids.status = 0x18FF0210u | protocol::kCanEffFlag;
     ids.classical_batch = 0x18FF0101u | protocol::kCanEffFlag;
+    ids.navigation = 0x18FF0220u | protocol::kCanEffFlag;
+    ids.nav_reset = 0x18FF0120u | protocol::kCanEffFlag;
   }
   return ids;
 }
@@ -172,6 +182,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const FrameIds ids = make_ids((data[0] & 0x10u) != 0);
   protocol::Decoder dec(ids);
   protocol::StatusAssembler assembler(ids);
+  protocol::NavAssembler nav_assembler(ids);
   CanFrame window[4]{};
   std::size_t n = 0;
   hal::TimeNs t = 0;
@@ -233,7 +244,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const hal::InputEvent& ev = evs[0];
     QF_FUZZ_CHECK(static_cast<int>(why) < protocol::kRejectCount, "reject reason out of range");
     QF_FUZZ_CHECK(protocol::to_string(why)[0] != '\0', "reject reason without a name");
-    if (why == protocol::Reject::None) {
+    QF_FUZZ_CHECK(!dec.nav_reset() || why == protocol::Reject::None, "a refused frame counted as a reset");
+    if (why == protocol::Reject::None && f.id == ids.nav_reset) {
+      QF_FUZZ_CHECK(dec.nav_reset() && count == 0, "an accepted navigation reset without the flag or with events");
+      QF_FUZZ_CHECK(f.dlc == 8 && !protocol::is_fd(f) && protocol::frame_crc(f.id, f.data) == f.data[7] &&
+                        f.data[0] == protocol::kNavResetCommand &&
+                        (f.data[2] | f.data[3] | f.data[4] | f.data[5] | f.data[6]) == 0,
+                    "accepted a malformed navigation reset");
+    } else if (why == protocol::Reject::None) {
       QF_FUZZ_CHECK(count >= 1 && count <= protocol::kMaxFrameEvents, "accepted with no or too many events");
       if (f.id == ids.classical_batch) {
         check_batch_round_trip(ids, f, evs, count, t);
@@ -255,6 +273,19 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     QF_FUZZ_CHECK(c.rejected[0] == 0, "rejected counted under 'none'");
 
     check_fused(ids, f);
+    protocol::NavReadback nb;
+    if (nav_assembler.push(f, nb)) {
+      QF_FUZZ_CHECK(f.id == ids.navigation && nb.counter < 64 && (nb.flags & ~protocol::nav_flags::kMask) == 0,
+                    "navigation set header out of range");
+      QF_FUZZ_CHECK(nb.state.velocity_sigma >= 0.0 && nb.state.velocity_sigma <= 6.5535 &&
+                        nb.state.position_sigma >= 0.0 && nb.state.position_sigma <= 655.35,
+                    "navigation sigma out of range");
+      QF_FUZZ_CHECK(std::isnan(nb.state.velocity) || std::fabs(nb.state.velocity) <= 838.8607,
+                    "navigation velocity out of range");
+      QF_FUZZ_CHECK(std::isnan(nb.state.position) || std::fabs(nb.state.position) <= 214748.3647,
+                    "navigation position out of range");
+      QF_FUZZ_CHECK(nb.state.seq <= 0xFFFFu && nb.state.resets <= 0xFFu, "navigation counters out of range");
+    }
     protocol::StatusReadback rb;
     (void)assembler.push(f, rb);
     for (int i = 0; i < 3; ++i) window[i] = window[i + 1];
