@@ -11,7 +11,10 @@ Pipeline::Pipeline(const PipelineConfig& cfg, const hal::Clock& clock, Port& por
       asm_(cfg.ids, cfg.trigger, protocol::classical_period_ns(cfg.engine.classical.rate_hz)),
       out_(cfg.ids),
       dec_(cfg.decimation),
-      engine_(cfg.engine, *this) {}
+      nav_(cfg.ids, cfg.nav_every),
+      engine_(cfg.engine, *this) {
+  if (cfg.nav_every > 0) engine_.track_nav_sigma(true);
+}
 
 void Pipeline::release(hal::TimeNs watermark) {
   while (asm_.pop(watermark, item_)) handle(item_);
@@ -24,6 +27,8 @@ void Pipeline::finish() {
 
 void Pipeline::handle(const protocol::AssembledItem& item) {
   if (record_ != nullptr) record_->item(item);
+  // An accepted navigation reset: applied at the next sample the engine processes.
+  if (item.nav_reset) engine_.request_nav_reset();
   if (!item.has_event) return;
   processing_t_ = item.t;
   item.for_each_event([this](const hal::InputEvent& ev) { engine_.on_event(ev); });  // a batch frame: n samples
@@ -39,12 +44,19 @@ void Pipeline::send(const protocol::CanFrame& f) {
 // The send path is kept out of line so the common case saves no registers.
 void Pipeline::on_fused(const hal::FusedOutput& out) {
   if (dec_.push(out, decimated_)) send_fused();
+  if (nav_.tick()) send_nav(out);
 }
 
 void Pipeline::send_fused() {
   send(out_.fused(decimated_));
   fused_sent_++;
   port_.fused_sent(decimated_);
+}
+
+void Pipeline::send_nav(const hal::FusedOutput& out) {
+  protocol::CanFrame nav[protocol::kNavFrames];
+  nav_.make(out, engine_, nav);
+  for (const auto& f : nav) send(f);
 }
 
 void Pipeline::on_shot(const hal::ShotStatus& st) {
