@@ -56,6 +56,8 @@ Engine::Engine(const EngineConfig& cfg, hal::OutputSink& sink) : cfg_(cfg), sink
   smooth_window_ = cfg_.mode == Mode::QFusion && cfg_.classical.window_smoother && classical_var_ > 0.0;
   learn_dynamics_ = smooth_window_ && cfg_.classical.dynamics_q <= 0.0;
   qfusion_mode_ = cfg_.mode == Mode::QFusion;
+  blend_output_ = qfusion_mode_ && cfg_.filter.output_bias_tau_s > 0.0;
+  converged_var_ = cfg_.filter.converged_sigma * cfg_.filter.converged_sigma;
   if (smooth_window_) {
     const ClassicalConfig& c = cfg_.classical;
     smoother_.configure(c.rate_hz, classical_var_, c.smoother_span_s, a.half_interrogation_s, c.max_gap_s);

@@ -78,7 +78,7 @@ QFUSION_ALWAYS_INLINE inline double Engine::condition_classical(const hal::Class
 // carry the initial bias error for tau) and after every fringe
 // re-acquisition: those corrections are information, not shot noise.
 QFUSION_ALWAYS_INLINE inline double Engine::output_bias(hal::TimeNs t) {
-  const bool converged = out_bias_var_ < cfg_.filter.converged_sigma * cfg_.filter.converged_sigma;
+  const bool converged = out_bias_var_ < converged_var_;
   if (!blend_started_ || !have_accepted_shot_ || !converged ||
       counters_.fringe_reacquisitions != blend_reacq_seen_) {
     blend_started_ = have_accepted_shot_;
@@ -114,7 +114,7 @@ QFUSION_ALWAYS_INLINE inline void Engine::publish_fused(const hal::ClassicalSamp
   }
   const double nav_bias_var = bias_var;  // the navigation integrates the filter's bias
   // Qfusion mode only: the paper's eq 3.5 applies b as it is.
-  if (cfg_.mode == Mode::QFusion && cfg_.filter.output_bias_tau_s > 0.0) {
+  if (blend_output_) {
     const double b = output_bias(s.t);
     out.accel = (accel - b) * out_inv_gain_;
     // The blend's lag d = b_filter - b_out is known; the filter's error is
@@ -148,7 +148,7 @@ QFUSION_ALWAYS_INLINE inline void Engine::publish_fused(const hal::ClassicalSamp
   out.velocity = nav_.velocity();
   out.position = nav_.position();
   out.fringe = last_fringe_;
-  if (bias_var < cfg_.filter.converged_sigma * cfg_.filter.converged_sigma) {
+  if (bias_var < converged_var_) {
     flags |= hal::fused_flags::kBiasConverged;
   }
   if (!have_accepted_shot_ || s.t - last_accepted_t_ > aiding_timeout_ns_) {
@@ -202,12 +202,18 @@ QFUSION_ALWAYS_INLINE inline void Engine::classical_step(const hal::ClassicalSam
 void Engine::on_classical(const hal::ClassicalSample& s) { classical_step(s); }
 
 // Every input; a classical sample (most of them) runs inline here.
-void Engine::on_event(const hal::InputEvent& ev) {
+QFUSION_ALWAYS_INLINE inline void Engine::event_step(const hal::InputEvent& ev) {
   switch (ev.kind) {
     case hal::InputEvent::Kind::Classical: classical_step(ev.classical); break;
     case hal::InputEvent::Kind::Trigger: on_trigger(ev.trigger); break;
     case hal::InputEvent::Kind::Readout: on_readout(ev.readout); break;
   }
+}
+
+void Engine::on_event(const hal::InputEvent& ev) { event_step(ev); }
+
+void Engine::on_events(const hal::InputEvent* events, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) event_step(events[i]);
 }
 
 }  // namespace qfusion::core

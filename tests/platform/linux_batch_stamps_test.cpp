@@ -169,3 +169,30 @@ TEST_CASE("batch stamps: a counter jump or a far offset re-anchors, other frames
   CHECK(flt.stamp(crc, 789) == 789);
   CHECK(flt.frames() == 4);
 }
+
+// The filter reports a verified CRC, and only for a good batch frame: the
+// live loop then lets the decoder skip its own check. A frame it did not
+// verify still has its CRC checked by the decoder.
+TEST_CASE("batch stamps: crc_ok only for a verified batch frame, and the decoder still refuses a bad one") {
+  BatchStampFilter flt(kIds.classical_batch, kPeriod);
+  bool ok = false;
+  const protocol::CanFrame good = batch(0, 30);
+  flt.stamp(good, 1'000'000'000, ok);
+  CHECK(ok);
+  protocol::CanFrame bad = batch(8, 30);
+  bad.data[6] ^= 0x01;  // an accel bit: the CRC no longer matches
+  flt.stamp(bad, 1'002'000'000, ok);
+  CHECK_FALSE(ok);
+  protocol::CanFrame classic{};
+  classic.id = kIds.classical;
+  classic.dlc = 8;
+  flt.stamp(classic, 1'003'000'000, ok);
+  CHECK_FALSE(ok);
+
+  protocol::Decoder dec(kIds, kPeriod);
+  hal::InputEvent ev[protocol::kMaxFrameEvents];
+  int n = 0;
+  CHECK(dec.decode(bad, 1'002'000'000, hal::TimeSource::Kernel, 0, ev, n, false) == protocol::Reject::BadCrc);
+  CHECK(dec.decode(good, 1'000'000'000, hal::TimeSource::Kernel, 0, ev, n, true) == protocol::Reject::None);
+  CHECK(n == 8);
+}

@@ -8,10 +8,17 @@ constexpr std::int64_t kLeakPpm = 200;
 }  // namespace
 
 std::int64_t BatchStampFilter::stamp(const protocol::CanFrame& f, std::int64_t t) {
+  bool crc_ok = false;
+  return stamp(f, t, crc_ok);
+}
+
+std::int64_t BatchStampFilter::stamp(const protocol::CanFrame& f, std::int64_t t, bool& crc_ok) {
+  crc_ok = false;
   if (f.id != id_ || !protocol::is_fd(f) || f.dlc < 8) return t;
   const int n = f.data[2] & 0x0F;
   if (n < 1 || n > protocol::kMaxBatchSamples || f.dlc != protocol::batch_frame_length(n)) return t;
   if (protocol::frame_crc(f.id, f.data, static_cast<std::size_t>(f.dlc - 1)) != f.data[f.dlc - 1]) return t;
+  crc_ok = true;
   const auto counter0 = static_cast<std::uint16_t>(f.data[0] | (f.data[1] << 8));
   const std::int64_t age = static_cast<std::int64_t>(f.data[4] | (f.data[5] << 8)) * 1000;
   const auto last = static_cast<std::uint16_t>(counter0 + n - 1);

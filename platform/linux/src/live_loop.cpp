@@ -258,8 +258,9 @@ void LiveLoop::on_can_ready() {
         f.flags = static_cast<std::uint8_t>(protocol::kCanFdFdf |
                                             (rx.fd_flags & (protocol::kCanFdBrs | protocol::kCanFdEsi)));
       last_input_ = rx.mono_read;
-      if (rx.fd) t = batch_stamps_.stamp(f, t);  // batch frames: the least-delayed timeline
-      while (!pipe_->push_frame(f, t, src)) {
+      bool crc_ok = false;
+      if (rx.fd) t = batch_stamps_.stamp(f, t, crc_ok);  // batch frames: the least-delayed timeline
+      while (!pipe_->push_frame(f, t, src, crc_ok)) {
         assembler_full_++;
         pipe_->release(INT64_MAX);
       }

@@ -31,7 +31,7 @@ void Pipeline::handle(const protocol::AssembledItem& item) {
   if (item.nav_reset) engine_.request_nav_reset();
   if (!item.has_event) return;
   processing_t_ = item.t;
-  item.for_each_event([this](const hal::InputEvent& ev) { engine_.on_event(ev); });  // a batch frame: n samples
+  item.feed(engine_);  // a batch frame: n samples
   processing_t_ = -1;
 }
 

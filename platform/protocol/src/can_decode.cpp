@@ -45,7 +45,7 @@ void Decoder::reset() {
 }
 
 Reject Decoder::decode(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, std::uint32_t latest_trigger_seq,
-                       hal::InputEvent (&out)[kMaxFrameEvents], int& count) {
+                       hal::InputEvent (&out)[kMaxFrameEvents], int& count, bool crc_checked) {
   ++counters_.frames;
   count = 0;
   nav_reset_ = false;
@@ -54,7 +54,7 @@ Reject Decoder::decode(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, st
     r = decode_classical(f, t, src, out[0]);
     if (r == Reject::None) count = 1;
   } else if (f.id == ids_.classical_batch) {
-    r = decode_batch(f, t, src, out, count);
+    r = decode_batch(f, t, src, crc_checked, out, count);
   } else if (f.id == ids_.readout[0]) {
     r = decode_readout(f, 0, t, latest_trigger_seq, out[0]);
     if (r == Reject::None) count = 1;
@@ -127,12 +127,8 @@ void classical_event(hal::InputEvent& out, hal::TimeNs t, hal::TimeSource src, s
   // The classical member only (a batch decodes up to 11 of these per frame):
   // the trigger and readout members of a classical event are never read.
   out.kind = hal::InputEvent::Kind::Classical;
-  out.classical = hal::ClassicalSample{};
-  out.classical.t = t;
-  out.classical.accel = raw == kNa32 ? std::numeric_limits<double>::quiet_NaN() : static_cast<double>(raw) / 1e6;
-  out.classical.seq = seq;
-  out.classical.status = status;
-  out.classical.time_source = src;
+  out.classical = hal::ClassicalSample{
+      t, raw == kNa32 ? std::numeric_limits<double>::quiet_NaN() : static_cast<double>(raw) / 1e6, seq, status, src};
 }
 
 }  // namespace
@@ -152,12 +148,12 @@ Reject Decoder::decode_classical(const CanFrame& f, hal::TimeNs t, hal::TimeSour
   return Reject::None;
 }
 
-Reject Decoder::decode_batch(const CanFrame& f, hal::TimeNs t, hal::TimeSource src,
+Reject Decoder::decode_batch(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, bool crc_checked,
                              hal::InputEvent (&out)[kMaxFrameEvents], int& count) {
   // The length must be an FD length that can hold a batch before anything is read.
   if (!is_fd(f) || f.dlc < batch_frame_length(1) || !is_fd_length(f.dlc)) return Reject::WrongDlc;
   const std::size_t len = f.dlc;
-  if (frame_crc(f.id, f.data, len - 1) != f.data[len - 1]) return Reject::BadCrc;
+  if (!crc_checked && frame_crc(f.id, f.data, len - 1) != f.data[len - 1]) return Reject::BadCrc;
   const int n = f.data[2] & 0x0F;
   if (n < 1 || n > kMaxBatchSamples || (f.data[2] & 0xF0u) != 0 || f.data[3] != 0) return Reject::OutOfRange;
   if (len != batch_frame_length(n)) return Reject::WrongDlc;

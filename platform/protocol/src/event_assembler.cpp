@@ -57,11 +57,12 @@ bool EventAssembler::insert(const Slot& s) {
   return true;
 }
 
-bool EventAssembler::push_frame(const CanFrame& f, hal::TimeNs t, hal::TimeSource src) {
+bool EventAssembler::push_frame(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, bool crc_checked) {
   Slot s{};
   s.is_edge = false;
   s.t = quantise_can_time(t);
   s.src = src;
+  s.crc_checked = crc_checked;
   s.frame = f;
   s.rank = static_cast<std::uint8_t>(order_rank(ids_, false, f));
   s.arrival = arrival_;
@@ -101,7 +102,7 @@ bool EventAssembler::pop(hal::TimeNs watermark, AssembledItem& out) {
     i = m;
   }
   if (top.is_edge) out = process_edge(top.edge);
-  else process_frame(top.frame, top.t, top.src, out);
+  else process_frame(top.frame, top.t, top.src, out, top.crc_checked);
   return true;
 }
 
@@ -117,7 +118,8 @@ AssembledItem EventAssembler::process_frame(const CanFrame& f, hal::TimeNs t, ha
 // a local event array per frame (~2.4 KB of zeroes) was most of this
 // function's cost at 4 kHz. Every field a fresh item would hold is set,
 // except more[] beyond event_count, which no reader touches (event_at).
-void EventAssembler::process_frame(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, AssembledItem& item) {
+void EventAssembler::process_frame(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, AssembledItem& item,
+                                   bool crc_checked) {
   item.kind = AssembledItem::Kind::Frame;
   item.t = quantise_can_time(t);
   item.src = src;
@@ -127,7 +129,7 @@ void EventAssembler::process_frame(const CanFrame& f, hal::TimeNs t, hal::TimeSo
   // The counter is expanded near the latest trigger in the sensor's numbering.
   const std::uint32_t latest = (have_trigger_ ? last_seq_ : trig_.first_seq) + offset_;
   int n = 0;
-  item.reject = decoder_.decode(f, item.t, src, latest, ev_, n);
+  item.reject = decoder_.decode(f, item.t, src, latest, ev_, n, crc_checked);
   item.nav_reset = decoder_.nav_reset();
   if (item.reject == Reject::None && n > 0 && ev_[0].kind == hal::InputEvent::Kind::Readout &&
       !resync_readout(ev_[0].readout)) {

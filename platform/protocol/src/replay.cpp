@@ -29,7 +29,7 @@ void Replayer::feed(const AssembledItem& item) {
   if (item_fn_) item_fn_(item);
   now_ = item.t;
   if (item.nav_reset) engine_->request_nav_reset();  // as Pipeline::handle
-  item.for_each_event([this](const hal::InputEvent& ev) { engine_->on_event(ev); });
+  item.feed(*engine_);
 }
 
 void Replayer::finish() { engine_->flush(); }

@@ -51,6 +51,9 @@ class Engine {
   Engine(const EngineConfig& cfg, hal::OutputSink& sink);
 
   void on_classical(const hal::ClassicalSample& s);
+  // on_event for each of n events in order (a batch frame's samples: one
+  // call instead of n; engine_classical.cpp).
+  void on_events(const hal::InputEvent* events, std::size_t n);
   void on_trigger(const hal::ShotTrigger& trig);
   void on_readout(const hal::ShotReadout& r);
   void on_event(const hal::InputEvent& ev);
@@ -115,6 +118,7 @@ class Engine {
   // Classical sample, in order (engine.cpp): stream continuity, the checks
   // (classical_checks.hpp) and their reaction, then the output.
   void classical_step(const hal::ClassicalSample& s);  // on_classical's body (engine_classical.cpp)
+  void event_step(const hal::InputEvent& ev);          // on_event's body
   std::uint16_t check_stream(const hal::ClassicalSample& s);
   double condition_classical(const hal::ClassicalSample& s, std::uint16_t& flags, bool& valid);
   // Output correction (paper eq 3.5 with the scale factor, engine_output.cpp):
@@ -173,6 +177,8 @@ class Engine {
   bool smooth_window_ = false;  // qfusion mode with classical.window_smoother
   bool learn_dynamics_ = false; // smooth_window_ and classical.dynamics_q <= 0: q is learnt
   bool qfusion_mode_ = false;   // cfg_.mode == Mode::QFusion, read per sample
+  bool blend_output_ = false;   // qfusion_mode_ and filter.output_bias_tau_s > 0: the output bias is blended
+  double converged_var_ = 0.0;  // filter.converged_sigma^2
   double smoother_floor_q_ = 0.0;
   StampJitter classical_jitter_{};
   StampJitter trigger_jitter_{};

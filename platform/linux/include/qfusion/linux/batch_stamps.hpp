@@ -38,6 +38,9 @@ class BatchStampFilter {
 
   // The stamp to give the decoder for frame f received at t.
   std::int64_t stamp(const protocol::CanFrame& f, std::int64_t t);
+  // The same; crc_ok says whether this frame's CRC was checked and is good
+  // (the decoder then need not check it again: 30 instructions a sample).
+  std::int64_t stamp(const protocol::CanFrame& f, std::int64_t t, bool& crc_ok);
 
   std::uint64_t frames() const { return frames_; }
   std::uint64_t adjusted() const { return adjusted_; }   // frames given an earlier stamp

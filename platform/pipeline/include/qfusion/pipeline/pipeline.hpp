@@ -59,8 +59,8 @@ class Pipeline final : public hal::OutputSink {
 
   // Buffered input (the Linux backend): false when the assembler is full
   // (release some, push again).
-  bool push_frame(const protocol::CanFrame& f, hal::TimeNs t, hal::TimeSource src) {
-    return asm_.push_frame(f, t, src);
+  bool push_frame(const protocol::CanFrame& f, hal::TimeNs t, hal::TimeSource src, bool crc_checked = false) {
+    return asm_.push_frame(f, t, src, crc_checked);
   }
   bool push_edge(const protocol::GpioEdge& e) { return asm_.push_edge(e); }
   // Processes every buffered item up to the watermark, in time order.

@@ -248,8 +248,10 @@ class Decoder {
   // frame in counter order, stamped t - age - (n - 1 - i) * period. Returns
   // Reject::None and fills out[0..count-1] on success; otherwise `out` is
   // untouched, count is 0 and the reason is counted.
+  // crc_checked: the caller has verified a batch frame's CRC (frame_crc
+  // over its id and bytes 0 .. length - 2), which is then not repeated.
   Reject decode(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, std::uint32_t latest_trigger_seq,
-                hal::InputEvent (&out)[kMaxFrameEvents], int& count);
+                hal::InputEvent (&out)[kMaxFrameEvents], int& count, bool crc_checked = false);
   // The one-event form (classic frames): a batch frame is decoded in full but
   // only its first sample is returned -- use the form above wherever batch
   // frames can arrive.
@@ -266,8 +268,8 @@ class Decoder {
 
  private:
   Reject decode_classical(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, hal::InputEvent& out);
-  Reject decode_batch(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, hal::InputEvent (&out)[kMaxFrameEvents],
-                      int& count);
+  Reject decode_batch(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, bool crc_checked,
+                      hal::InputEvent (&out)[kMaxFrameEvents], int& count);
   // The counter rule for a frame carrying n consecutive counters from `counter`;
   // on success returns the seq of the first and advances the state.
   Reject accept_counter(std::uint16_t counter, int n, std::uint32_t& first_seq);

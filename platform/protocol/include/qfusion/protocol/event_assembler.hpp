@@ -129,6 +129,15 @@ struct AssembledItem {
     if (!has_event) return 0;
     return event_count > 0 ? (event_count < kMaxFrameEvents ? event_count : kMaxFrameEvents) : 1;
   }
+  // Feeds the events to an engine in order: the first, then the rest of a
+  // batch frame in one call (core::Engine::on_events).
+  template <class EngineT>
+  void feed(EngineT& engine) const {
+    const std::size_t n = events();
+    if (n == 0) return;
+    engine.on_event(event);
+    if (n > 1) engine.on_events(more, n - 1);
+  }
   // Calls fn(const hal::InputEvent&) for every event, in order.
   template <class Fn>
   void for_each_event(Fn&& fn) const {
@@ -146,7 +155,9 @@ class EventAssembler {
                           std::int64_t classical_period_ns = kDefaultClassicalPeriodNs);
 
   // Stage 1. False when the buffer is full (the item is not taken: pop first).
-  bool push_frame(const CanFrame& f, hal::TimeNs t, hal::TimeSource src);
+  // crc_checked: the caller verified the frame's CRC with frame_crc (the
+  // live loop's batch stamp filter does), so the decoder skips it.
+  bool push_frame(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, bool crc_checked = false);
   bool push_edge(const GpioEdge& e);
   // Releases the next item with time <= watermark, processed (stage 2).
   bool pop(hal::TimeNs watermark, AssembledItem& out);
@@ -157,7 +168,8 @@ class EventAssembler {
   AssembledItem process_frame(const CanFrame& f, hal::TimeNs t, hal::TimeSource src);
   // The same into an existing item (no per-frame zeroing; more[] past
   // event_count keeps what it held).
-  void process_frame(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, AssembledItem& out);
+  void process_frame(const CanFrame& f, hal::TimeNs t, hal::TimeSource src, AssembledItem& out,
+                     bool crc_checked = false);
   AssembledItem process_edge(const GpioEdge& e);
 
   const Decoder& decoder() const { return decoder_; }
@@ -178,6 +190,7 @@ class EventAssembler {
     std::uint64_t arrival = 0;
     hal::TimeNs t = 0;
     hal::TimeSource src = hal::TimeSource::Kernel;
+    bool crc_checked = false;
     CanFrame frame{};
     GpioEdge edge{};
   };
