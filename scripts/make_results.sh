@@ -38,7 +38,7 @@ now_ms() { echo $(( $(date +%s%N) / 1000000 )); }
 secs() { printf '%d.%d' $(( $1 / 1000 )) $(( ($1 % 1000) / 100 )); }  # ms -> s.d
 T0=$(now_ms)
 step_no=0
-steps_total=18
+steps_total=19
 step_t0=$T0
 step() {
   local now
@@ -57,8 +57,8 @@ FIGS="$RES/figures"
 step "dependencies (scripts/bootstrap.sh) and build"
 if [[ -z "$build_dir" ]]; then
   bash scripts/bootstrap.sh results >&2 || { echo "make_results: scripts/bootstrap.sh failed" >&2; exit 1; }
-  { cmake --preset host && cmake --build --preset host --target qfusion-sim; } >&2 ||
-    { echo "make_results: building qfusion-sim (preset host) failed" >&2; exit 1; }
+  { cmake --preset host && cmake --build --preset host --target qfusion-sim qfusion-sim-record qfusion-replay; } >&2 ||
+    { echo "make_results: building qfusion-sim, qfusion-sim-record, qfusion-replay (preset host) failed" >&2; exit 1; }
   build_dir="$ROOT/build/host"
 fi
 SIM="$build_dir/sim/qfusion-sim"
@@ -148,6 +148,14 @@ step "sweep example: qfusion-sim sweep, T x classical white noise (3 x 3 points,
   --vary engine.classical.white_sigma=7e-4,1.4e-3,2.8e-3 --runs 10 --at 60,600 \
   --json "$RES/sweep_example.json" --csv "$RES/sweep_example.csv"
 $PY scripts/plot_sweep.py "$RES/sweep_example.json" "$FIGS/sweep_example.png"
+
+step "session plot: qfusion-sim-record (example config, 120 s, seed 5), qfusion-replay --plot"
+rm -rf "$WORK/session_example"
+"$build_dir/platform/app/qfusion-sim-record" --config platform/examples/qfusiond.toml --out "$WORK/session_example" \
+  --duration 120 --seed 5 >&2
+QFUSION_PLOT_SESSION="$ROOT/scripts/plot_session.py" "$build_dir/platform/app/qfusion-replay" -q \
+  --config platform/examples/qfusiond.toml --candump "$WORK/session_example/can.log" \
+  --gpio "$WORK/session_example/gpio.log" --plot "$FIGS/session_example.png"
 
 step "figures: scripts/plot_results.py"
 $PY scripts/plot_results.py --results "$RES" --out "$FIGS"
