@@ -84,8 +84,11 @@ def found_paths(cache):
             paths.append((k, v))
         elif k.startswith("pkgcfg_lib_"):
             paths.append((k, v))
-    if entries.get("CMAKE_CXX_COMPILER_ID", "GNU") == "GNU" and "CMAKE_CXX_COMPILER" in entries:
-        paths.append(("CMAKE_CXX_COMPILER", entries["CMAKE_CXX_COMPILER"]))
+    # The compiler: the host preset's GCC (the clang, asan-with-clang and fuzz
+    # presets' clang is the test set's; the cache holds no compiler id).
+    cxx = entries.get("CMAKE_CXX_COMPILER", "")
+    if cxx and "clang" not in os.path.realpath(cxx):
+        paths.append(("CMAKE_CXX_COMPILER", cxx))
     for k in ("CMAKE_MAKE_PROGRAM", "CMAKE_COMMAND"):
         if entries.get(k, "").startswith("/"):
             paths.append((k, entries[k]))
