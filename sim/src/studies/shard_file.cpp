@@ -101,9 +101,12 @@ bool parse_sweep_shard(const std::string& text, const std::string& path, SweepSh
     const std::size_t nl = text.find('\n', pos);
     if (nl == std::string::npos) return fail("truncated record header");
     const std::vector<std::string> head = words(text.substr(pos, nl - pos));
-    std::uint64_t len = 0;
-    if (head.size() != 2 || !to_u64(head[1], len) || len > text.size() - nl - 1 || text.size() - nl - 1 - len < 1 ||
-        text[nl + 1 + len] != '\n') {
+    std::uint64_t len64 = 0;
+    if (head.size() != 2 || !to_u64(head[1], len64) || len64 > text.size() - nl - 1) {
+      return fail(cat({"bad record at byte ", std::to_string(pos)}));
+    }
+    const auto len = static_cast<std::size_t>(len64);  // <= text.size(): fits size_t on 32-bit targets
+    if (text.size() - nl - 1 - len < 1 || text[nl + 1 + len] != '\n') {
       return fail(cat({"bad record at byte ", std::to_string(pos)}));
     }
     const std::string& name = head[0];
