@@ -10,7 +10,6 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cmath>
 #include <cstring>
 #include <sstream>
 
@@ -258,8 +257,8 @@ void LiveLoop::on_can_ready() {
         f.flags = static_cast<std::uint8_t>(protocol::kCanFdFdf |
                                             (rx.fd_flags & (protocol::kCanFdBrs | protocol::kCanFdEsi)));
       last_input_ = rx.mono_read;
-      bool crc_ok = false;
-      if (rx.fd) t = batch_stamps_.stamp(f, t, crc_ok);  // batch frames: the least-delayed timeline
+      bool crc_ok = false;  // batch frames: the least-delayed timeline, the CRC checked once
+      if (rx.fd) t = batch_stamps_.stamp(f, t, crc_ok);
       while (!pipe_->push_frame(f, t, src, crc_ok)) {
         assembler_full_++;
         pipe_->release(INT64_MAX);

@@ -285,27 +285,7 @@ bool decode_status(const CanFrame frames[Encoder::kStatusFrames], const FrameIds
 }
 
 bool StatusAssembler::push(const CanFrame& f, StatusReadback& out) {
-  if (!frame_ok(f, ids_.status)) {
-    if (have_ > 0) ++broken_;
-    have_ = 0;
-    return false;
-  }
-  const int mux = f.data[0] & 0x03;
-  if (mux == 0) {
-    if (have_ > 0) ++broken_;
-    parts_[0] = f;
-    have_ = 1;
-    return false;
-  }
-  if (have_ == 0 || mux != have_ || (f.data[0] >> 2) != (parts_[0].data[0] >> 2)) {
-    ++broken_;
-    have_ = 0;
-    return false;
-  }
-  parts_[have_++] = f;
-  if (have_ < Encoder::kStatusFrames) return false;
-  have_ = 0;
-  return decode_status(parts_, ids_, out);
+  return set_.add(f, ids_.status) && decode_status(set_.frames(), ids_, out);
 }
 
 }  // namespace qfusion::protocol

@@ -95,28 +95,9 @@ bool decode_navigation(const CanFrame frames[kNavFrames], const FrameIds& ids, N
 }
 
 bool NavAssembler::push(const CanFrame& f, NavReadback& out) {
-  if (!frame_ok(f, ids_.navigation)) {
-    if (have_ > 0) ++broken_;
-    have_ = 0;
-    return false;
-  }
-  const int mux = f.data[0] & 0x03;
-  if (mux == 0) {
-    if (have_ > 0) ++broken_;
-    parts_[0] = f;
-    have_ = 1;
-    return false;
-  }
-  if (have_ == 0 || mux != have_ || (f.data[0] >> 2) != (parts_[0].data[0] >> 2)) {
-    ++broken_;
-    have_ = 0;
-    return false;
-  }
-  parts_[have_++] = f;
-  if (have_ < kNavFrames) return false;
-  have_ = 0;
-  if (decode_navigation(parts_, ids_, out)) return true;
-  ++broken_;
+  if (!set_.add(f, ids_.navigation)) return false;
+  if (decode_navigation(set_.frames(), ids_, out)) return true;
+  set_.count_broken();  // a complete set out of its ranges
   return false;
 }
 

@@ -363,6 +363,48 @@ struct StatusReadback {
 // decision, branch -1/0/+1). False otherwise.
 bool decode_status(const CanFrame frames[Encoder::kStatusFrames], const FrameIds& ids, StatusReadback& out);
 
+// Collects one multiplexed set of N classic frames on one id (the status
+// and the navigation sets): byte 0 holds the mux (bits 0-1) and the set's
+// counter (bits 2-7), byte 7 the frame CRC. add() returns true when f
+// completes m0..m(N-1) with one counter (then frames() holds them); a
+// frame that breaks a started set (bad CRC, wrong mux, another counter,
+// a new m0) drops it and counts one broken set.
+template <int N>
+class MuxSetCollector {
+ public:
+  bool add(const CanFrame& f, std::uint32_t id) {
+    if (f.id != id || f.dlc != 8 || is_fd(f) || frame_crc(f.id, f.data) != f.data[7]) return drop();
+    const int mux = f.data[0] & 0x03;
+    if (mux == 0) {
+      if (have_ > 0) ++broken_;
+      parts_[0] = f;
+      have_ = 1;
+      return false;
+    }
+    if (have_ == 0 || mux != have_ || (f.data[0] >> 2) != (parts_[0].data[0] >> 2)) {
+      if (have_ == 0) ++broken_;  // a later part without its m0 (drop() counts the others)
+      return drop();
+    }
+    parts_[have_++] = f;
+    if (have_ < N) return false;
+    have_ = 0;
+    return true;
+  }
+  const CanFrame* frames() const { return parts_; }
+  void count_broken() { ++broken_; }
+  std::uint64_t broken_sets() const { return broken_; }
+
+ private:
+  bool drop() {
+    if (have_ > 0) ++broken_;
+    have_ = 0;
+    return false;
+  }
+  CanFrame parts_[N]{};
+  int have_ = 0;  // frames of the current set collected (m0..m(have_-1))
+  std::uint64_t broken_ = 0;
+};
+
 // Reassembles status sets from a frame stream (candump capture): push every
 // status frame in order; returns true when the frame completes a set (m3 after
 // m0..m2 with the same counter), with the set in `out`. Broken sets are
@@ -371,13 +413,11 @@ class StatusAssembler {
  public:
   explicit StatusAssembler(const FrameIds& ids) : ids_(ids) {}
   bool push(const CanFrame& f, StatusReadback& out);
-  std::uint64_t broken_sets() const { return broken_; }
+  std::uint64_t broken_sets() const { return set_.broken_sets(); }
 
  private:
   FrameIds ids_;
-  CanFrame parts_[Encoder::kStatusFrames]{};
-  int have_ = 0;  // frames of the current set collected (m0..m(have_-1))
-  std::uint64_t broken_ = 0;
+  MuxSetCollector<Encoder::kStatusFrames> set_;
 };
 
 }  // namespace qfusion::protocol

@@ -103,13 +103,11 @@ class NavAssembler {
  public:
   explicit NavAssembler(const FrameIds& ids) : ids_(ids) {}
   bool push(const CanFrame& f, NavReadback& out);
-  std::uint64_t broken_sets() const { return broken_; }
+  std::uint64_t broken_sets() const { return set_.broken_sets(); }
 
  private:
   FrameIds ids_;
-  CanFrame parts_[kNavFrames]{};
-  int have_ = 0;
-  std::uint64_t broken_ = 0;
+  MuxSetCollector<kNavFrames> set_;
 };
 
 // The classical samples per navigation set for a navigation rate, or 0 when
